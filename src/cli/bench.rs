@@ -1,0 +1,1 @@
+//! cli/bench: `tensile bench`, dispatching to the language and plant benchmarks.

@@ -1,0 +1,1 @@
+//! cli/bench_lang: the language benchmark (compiled network vs hand-written Rust).

@@ -1,0 +1,1 @@
+//! cli/robot: the `tensile ports` and `tensile sim` subcommands (owned by the robot work).

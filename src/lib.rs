@@ -1,0 +1,22 @@
+//! tensile: a Codyn-style modelling language for dynamical systems (`.cdn` networks of nodes,
+//! variables, differential equations, edges and templates), integrated by RK4 and coupled step
+//! by step to a rapier3d simulation of a six-strut tensegrity icosahedron.
+//!
+//! The pipeline, one module per phase (see ARCHITECTURE.md):
+//! `syntax` (text to AST) → `model` (AST to flat [`model::network::Network`]) → `compile`
+//! (network to an instruction list) → `vm` (evaluates it) → `integrate` (RK4 / Euler) →
+//! `physics` (the rapier plant) → `sim` (coupled loop) → `trace` (output) → `cli`.
+#![warn(missing_docs)]
+
+pub mod cli;
+pub mod compile;
+pub mod diagnostic;
+pub mod expr;
+pub mod integrate;
+pub mod model;
+pub mod physics;
+pub mod sim;
+pub mod source;
+pub mod syntax;
+pub mod trace;
+pub mod vm;

@@ -1,0 +1,2 @@
+//! model: AST to the flat Network (in progress).
+pub mod network;
