@@ -1,0 +1,1 @@
+//! Tests of compile, vm and integrate.
