@@ -145,7 +145,6 @@ fn render_one(map: &SourceMap, d: &Diagnostic, color: bool, out: &mut String) {
         push_tail(d, out);
         return;
     };
-    let _ = writeln!(out, "--> {}", map.location(main));
     let name = file.name.clone();
     let text = &file.text;
     let char_span = |s: Span| -> std::ops::Range<usize> {

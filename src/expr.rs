@@ -209,3 +209,71 @@ impl Expr {
         }
     }
 }
+
+impl UnOp {
+    /// The operator as written.
+    pub fn symbol(self) -> &'static str {
+        match self {
+            UnOp::Neg => "-",
+            UnOp::Plus => "+",
+            UnOp::Not => "!",
+        }
+    }
+}
+
+impl BinOp {
+    /// The operator as written.
+    pub fn symbol(self) -> &'static str {
+        use BinOp::*;
+        match self {
+            Pow => "^",
+            Mul => "*",
+            Div => "/",
+            Mod => "%",
+            Add => "+",
+            Sub => "-",
+            Lt => "<",
+            Gt => ">",
+            Le => "<=",
+            Ge => ">=",
+            Eq => "==",
+            Ne => "!=",
+            And => "&&",
+            Or => "||",
+        }
+    }
+}
+
+impl Func {
+    /// The name as written in `.cdn`.
+    pub fn name(self) -> String {
+        format!("{self:?}").to_lowercase()
+    }
+}
+
+impl Expr {
+    /// Prints the expression with full parentheses, naming variables through `name`.
+    pub fn display(&self, name: &dyn Fn(VarId) -> String) -> String {
+        match self {
+            Expr::Const(v) => crate::model::expand::format_number(*v),
+            Expr::Var(v) => name(*v),
+            Expr::Deriv(v) => format!("{}'", name(*v)),
+            Expr::Unary(op, a) => format!("{}{}", op.symbol(), a.display_atom(name)),
+            Expr::Binary(op, a, b) => format!("{} {} {}", a.display_atom(name), op.symbol(), b.display_atom(name)),
+            Expr::Cond(c, a, b) => format!("{} ? {} : {}", c.display_atom(name), a.display_atom(name), b.display_atom(name)),
+            Expr::Call(f, args) => {
+                let a: Vec<String> = args.iter().map(|x| x.display(name)).collect();
+                format!("{}({})", f.name(), a.join(", "))
+            }
+            Expr::Rand(k) => format!("rand#{k}()"),
+        }
+    }
+
+    fn display_atom(&self, name: &dyn Fn(VarId) -> String) -> String {
+        match self {
+            Expr::Unary(..) | Expr::Binary(..) | Expr::Cond(..) => format!("({})", self.display(name)),
+            Expr::Const(v) if *v < 0.0 => format!("({})", self.display(name)),
+            _ => self.display(name),
+        }
+    }
+}

@@ -1,9 +1,126 @@
-//! cli: the `tensile` command line (in progress).
+//! cli: the `tensile` command line.
+//!
+//! Owns: argument parsing (clap), reading files, turning diagnostics into text on stderr, and
+//! exit codes: 0 success, 1 model, compile or runtime error (and failed golden tests),
+//! 2 usage error. Data goes to stdout or files; messages go to stderr. anyhow is used here
+//! only, never in the library.
+
 pub mod bench;
 pub mod bench_lang;
+mod check;
+mod golden;
 pub mod robot;
+mod run;
+mod select;
+
+use clap::{Parser, Subcommand};
+use std::io::IsTerminal;
+
+/// tensile: Codyn-style dynamical-system networks, integrated by RK4, coupled to a tensegrity robot.
+#[derive(Parser, Debug)]
+#[command(name = "tensile", version, about, long_about = None, propagate_version = true)]
+pub struct Cli {
+    /// Colour in diagnostics: auto (a terminal and no NO_COLOR), always, never.
+    #[arg(long, global = true, default_value = "auto", value_parser = ["auto", "always", "never"])]
+    pub color: String,
+    /// The subcommand.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Parse, build and compile networks and report every diagnostic (exit 1 on errors).
+    Check(check::CheckArgs),
+    /// Simulate a network and write a CSV trace (Codyn cdn-monitor conventions).
+    Run(run::RunArgs),
+    /// Golden-output regression tests: Codyn `##` annotations and sibling `.golden.csv` files.
+    Test(golden::TestArgs),
+    /// List the named input and output ports of a robot model.
+    Ports(robot::PortsArgs),
+    /// Simulate the robot (passive for now) and write trace.csv into an output folder.
+    Sim(robot::SimArgs),
+    /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
+    Bench(bench::BenchArgs),
+}
+
+/// Shared model options: defines and parameter overrides.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct ModelOpts {
+    /// Override a define: `-D n=8` (wins over the file's `defines`).
+    #[arg(short = 'D', long = "define", value_name = "NAME=VALUE")]
+    pub defines: Vec<String>,
+    /// Override a variable's value: `-p osc.mu=0.5` (an expression, as in the file).
+    #[arg(short = 'p', long = "param", value_name = "NODE.VAR=VALUE")]
+    pub params: Vec<String>,
+}
+
+impl ModelOpts {
+    /// The load options, or a usage message.
+    pub fn load_options(&self) -> anyhow::Result<crate::model::LoadOptions> {
+        Ok(crate::model::LoadOptions { defines: pairs(&self.defines, "-D")?, params: pairs(&self.params, "-p")? })
+    }
+}
+
+fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String)>> {
+    items
+        .iter()
+        .map(|s| match s.split_once('=') {
+            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
+            _ => Err(anyhow::Error::new(UsageError(format!("{flag} expects NAME=VALUE, got `{s}`")))),
+        })
+        .collect()
+}
+
+/// A command-line usage problem (exit code 2).
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct UsageError(pub String);
+
+/// Errors already printed as diagnostics (exit code 1, nothing more to say).
+#[derive(Debug, thiserror::Error)]
+#[error("{0} error(s) reported")]
+pub struct Reported(pub usize);
+
+/// Whether diagnostics on stderr get colours.
+pub fn use_color(flag: &str) -> bool {
+    match flag {
+        "always" => true,
+        "never" => false,
+        _ => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+    }
+}
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    0
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return code;
+        }
+    };
+    let color = use_color(&cli.color);
+    let result = match &cli.command {
+        Command::Check(a) => check::check(a, color),
+        Command::Run(a) => run::run(a, color),
+        Command::Test(a) => golden::test(a, color),
+        Command::Ports(a) => robot::ports(a).map(|_| 0),
+        Command::Sim(a) => robot::sim(a).map(|_| 0),
+        Command::Bench(a) => bench::bench(a),
+    };
+    match result {
+        Ok(code) => code,
+        Err(e) if e.is::<Reported>() => 1,
+        Err(e) if e.is::<UsageError>() => {
+            eprintln!("error: {e:#}");
+            2
+        }
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            1
+        }
+    }
 }

@@ -1,2 +1,100 @@
-//! model: AST to the flat Network (in progress).
+//! model: from the syntax tree to the flat [`network::Network`].
+//!
+//! Owns: the build-time layer (defines, generators, `@` references, `$(...)`), templates and
+//! their override order, includes, node and edge wiring, parameter overrides (`-p`), and name
+//! resolution. Errors are E2xx:
+//! E201 unknown define/group, E202 bad `$(...)`, E203 unbalanced braces, E204 runaway or bad
+//! generator, E205 several values where one is expected, E210 unknown node in a selector,
+//! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad
+//! equation operator, E215 node inside an edge, E216 invalid name, E220 unknown name,
+//! E221 wrong arity, E222 unknown function, E223 derivative of an expression, E224 unknown
+//! action target, E230 duplicate template, E231 unknown template, E232 template cycle,
+//! E233 unnamed template edge, E234 bad item in templates, E240 include not found,
+//! E241 include cycle, E242 includes too deep, E250/E251 integrator settings,
+//! E260 unknown parameter, E261 bad define or parameter syntax.
+
+pub mod build;
+pub mod expand;
 pub mod network;
+pub mod resolve;
+mod template;
+pub mod tree;
+
+use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::source::{FileId, SourceMap, Span};
+use network::{Method, Network};
+use std::path::Path;
+
+/// What the command line adds to a load.
+#[derive(Clone, Debug, Default)]
+pub struct LoadOptions {
+    /// `-D name=value`: defines that win over the file's own.
+    pub defines: Vec<(String, String)>,
+    /// `-p node.var=value`: replaces a variable's value (its expression) after building.
+    pub params: Vec<(String, String)>,
+}
+
+/// Reads, parses and builds a `.cdn` file.
+pub fn load_file(map: &mut SourceMap, path: &Path, opts: &LoadOptions) -> Result<Network, Vec<Diagnostic>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        vec![Diagnostic::error("E001", format!("cannot read `{}`: {e}", path.display()), Span::DUMMY)]
+    })?;
+    let id = map.add(path.display().to_string(), path, text);
+    load(map, id, opts)
+}
+
+/// Parses and builds a `.cdn` text given under `name`.
+pub fn load_str(map: &mut SourceMap, name: &str, text: &str, opts: &LoadOptions) -> Result<Network, Vec<Diagnostic>> {
+    let id = map.add(name, name, text.to_string());
+    load(map, id, opts)
+}
+
+/// Builds an already added file.
+pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Network, Vec<Diagnostic>> {
+    let file = crate::syntax::parse_file(map, id)?;
+    let path = map.file(id).expect("added").path.clone();
+    let mut b = build::Builder::new(map, opts.defines.clone());
+    b.file(&file, &path);
+    let mut errors = std::mem::take(&mut b.errors);
+    let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
+    apply_params(map, &mut tree, &opts.params, &mut errors);
+    if !errors.is_empty() {
+        return Err(errors);
+    }
+    resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)
+}
+
+fn apply_params(map: &mut SourceMap, tree: &mut tree::Tree, params: &[(String, String)], errors: &mut Vec<Diagnostic>) {
+    for (path, value) in params {
+        let text = format!("-p {path}={value}");
+        let start = text.len() - value.len();
+        let id = map.add("<command line>", "<command line>", text);
+        let span = Span::new(id, start, start + value.len());
+        let (node_path, var) = path.rsplit_once('.').unwrap_or(("", path.as_str()));
+        let node = if node_path.is_empty() { Some(0) } else { tree.find_node(0, node_path) };
+        let slot = node.and_then(|n| tree.nodes[n].vars.iter_mut().find(|v| v.name == var));
+        match slot {
+            Some(v) => {
+                v.value = Some(tree::ValueText { text: value.clone(), base: Some(start), span });
+                v.span = span;
+            }
+            None => {
+                let all = all_paths(tree);
+                let mut d = Diagnostic::error("E260", format!("no variable `{path}` to set"), Span::new(id, 3, 3 + path.len())).label("unknown variable");
+                d.hint = did_you_mean(path, all.iter().map(|s| s.as_str()));
+                errors.push(d);
+            }
+        }
+    }
+}
+
+fn all_paths(tree: &tree::Tree) -> Vec<String> {
+    let mut out = Vec::new();
+    for (i, n) in tree.nodes.iter().enumerate() {
+        let p = tree.path(i);
+        for v in &n.vars {
+            out.push(if p.is_empty() { v.name.clone() } else { format!("{p}.{}", v.name) });
+        }
+    }
+    out
+}

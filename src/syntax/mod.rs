@@ -1,1 +1,137 @@
-//! syntax (in progress).
+//! syntax: `.cdn` text to the syntax tree, and expression text to [`ast::ExprAst`].
+//!
+//! Owns: the pest grammar binding (`grammar/cdn.pest`), the conversion of pest pairs into the
+//! data-only AST, doc-comment attachment, and syntax errors (codes E1xx):
+//! E101 syntax error, E102 nesting too deep, E103 bad number, E104 matrix or index syntax not
+//! supported yet, E105 construct not supported yet.
+//! It does not expand generators or resolve names (that is `model`).
+
+pub mod ast;
+mod convert;
+mod exprs;
+
+use crate::diagnostic::Diagnostic;
+use crate::source::{FileId, SourceMap, Span};
+use pest::Parser as _;
+
+mod parser {
+    #![allow(missing_docs)]
+    /// The pest parser generated from `grammar/cdn.pest`.
+    #[derive(pest_derive::Parser)]
+    #[grammar = "../grammar/cdn.pest"]
+    pub(crate) struct CdnParser;
+}
+use parser::{CdnParser, Rule};
+
+/// Deepest bracket nesting accepted before parsing (pest recurses per level).
+pub const MAX_NESTING: usize = 200;
+
+/// Parses a whole file already added to `map`.
+pub fn parse_file(map: &SourceMap, file: FileId) -> Result<ast::File, Vec<Diagnostic>> {
+    let text = &map.file(file).expect("file id comes from this map").text;
+    check_nesting(text, file, 0)?;
+    let pairs = CdnParser::parse(Rule::file, text).map_err(|e| vec![pest_error(e, file, 0)])?;
+    convert::file(pairs, file, text)
+}
+
+/// Parses the text of one expression. `base` is where `text` starts in `file` when the text
+/// is exactly the source (no macro changed it); otherwise spans fall back to `whole`.
+pub fn parse_expr(text: &str, base: Option<usize>, whole: Span) -> Result<ast::ExprAst, Diagnostic> {
+    let file = whole.file;
+    let offset = base.unwrap_or(0);
+    let fix = |d: Diagnostic| if base.is_some() { d } else { relocate(d, whole) };
+    check_nesting(text, file, offset).map_err(|mut v| fix(v.remove(0)))?;
+    let pairs = CdnParser::parse(Rule::expression, text).map_err(|e| fix(pest_error(e, file, offset)))?;
+    let pos = exprs::Pos { file, offset, whole: if base.is_some() { None } else { Some(whole) } };
+    exprs::expression(pairs, &pos).map_err(fix)
+}
+
+fn relocate(mut d: Diagnostic, whole: Span) -> Diagnostic {
+    for l in &mut d.labels {
+        l.span = whole;
+    }
+    d
+}
+
+fn check_nesting(text: &str, file: FileId, offset: usize) -> Result<(), Vec<Diagnostic>> {
+    let mut depth = 0usize;
+    for (i, c) in text.char_indices() {
+        match c {
+            '{' | '(' | '[' => depth += 1,
+            '}' | ')' | ']' => depth = depth.saturating_sub(1),
+            _ => {}
+        }
+        if depth > MAX_NESTING {
+            let span = Span::new(file, offset + i, offset + i + 1);
+            return Err(vec![Diagnostic::error("E102", format!("nesting deeper than {MAX_NESTING} levels"), span)
+                .label("too deep here")
+                .hint("split the expression or the block into smaller named pieces")]);
+        }
+    }
+    Ok(())
+}
+
+fn pest_error(e: pest::error::Error<Rule>, file: FileId, offset: usize) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let (a, b) = match e.location {
+        InputLocation::Pos(p) => (p, p + 1),
+        InputLocation::Span((s, t)) => (s, t.max(s + 1)),
+    };
+    let span = Span::new(file, offset + a, offset + b);
+    let expected = match &e.variant {
+        ErrorVariant::ParsingError { positives, .. } => describe(positives),
+        ErrorVariant::CustomError { message } => message.clone(),
+    };
+    let found = e.line().get(e.line_col_pos()).unwrap_or("");
+    let found = found.chars().next().map(|c| format!("`{c}`")).unwrap_or_else(|| "end of input".into());
+    Diagnostic::error("E101", format!("syntax error: unexpected {found}"), span).label(format!("expected {expected}"))
+}
+
+trait LineColPos {
+    fn line_col_pos(&self) -> std::ops::RangeFrom<usize>;
+}
+
+impl LineColPos for pest::error::Error<Rule> {
+    fn line_col_pos(&self) -> std::ops::RangeFrom<usize> {
+        let col = match self.line_col {
+            pest::error::LineColLocation::Pos((_, c)) | pest::error::LineColLocation::Span((_, c), _) => c,
+        };
+        let byte = self.line().char_indices().nth(col.saturating_sub(1)).map(|(i, _)| i).unwrap_or(self.line().len());
+        byte..
+    }
+}
+
+fn describe(rules: &[Rule]) -> String {
+    let mut words: Vec<&str> = rules.iter().map(|r| rule_word(*r)).collect();
+    words.sort();
+    words.dedup();
+    match words.len() {
+        0 => "something else".into(),
+        1 => words[0].into(),
+        _ => format!("{} or {}", words[..words.len() - 1].join(", "), words[words.len() - 1]),
+    }
+}
+
+fn rule_word(r: Rule) -> &'static str {
+    match r {
+        Rule::EOI => "the end of the input",
+        Rule::item | Rule::body | Rule::var_stmt | Rule::target => "a statement",
+        Rule::block => "`{`",
+        Rule::name | Rule::string | Rule::ident => "a name",
+        Rule::value | Rule::single_value | Rule::multi_value => "a value",
+        Rule::assign_op => "`=`, `?=`, `+=` or `<=`",
+        Rule::flags | Rule::flag => "a flag",
+        Rule::template_list | Rule::template_ref => "a template name",
+        Rule::edge_head | Rule::edge_from_to => "an edge header",
+        Rule::define_item | Rule::define_op => "a define",
+        Rule::setting => "a setting",
+        Rule::ternary | Rule::or_expr | Rule::and_expr | Rule::eq_expr | Rule::cmp_expr | Rule::add_expr
+        | Rule::mul_expr | Rule::unary | Rule::power | Rule::postfix | Rule::primary => "an expression",
+        Rule::eq_op | Rule::cmp_op | Rule::add_op | Rule::mul_op | Rule::pow_op => "an operator",
+        Rule::postfix_op | Rule::e_prime | Rule::e_transpose | Rule::e_square => "a postfix operator",
+        Rule::call => "a call",
+        Rule::e_ident | Rule::e_path => "a name",
+        Rule::e_number | Rule::number => "a number",
+        _ => "a token",
+    }
+}

@@ -1,0 +1,122 @@
+//! `tensile check`: diagnostics only, and `--display` of resolved equations and values.
+
+use super::{ModelOpts, Reported};
+use crate::compile;
+use crate::diagnostic::{render, Diagnostic};
+use crate::integrate::Runner;
+use crate::model::network::{ActionKind, Network, VarId};
+use crate::source::SourceMap;
+use std::path::PathBuf;
+use std::sync::Arc;
+
+/// Arguments of `tensile check`.
+#[derive(clap::Args, Debug)]
+pub struct CheckArgs {
+    /// The networks to check.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Print the resolved equations and initial values of the selected variables.
+    #[arg(short = 'd', long = "display", value_name = "SELECTOR")]
+    pub display: Vec<String>,
+    /// Defines and parameters.
+    #[command(flatten)]
+    pub model: ModelOpts,
+}
+
+/// Loads and compiles a network, printing its diagnostics; None when it has errors.
+pub fn load_and_compile(map: &mut SourceMap, file: &std::path::Path, opts: &ModelOpts, color: bool) -> anyhow::Result<Option<(Network, compile::Program)>> {
+    let lo = opts.load_options()?;
+    let net = match crate::model::load_file(map, file, &lo) {
+        Ok(n) => n,
+        Err(ds) => return report(map, &ds, color),
+    };
+    match compile::compile(&net) {
+        Ok(p) => Ok(Some((net, p))),
+        Err(ds) => report(map, &ds, color),
+    }
+}
+
+fn report<T>(map: &SourceMap, ds: &[Diagnostic], color: bool) -> anyhow::Result<Option<T>> {
+    eprint!("{}", render(map, ds, color));
+    let n = ds.len();
+    eprintln!("error: {n} error{} found", if n == 1 { "" } else { "s" });
+    Ok(None)
+}
+
+/// Runs `tensile check`.
+pub fn check(a: &CheckArgs, color: bool) -> anyhow::Result<i32> {
+    let mut failed = 0;
+    for f in &a.files {
+        let mut map = SourceMap::new();
+        let Some((net, program)) = load_and_compile(&mut map, f, &a.model, color)? else {
+            failed += 1;
+            continue;
+        };
+        eprintln!("{}: ok ({})", f.display(), summary(&net));
+        if !a.display.is_empty() {
+            display(&net, program, &a.display)?;
+        }
+    }
+    if failed > 0 {
+        return Err(Reported(failed).into());
+    }
+    Ok(0)
+}
+
+/// "3 nodes, 7 variables (2 states), 4 actions, RK4".
+pub fn summary(net: &Network) -> String {
+    let states = states(net).len();
+    let method = match net.method {
+        crate::model::network::Method::RungeKutta => "RK4",
+        crate::model::network::Method::Euler => "Euler",
+    };
+    format!(
+        "{} nodes, {} variables ({} states), {} actions, {}",
+        net.nodes.len() - 1,
+        net.variables.len() - 2,
+        states,
+        net.actions.len(),
+        method
+    )
+}
+
+/// The states of a network: integrated flag or a derivative action.
+pub fn states(net: &Network) -> Vec<VarId> {
+    (0..net.variables.len() as u32)
+        .map(VarId)
+        .filter(|&v| net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative))
+        .collect()
+}
+
+fn display(net: &Network, program: compile::Program, sels: &[String]) -> anyhow::Result<()> {
+    let mut runner = Runner::new(Arc::new(program), net.method, 0);
+    let values_ok = runner.begin(0.0).is_ok();
+    let name = |v: VarId| net.var(v).path.clone();
+    let state_set = states(net);
+    let mut out = String::new();
+    for sel in sels {
+        let ids = super::select::select(net, sel).map_err(|m| super::UsageError(format!("--display: {m}")))?;
+        for id in ids {
+            let v = net.var(id);
+            let kind = if state_set.contains(&id) {
+                "state"
+            } else if net.actions.iter().any(|a| a.target == id) {
+                "direct"
+            } else {
+                "algebraic"
+            };
+            let value = if values_ok { format!("{}", runner.value(id)) } else { "?".into() };
+            out.push_str(&format!("{} = {}    # {kind}, value at t=0: {value}\n", v.path, v.expr.display(&name)));
+            for a in net.actions.iter().filter(|a| a.target == id) {
+                let op = match a.kind {
+                    ActionKind::Derivative => "' +=",
+                    ActionKind::Add => " +=",
+                    ActionKind::Assign => " <=",
+                };
+                out.push_str(&format!("  {}{op} {}    # {}\n", v.path, a.expr.display(&name), a.origin));
+            }
+        }
+    }
+    print!("{out}");
+    Ok(())
+}

@@ -1,0 +1,74 @@
+//! Selectors of `-m` and `--display`: variable paths with generators and globs.
+//!
+//! `h1.x` names one variable; `"h{1:5}".x` or `h{1:5}.x` expands braces (quotes are dropped);
+//! `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved `t`/`dt` may be named.
+
+use crate::diagnostic::did_you_mean;
+use crate::model::network::{Network, VarId};
+
+/// The variables a selector names, in network order, or an explanation.
+pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
+    let cleaned: String = sel.chars().filter(|&c| c != '"').collect();
+    let patterns = expand_braces(&cleaned)?;
+    let mut out = Vec::new();
+    for p in &patterns {
+        let before = out.len();
+        for (i, v) in net.variables.iter().enumerate() {
+            let id = VarId(i as u32);
+            if glob(p, &v.path) && !out.contains(&id) {
+                out.push(id);
+            }
+        }
+        if out.len() == before {
+            let paths: Vec<&str> = net.variables.iter().map(|v| v.path.as_str()).collect();
+            let hint = did_you_mean(p, paths).map(|h| format!(" ({h})")).unwrap_or_default();
+            return Err(format!("`{p}` matches no variable{hint}"));
+        }
+    }
+    Ok(out)
+}
+
+fn expand_braces(s: &str) -> Result<Vec<String>, String> {
+    use crate::model::expand::{expand, Scope};
+    struct NoScope;
+    impl Scope for NoScope {
+        fn define(&self, _: &str) -> Option<String> {
+            None
+        }
+        fn define_names(&self) -> Vec<String> {
+            vec![]
+        }
+        fn groups(&self, _: usize) -> Option<&[String]> {
+            None
+        }
+    }
+    let t = crate::syntax::ast::Text { raw: s.to_string(), quoted: true, span: crate::source::Span::DUMMY };
+    expand(&t, &NoScope).map(|v| v.into_iter().map(|e| e.text).collect()).map_err(|d| d.message)
+}
+
+/// Shell-style glob over a whole string: `*` any run, `?` one character.
+pub fn glob(pattern: &str, text: &str) -> bool {
+    let p: Vec<char> = pattern.chars().collect();
+    let t: Vec<char> = text.chars().collect();
+    let (mut pi, mut ti, mut star, mut mark) = (0, 0, None, 0);
+    while ti < t.len() {
+        if pi < p.len() && (p[pi] == '?' || p[pi] == t[ti]) {
+            pi += 1;
+            ti += 1;
+        } else if pi < p.len() && p[pi] == '*' {
+            star = Some(pi);
+            mark = ti;
+            pi += 1;
+        } else if let Some(s) = star {
+            pi = s + 1;
+            mark += 1;
+            ti = mark;
+        } else {
+            return false;
+        }
+    }
+    while pi < p.len() && p[pi] == '*' {
+        pi += 1;
+    }
+    pi == p.len()
+}

@@ -1,0 +1,143 @@
+//! Templates: registration, lookup by dotted name, and replay with Codyn's override order.
+//!
+//! Owns: the template namespace (`templates { node "osc" {...} edge "coupling" {...} }`, nested
+//! template nodes reachable as `a.b`), inheritance (a template applies its own templates before
+//! its body), the override order of an instance (templates left to right, then the instance
+//! body: later definitions replace earlier ones, flags are kept) and template cycle detection.
+
+use super::build::{Builder, TemplateDef};
+use super::tree::Target;
+use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::syntax::ast::*;
+
+/// Deepest template inheritance accepted.
+pub const MAX_TEMPLATE_DEPTH: usize = 64;
+
+impl Builder<'_> {
+    /// Registers the nodes and edges of a `templates {}` block under `prefix`.
+    pub(super) fn register_templates(&mut self, items: &[Item], prefix: &str) {
+        for item in items {
+            match &item.kind {
+                ItemKind::Node(d) => {
+                    let Some(names) = self.expand(&d.name) else { continue };
+                    for e in names {
+                        let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
+                        self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item);
+                        let nested: Vec<Item> = d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
+                        self.register_templates(&nested, &full);
+                    }
+                }
+                ItemKind::Edge(d) => {
+                    let name = match &d.head {
+                        EdgeHead::Named(Some(n)) | EdgeHead::FromTo { name: Some(n), .. } => n.clone(),
+                        _ => {
+                            self.errors.push(Diagnostic::error("E233", "a template edge needs a name", item.span)
+                                .label("unnamed template edge")
+                                .hint("write `edge \"coupling\" { ... }` and use it as `edge from \"a\" to \"b\" : \"coupling\" {}`"));
+                            continue;
+                        }
+                    };
+                    let Some(names) = self.expand(&name) else { continue };
+                    for e in names {
+                        let full = if prefix.is_empty() { e.text } else { format!("{prefix}.{}", e.text) };
+                        self.register(full, TemplateDef::Edge(d.clone()), item);
+                    }
+                }
+                ItemKind::Templates(inner) => self.register_templates(inner, prefix),
+                ItemKind::Include { .. } | ItemKind::Defines(_) => {
+                    self.errors.push(Diagnostic::error("E234", "only nodes and edges can be declared inside `templates {}`", item.span)
+                        .label("not a template")
+                        .hint("move includes and defines outside the templates block"));
+                }
+                _ => {}
+            }
+        }
+    }
+
+    fn register(&mut self, name: String, def: TemplateDef, item: &Item) {
+        if let Some((_, first)) = self.templates.get(&name) {
+            let first = *first;
+            self.errors.push(Diagnostic::error("E230", format!("template `{name}` is defined twice"), item.span)
+                .label("second definition")
+                .with_label(first, "first definition")
+                .hint("rename one of them; to extend a template, inherit from it: `node \"b\" : \"a\" { ... }`"));
+            return;
+        }
+        self.templates.insert(name, (def, item.span));
+    }
+
+    fn template_name(&mut self, parts: &[Text]) -> Option<String> {
+        let mut out = Vec::new();
+        for p in parts {
+            let mut e = self.expand(p)?;
+            out.push(e.remove(0).text);
+        }
+        Some(out.join("."))
+    }
+
+    fn lookup(&mut self, parts: &[Text], want_edge: bool) -> Option<(String, TemplateDef)> {
+        let name = self.template_name(parts)?;
+        let span = parts[0].span.to(parts[parts.len() - 1].span);
+        match self.templates.get(&name) {
+            Some((def @ TemplateDef::Node(..), _)) if !want_edge => return Some((name, def.clone())),
+            Some((def @ TemplateDef::Edge(_), _)) if want_edge => return Some((name, def.clone())),
+            Some(_) => {
+                let (is, want) = if want_edge { ("a node", "an edge") } else { ("an edge", "a node") };
+                self.errors.push(Diagnostic::error("E231", format!("template `{name}` is {is} template, used where {want} template is needed"), span).label("wrong kind of template"));
+                return None;
+            }
+            None => {}
+        }
+        let mut d = Diagnostic::error("E231", format!("unknown template `{name}`"), span).label("no such template");
+        let names: Vec<String> = self.templates.keys().cloned().collect();
+        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or(Some("templates are declared in a `templates { ... }` block before use".into()));
+        self.errors.push(d);
+        None
+    }
+
+    fn enter(&mut self, name: &str, parts: &[Text]) -> bool {
+        let span = parts[0].span;
+        if self.template_stack.iter().any(|n| n == name) {
+            let chain = format!("{} -> {name}", self.template_stack.join(" -> "));
+            self.errors.push(Diagnostic::error("E232", format!("template cycle: `{name}` inherits from itself"), span)
+                .label("cycle closes here")
+                .note(format!("inheritance chain: {chain}")));
+            return false;
+        }
+        if self.template_stack.len() >= MAX_TEMPLATE_DEPTH {
+            self.errors.push(Diagnostic::error("E232", format!("templates nested deeper than {MAX_TEMPLATE_DEPTH}"), span).label("too deep"));
+            return false;
+        }
+        self.template_stack.push(name.to_string());
+        true
+    }
+
+    /// Applies node templates, left to right, to a node.
+    pub(super) fn apply_templates(&mut self, list: &[Vec<Text>], t: Target) {
+        for parts in list {
+            let Some((name, TemplateDef::Node(decl, doc))) = self.lookup(parts, false) else { continue };
+            if !self.enter(&name, parts) {
+                continue;
+            }
+            if let Target::Node(n) = t {
+                self.tree.nodes[n].doc.extend(doc);
+            }
+            self.apply_templates(&decl.templates, t);
+            self.items(&decl.body, t);
+            self.template_stack.pop();
+        }
+    }
+
+    /// Applies edge templates, left to right, to an edge.
+    pub(super) fn apply_edge_templates(&mut self, list: &[Vec<Text>], edge: usize) {
+        for parts in list {
+            let Some((name, TemplateDef::Edge(decl))) = self.lookup(parts, true) else { continue };
+            if !self.enter(&name, parts) {
+                continue;
+            }
+            self.apply_edge_templates(&decl.templates, edge);
+            self.items(&decl.body, Target::Edge(edge));
+            self.template_stack.pop();
+        }
+    }
+}

@@ -1,0 +1,194 @@
+//! The mutable object tree the builder fills while it replays statements.
+//!
+//! Owns: nodes with their variables, self-edge actions and children; edges with their local
+//! variables and actions; replacement rules (a redefined variable keeps its flags, a redefined
+//! equation with the same target and kind replaces the earlier one).
+
+use crate::model::network::{ActionKind, Flags};
+use crate::source::Span;
+
+/// A value after the macro layer, ready to be parsed as an expression.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ValueText {
+    /// The expression text.
+    pub text: String,
+    /// Byte offset of `text` in its file when it is the source unchanged.
+    pub base: Option<usize>,
+    /// Where the value was written.
+    pub span: Span,
+}
+
+/// A variable while building.
+#[derive(Clone, Debug)]
+pub struct TVar {
+    /// Name.
+    pub name: String,
+    /// Value (None: declared by flags or equations only, value 0).
+    pub value: Option<ValueText>,
+    /// Flags.
+    pub flags: Flags,
+    /// Where it was (last) defined.
+    pub span: Span,
+    /// Its doc lines.
+    pub doc: Vec<String>,
+}
+
+/// An action while building.
+#[derive(Clone, Debug)]
+pub struct TAction {
+    /// The target variable's name on the output node.
+    pub target: String,
+    /// What it does.
+    pub kind: ActionKind,
+    /// Its expression.
+    pub value: ValueText,
+    /// Where.
+    pub span: Span,
+    /// Replaced by a later action of the same target and kind (node equations, template
+    /// overrides), or added beside it (`x' += ...` written twice in a node body).
+    pub replaceable: bool,
+}
+
+/// A node while building.
+#[derive(Clone, Debug)]
+pub struct TNode {
+    /// Own name.
+    pub name: String,
+    /// Parent index (None for the network).
+    pub parent: Option<usize>,
+    /// Children indices in creation order.
+    pub children: Vec<usize>,
+    /// Variables in definition order.
+    pub vars: Vec<TVar>,
+    /// Actions of its self-edge.
+    pub actions: Vec<TAction>,
+    /// First declaration.
+    pub span: Span,
+    /// Doc lines.
+    pub doc: Vec<String>,
+}
+
+/// An edge while building.
+#[derive(Clone, Debug)]
+pub struct TEdge {
+    /// Name (unique within its scope after building).
+    pub name: String,
+    /// The scope node the edge was declared in.
+    pub scope: usize,
+    /// Input node.
+    pub from: usize,
+    /// Output node.
+    pub to: usize,
+    /// Edge-local variables.
+    pub vars: Vec<TVar>,
+    /// Actions on variables of the output node.
+    pub actions: Vec<TAction>,
+    /// Where.
+    pub span: Span,
+}
+
+/// The whole tree.
+#[derive(Clone, Debug, Default)]
+pub struct Tree {
+    /// Nodes; 0 is the network.
+    pub nodes: Vec<TNode>,
+    /// Edges in creation order.
+    pub edges: Vec<TEdge>,
+}
+
+/// Where statements land: a node body or an edge body.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Target {
+    /// A node (its variables and self-edge).
+    Node(usize),
+    /// An edge.
+    Edge(usize),
+}
+
+impl Tree {
+    /// A tree holding only the network node.
+    pub fn new() -> Self {
+        let root = TNode { name: String::new(), parent: None, children: vec![], vars: vec![], actions: vec![], span: Span::DUMMY, doc: vec![] };
+        Tree { nodes: vec![root], edges: vec![] }
+    }
+
+    /// Full dotted path of a node.
+    pub fn path(&self, n: usize) -> String {
+        let mut parts = Vec::new();
+        let mut cur = Some(n);
+        while let Some(i) = cur {
+            if self.nodes[i].parent.is_some() {
+                parts.push(self.nodes[i].name.as_str());
+            }
+            cur = self.nodes[i].parent;
+        }
+        parts.reverse();
+        parts.join(".")
+    }
+
+    /// The child of `parent` called `name`.
+    pub fn child(&self, parent: usize, name: &str) -> Option<usize> {
+        self.nodes[parent].children.iter().copied().find(|&c| self.nodes[c].name == name)
+    }
+
+    /// The child called `name`, created when missing.
+    pub fn child_or_new(&mut self, parent: usize, name: &str, span: Span) -> usize {
+        if let Some(c) = self.child(parent, name) {
+            return c;
+        }
+        let id = self.nodes.len();
+        self.nodes.push(TNode { name: name.to_string(), parent: Some(parent), children: vec![], vars: vec![], actions: vec![], span, doc: vec![] });
+        self.nodes[parent].children.push(id);
+        id
+    }
+
+    /// Resolves a dotted node path relative to `scope` (`a.b` is child b of child a).
+    pub fn find_node(&self, scope: usize, path: &str) -> Option<usize> {
+        let mut cur = scope;
+        for part in path.split('.') {
+            cur = self.child(cur, part.trim())?;
+        }
+        Some(cur)
+    }
+
+    /// Variables of a statement target.
+    pub fn vars_mut(&mut self, t: Target) -> &mut Vec<TVar> {
+        match t {
+            Target::Node(n) => &mut self.nodes[n].vars,
+            Target::Edge(e) => &mut self.edges[e].vars,
+        }
+    }
+
+    /// Actions of a statement target.
+    pub fn actions_mut(&mut self, t: Target) -> &mut Vec<TAction> {
+        match t {
+            Target::Node(n) => &mut self.nodes[n].actions,
+            Target::Edge(e) => &mut self.edges[e].actions,
+        }
+    }
+
+    /// Adds an action, replacing a replaceable one with the same target and kind.
+    pub fn put_action(&mut self, t: Target, a: TAction) {
+        let list = self.actions_mut(t);
+        if a.replaceable {
+            if let Some(old) = list.iter_mut().find(|o| o.replaceable && o.target == a.target && o.kind == a.kind) {
+                *old = a;
+                return;
+            }
+        }
+        list.push(a);
+    }
+
+    /// The node that owns the variables an action of `t` targets.
+    pub fn output_node(&self, t: Target) -> usize {
+        match t {
+            Target::Node(n) => n,
+            Target::Edge(e) => self.edges[e].to,
+        }
+    }
+}
+
+/// Finds a variable by name in a list.
+pub fn find_var<'a>(vars: &'a mut [TVar], name: &str) -> Option<&'a mut TVar> {
+    vars.iter_mut().find(|v| v.name == name)
+}

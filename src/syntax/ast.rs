@@ -1,0 +1,231 @@
+//! The data-only syntax tree of a `.cdn` file, with spans.
+//!
+//! Values and names stay raw text ([`Text`]) here: the build-time macro layer (generators,
+//! `@` references, `$(...)`) runs in `model`, because it needs the define and expansion
+//! context of the place a statement is replayed in (templates are replayed many times).
+//! Expressions get their own tree ([`ExprAst`]), parsed from a value after expansion.
+
+use crate::source::Span;
+
+/// A raw piece of text from the source: a quoted string (without quotes, escapes kept), or a
+/// bare number, identifier, `@ref` or `$(...)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Text {
+    /// The raw text.
+    pub raw: String,
+    /// Whether it was quoted.
+    pub quoted: bool,
+    /// Where it was written (for a quoted string: the inside, without quotes).
+    pub span: Span,
+}
+
+/// A right-hand side: one value or a multi-value `[v1, v2, ...]`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Value {
+    /// One value.
+    Single(Text),
+    /// One value per generated object, cycling by index.
+    Multi(Vec<Text>),
+}
+
+impl Value {
+    /// The value for the generated object number `index`.
+    pub fn pick(&self, index: usize) -> &Text {
+        match self {
+            Value::Single(t) => t,
+            Value::Multi(v) => &v[index % v.len()],
+        }
+    }
+
+    /// The span of the whole value.
+    pub fn span(&self) -> Span {
+        match self {
+            Value::Single(t) => t.span,
+            Value::Multi(v) => v[0].span.to(v[v.len() - 1].span),
+        }
+    }
+}
+
+/// A flag change `| +out -integrated once`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FlagChange {
+    /// The flag's name as written (lower-cased).
+    pub name: String,
+    /// Add (true) or remove (false).
+    pub on: bool,
+    /// Where.
+    pub span: Span,
+}
+
+/// The operator of a variable statement.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AssignOp {
+    /// `=`
+    Set,
+    /// `?=`: only if not defined yet
+    Default,
+    /// `+=`: additive action (derivative action when primed)
+    AddAssign,
+    /// `<=`: direct assignment action
+    Transmit,
+}
+
+/// `target['...] op value | flags`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VarStmt {
+    /// The target name (raw, may generate several).
+    pub target: Text,
+    /// Number of primes (or dots): 0 a value, 1 a first-order, 2 a second-order equation.
+    pub order: u8,
+    /// The operator and value; None for a flags-only statement.
+    pub assign: Option<(AssignOp, Value)>,
+    /// Flag changes.
+    pub flags: Vec<FlagChange>,
+}
+
+/// `node NAME [: templates] { body }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NodeDecl {
+    /// The name (may generate several nodes).
+    pub name: Text,
+    /// Templates applied in order (each a dotted path of raw parts).
+    pub templates: Vec<Vec<Text>>,
+    /// The body.
+    pub body: Vec<Item>,
+}
+
+/// The shape of an edge header.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EdgeHead {
+    /// `edge self`: the enclosing node's own self-edge.
+    SelfEdge,
+    /// `edge on SEL`: a new self-edge on each selected node.
+    On(Text),
+    /// `edge [NAME] from SEL to SEL`.
+    FromTo {
+        /// Optional name.
+        name: Option<Text>,
+        /// The input node selector.
+        from: Text,
+        /// The output node selector.
+        to: Text,
+    },
+    /// `edge NAME`: a template edge (inside `templates {}`), or a bare named edge.
+    Named(Option<Text>),
+}
+
+/// An edge declaration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EdgeDecl {
+    /// `<bidirectional>`, `<no-self>`, ... as written (lower-cased).
+    pub attrs: Vec<(String, Span)>,
+    /// The header.
+    pub head: EdgeHead,
+    /// Templates applied in order.
+    pub templates: Vec<Vec<Text>>,
+    /// The body: actions and edge-local variables.
+    pub body: Vec<Item>,
+}
+
+/// The operator of a define.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum DefineOp {
+    /// `=`
+    Set,
+    /// `?=`: default, an earlier define wins
+    Default,
+    /// `$=`: read an environment variable
+    Env,
+}
+
+/// `name = value` inside `defines {}`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Define {
+    /// The name.
+    pub name: Text,
+    /// The operator.
+    pub op: DefineOp,
+    /// The value.
+    pub value: Value,
+}
+
+/// One statement with its place and documentation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Item {
+    /// What it is.
+    pub kind: ItemKind,
+    /// Where the whole statement is.
+    pub span: Span,
+    /// The `##` lines attached to it.
+    pub doc: Vec<String>,
+}
+
+/// The statements.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ItemKind {
+    /// A node.
+    Node(NodeDecl),
+    /// An edge.
+    Edge(EdgeDecl),
+    /// `templates { ... }`.
+    Templates(Vec<Item>),
+    /// `defines { ... }`.
+    Defines(Vec<Define>),
+    /// `include "file"` (or `require`: at most once).
+    Include {
+        /// The file name (raw, may generate several).
+        path: Text,
+        /// `require` rather than `include`.
+        once: bool,
+    },
+    /// `integrator { name = value ... }`.
+    Integrator(Vec<(Text, Value)>),
+    /// A variable, equation or action.
+    Var(VarStmt),
+    /// A construct of the full language not supported by this version (its keyword).
+    Unsupported(String),
+    /// A doc block that attaches to the enclosing object (it was followed by another block).
+    Doc,
+}
+
+/// A parsed file.
+#[derive(Clone, Debug, PartialEq)]
+pub struct File {
+    /// Its statements.
+    pub items: Vec<Item>,
+    /// The network's own annotation (a first `##` block followed by a blank line).
+    pub doc: Vec<String>,
+}
+
+/// Unary operators of expressions.
+pub use crate::expr::{BinOp, UnOp};
+
+/// An expression as written, names unresolved.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ExprAst {
+    /// What it is.
+    pub kind: ExprKind,
+    /// Where.
+    pub span: Span,
+}
+
+/// The expression forms.
+#[derive(Clone, Debug, PartialEq)]
+pub enum ExprKind {
+    /// A number.
+    Num(f64),
+    /// A (dotted) name: `x`, `input.x`, `h1.x`.
+    Name(Vec<String>),
+    /// A unary operation.
+    Unary(UnOp, Box<ExprAst>),
+    /// A binary operation.
+    Binary(BinOp, Box<ExprAst>, Box<ExprAst>),
+    /// `c ? a : b`.
+    Cond(Box<ExprAst>, Box<ExprAst>, Box<ExprAst>),
+    /// A call `f(a, b)`.
+    Call(String, Vec<ExprAst>),
+    /// Postfix `'`: time derivative.
+    Prime(Box<ExprAst>),
+    /// Postfix `²`.
+    Square(Box<ExprAst>),
+}

@@ -1,0 +1,283 @@
+//! Pest pairs of a document to the AST, one function per grammar rule, and doc attachment.
+
+use super::ast::*;
+use super::Rule;
+use crate::diagnostic::Diagnostic;
+use crate::source::{FileId, Span};
+use pest::iterators::{Pair, Pairs};
+
+type Res<T> = Result<T, Vec<Diagnostic>>;
+
+struct Cx<'a> {
+    file: FileId,
+    text: &'a str,
+    errors: Vec<Diagnostic>,
+}
+
+impl Cx<'_> {
+    fn span(&self, p: &Pair<Rule>) -> Span {
+        let s = p.as_span();
+        Span::new(self.file, s.start(), s.end())
+    }
+
+    fn line_of(&self, byte: usize) -> usize {
+        self.text[..byte.min(self.text.len())].matches('\n').count()
+    }
+}
+
+/// Converts the pairs of rule `file`.
+pub(super) fn file(mut pairs: Pairs<Rule>, file: FileId, text: &str) -> Res<File> {
+    let mut cx = Cx { file, text, errors: Vec::new() };
+    let file_pair = pairs.next().expect("file rule");
+    let body = file_pair.into_inner().next().expect("body");
+    let (items, doc) = body_items(&mut cx, body);
+    if cx.errors.is_empty() {
+        Ok(File { items, doc })
+    } else {
+        Err(cx.errors)
+    }
+}
+
+/// Items of a body, with doc blocks attached; returns the docs left for the enclosing object.
+fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
+    let mut items = Vec::new();
+    let mut enclosing = Vec::new();
+    let mut pending: Vec<String> = Vec::new();
+    let mut last_doc_line = usize::MAX;
+    for p in body.into_inner() {
+        if p.as_rule() != Rule::item {
+            continue;
+        }
+        let inner = p.into_inner().next().expect("item has one child");
+        if inner.as_rule() == Rule::doc {
+            let line = cx.line_of(inner.as_span().start());
+            if !pending.is_empty() && line != last_doc_line.wrapping_add(1) {
+                enclosing.append(&mut pending);
+            }
+            last_doc_line = line;
+            let t = inner.into_inner().next().map(|t| t.as_str()).unwrap_or("");
+            pending.push(t.strip_prefix(' ').unwrap_or(t).trim_end().to_string());
+            continue;
+        }
+        if let Some(mut item) = item(cx, inner) {
+            item.doc = std::mem::take(&mut pending);
+            items.push(item);
+        }
+    }
+    enclosing.append(&mut pending);
+    (items, enclosing)
+}
+
+fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
+    let span = cx.span(&p);
+    let kind = match p.as_rule() {
+        Rule::node_decl => ItemKind::Node(node_decl(cx, p)),
+        Rule::edge_decl => ItemKind::Edge(edge_decl(cx, p)),
+        Rule::templates_block => {
+            let block = p.into_inner().next().expect("block");
+            ItemKind::Templates(block_items(cx, block).0)
+        }
+        Rule::defines_block => ItemKind::Defines(p.into_inner().filter(|q| q.as_rule() == Rule::define_item).map(|q| define(cx, q)).collect()),
+        Rule::include_stmt => {
+            let mut it = p.into_inner();
+            let kw = it.next().expect("keyword");
+            ItemKind::Include { once: kw.as_rule() == Rule::require_kw, path: name(cx, it.next().expect("name")) }
+        }
+        Rule::integrator_block => ItemKind::Integrator(
+            p.into_inner()
+                .filter(|q| q.as_rule() == Rule::setting)
+                .map(|q| {
+                    let mut it = q.into_inner();
+                    let n = it.next().expect("setting name");
+                    let key = Text { raw: n.as_str().to_ascii_lowercase(), quoted: false, span: cx.span(&n) };
+                    (key, value(cx, it.next().expect("value")))
+                })
+                .collect(),
+        ),
+        Rule::unsupported => {
+            let kw = p.into_inner().next().expect("keyword").as_str().to_ascii_lowercase();
+            cx.errors.push(
+                Diagnostic::error("E105", format!("`{kw}` is not supported by this version of tensile yet"), span)
+                    .label("not supported yet")
+                    .note("the full Codyn language (interfaces, imports, events, io, selectors) is planned; see docs"),
+            );
+            ItemKind::Unsupported(kw)
+        }
+        Rule::var_stmt => ItemKind::Var(var_stmt(cx, p)),
+        _ => return None,
+    };
+    Some(Item { kind, span, doc: Vec::new() })
+}
+
+fn block_items(cx: &mut Cx, block: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
+    let body = block.into_inner().next().expect("block body");
+    body_items(cx, body)
+}
+
+fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
+    let mut name_t = None;
+    let mut templates = Vec::new();
+    let mut body = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::name => name_t = Some(name(cx, q)),
+            Rule::template_list => templates = template_list(cx, q),
+            Rule::block => {
+                let (items, docs) = block_items(cx, q);
+                body = items;
+                if !docs.is_empty() {
+                    body.push(Item { kind: ItemKind::Doc, span: Span::DUMMY, doc: docs });
+                }
+            }
+            _ => {}
+        }
+    }
+    NodeDecl { name: name_t.expect("node name"), templates, body }
+}
+
+fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
+    let mut attrs = Vec::new();
+    let mut head = EdgeHead::Named(None);
+    let mut templates = Vec::new();
+    let mut body = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::edge_attr => {
+                let sp = cx.span(&q);
+                attrs.push((q.into_inner().next().expect("attr").as_str().to_ascii_lowercase(), sp));
+            }
+            Rule::edge_head => head = edge_head(cx, q),
+            Rule::template_list => templates = template_list(cx, q),
+            Rule::block => body = block_items(cx, q).0,
+            _ => {}
+        }
+    }
+    EdgeDecl { attrs, head, templates, body }
+}
+
+fn edge_head(cx: &mut Cx, p: Pair<Rule>) -> EdgeHead {
+    let Some(q) = p.into_inner().next() else { return EdgeHead::Named(None) };
+    match q.as_rule() {
+        Rule::edge_self => EdgeHead::SelfEdge,
+        Rule::edge_on => EdgeHead::On(name(cx, q.into_inner().next().expect("selector"))),
+        Rule::edge_from_to => {
+            let mut names: Vec<Text> = q.into_inner().map(|n| name(cx, n)).collect();
+            let to = names.pop().expect("to");
+            let from = names.pop().expect("from");
+            EdgeHead::FromTo { name: names.pop(), from, to }
+        }
+        _ => EdgeHead::Named(Some(name(cx, q))),
+    }
+}
+
+fn template_list(cx: &mut Cx, p: Pair<Rule>) -> Vec<Vec<Text>> {
+    p.into_inner().map(|r| r.into_inner().map(|part| text(cx, part)).collect()).collect()
+}
+
+fn define(cx: &mut Cx, p: Pair<Rule>) -> Define {
+    let mut it = p.into_inner();
+    let n = name(cx, it.next().expect("name"));
+    let op = match it.next().expect("op").as_str() {
+        "?=" => DefineOp::Default,
+        "$=" => DefineOp::Env,
+        _ => DefineOp::Set,
+    };
+    Define { name: n, op, value: value(cx, it.next().expect("value")) }
+}
+
+fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
+    let mut it = p.into_inner().peekable();
+    let target = it.next().expect("target");
+    let mut tparts = target.into_inner();
+    let mut target_t = name(cx, tparts.next().expect("name"));
+    let mut order = tparts.filter(|q| q.as_rule() == Rule::prime).count() as u8;
+    order += strip_dots(&mut target_t);
+    let mut assign = None;
+    let mut flags = Vec::new();
+    while let Some(q) = it.next() {
+        match q.as_rule() {
+            Rule::assign_op => {
+                let op = match q.as_str() {
+                    "?=" => AssignOp::Default,
+                    "+=" => AssignOp::AddAssign,
+                    "<=" => AssignOp::Transmit,
+                    _ => AssignOp::Set,
+                };
+                let v = value(cx, it.next().expect("value"));
+                assign = Some((op, v));
+            }
+            Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            _ => {}
+        }
+    }
+    VarStmt { target: target_t, order, assign, flags }
+}
+
+/// `ẋ` (combining dot U+0307, or a precomposed dotted letter) and `ẍ` (U+0308) count as primes.
+fn strip_dots(t: &mut Text) -> u8 {
+    let mut order = 0;
+    loop {
+        if let Some(s) = t.raw.strip_suffix('\u{0307}') {
+            t.raw = s.to_string();
+            order += 1;
+        } else if let Some(s) = t.raw.strip_suffix('\u{0308}') {
+            t.raw = s.to_string();
+            order += 2;
+        } else {
+            break;
+        }
+    }
+    if let Some(last) = t.raw.chars().last() {
+        let plain = match last {
+            'ẋ' => Some(("x", 1)),
+            'ẏ' => Some(("y", 1)),
+            'ż' => Some(("z", 1)),
+            'ẍ' => Some(("x", 2)),
+            _ => None,
+        };
+        if let Some((c, o)) = plain {
+            t.raw.truncate(t.raw.len() - last.len_utf8());
+            t.raw.push_str(c);
+            order += o;
+        }
+    }
+    order
+}
+
+fn flag(cx: &mut Cx, p: Pair<Rule>) -> FlagChange {
+    let span = cx.span(&p);
+    let mut on = true;
+    let mut name_s = String::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::flag_sign => on = q.as_str() == "+",
+            _ => name_s = q.as_str().to_ascii_lowercase(),
+        }
+    }
+    FlagChange { name: name_s, on, span }
+}
+
+fn value(cx: &mut Cx, p: Pair<Rule>) -> Value {
+    let q = p.into_inner().next().expect("value child");
+    match q.as_rule() {
+        Rule::multi_value => Value::Multi(q.into_inner().map(|s| single(cx, s)).collect()),
+        _ => Value::Single(single(cx, q)),
+    }
+}
+
+fn single(cx: &mut Cx, p: Pair<Rule>) -> Text {
+    text(cx, p.into_inner().next().expect("single value child"))
+}
+
+fn name(cx: &mut Cx, p: Pair<Rule>) -> Text {
+    text(cx, p.into_inner().next().expect("name child"))
+}
+
+/// A string, calc, reference, number or identifier pair as raw text.
+fn text(cx: &mut Cx, p: Pair<Rule>) -> Text {
+    if p.as_rule() == Rule::string {
+        let inner = p.into_inner().next().expect("string inner");
+        return Text { raw: inner.as_str().to_string(), quoted: true, span: cx.span(&inner) };
+    }
+    Text { raw: p.as_str().to_string(), quoted: false, span: cx.span(&p) }
+}

@@ -1,0 +1,203 @@
+//! Parsing and model building: generators, templates, defines, lookup, equations.
+
+use tensile::model::network::{ActionKind, Network};
+use tensile::model::{load_str, LoadOptions};
+use tensile::source::SourceMap;
+
+pub fn net_with(src: &str, opts: &LoadOptions) -> Network {
+    let mut map = SourceMap::new();
+    match load_str(&mut map, "test.cdn", src, opts) {
+        Ok(n) => n,
+        Err(ds) => panic!("unexpected errors:\n{}", tensile::diagnostic::render(&map, &ds, false)),
+    }
+}
+
+pub fn net(src: &str) -> Network {
+    net_with(src, &LoadOptions::default())
+}
+
+/// The rendered diagnostics of a source that must fail, checked to contain `code`.
+pub fn fails(src: &str, code: &str) -> String {
+    let mut map = SourceMap::new();
+    match load_str(&mut map, "test.cdn", src, &LoadOptions::default()) {
+        Ok(_) => panic!("expected {code}, but the network built"),
+        Err(ds) => {
+            let text = tensile::diagnostic::render(&map, &ds, false);
+            assert!(ds.iter().any(|d| d.code == code), "expected {code}, got:\n{text}");
+            text
+        }
+    }
+}
+
+fn paths(n: &Network) -> Vec<String> {
+    n.variables.iter().skip(2).map(|v| v.path.clone()).collect()
+}
+
+fn expr_of(n: &Network, path: &str) -> String {
+    let v = n.find(path).unwrap_or_else(|| panic!("no {path}"));
+    n.var(v).expr.display(&|id| n.var(id).path.clone())
+}
+
+fn actions_on(n: &Network, path: &str) -> Vec<(ActionKind, String)> {
+    let v = n.find(path).expect("target");
+    n.actions.iter().filter(|a| a.target == v).map(|a| (a.kind, a.expr.display(&|id| n.var(id).path.clone()))).collect()
+}
+
+#[test]
+fn generators_multiply_out_in_order() {
+    let n = net(r#"node "n_{a,b}_{1:3}" { x = 1 }"#);
+    let want: Vec<String> = ["a_1", "a_2", "a_3", "b_1", "b_2", "b_3"].iter().map(|s| format!("n_{s}.x")).collect();
+    assert_eq!(paths(&n), want);
+}
+
+#[test]
+fn ranges_with_steps_and_relative_ends() {
+    let n = net(r#"node "s{0:2:10}" { x = 1 }  node "r{3:+2}" { y = 1 }"#);
+    let p = paths(&n);
+    assert_eq!(p.len(), 6 + 3);
+    assert_eq!(p[0], "s0.x");
+    assert_eq!(p[5], "s10.x");
+    assert_eq!(&p[6..], ["r3.y", "r4.y", "r5.y"]);
+}
+
+#[test]
+fn defines_refs_and_calc() {
+    let n = net(r#"defines { n = 4  m ?= 8  m ?= 9 }
+        node "h{1:@n}" { k = "$(@1 * 2)"  total = "@m" }"#);
+    assert_eq!(n.nodes.len(), 5);
+    assert_eq!(expr_of(&n, "h3.k"), "6");
+    assert_eq!(expr_of(&n, "h1.total"), "8");
+}
+
+#[test]
+fn command_line_defines_win() {
+    let opts = LoadOptions { defines: vec![("n".into(), "2".into())], params: vec![] };
+    let n = net_with(r#"defines { n = 5 } node "h{1:@n}" { x = 1 }"#, &opts);
+    assert_eq!(paths(&n), ["h1.x", "h2.x"]);
+}
+
+#[test]
+fn params_override_values() {
+    let opts = LoadOptions { defines: vec![], params: vec![("a.k".into(), "2 * 3".into())] };
+    let n = net_with(r#"node "a" { k = 1 }"#, &opts);
+    assert_eq!(expr_of(&n, "a.k"), "2 * 3");
+}
+
+#[test]
+fn lookup_goes_outward_then_time() {
+    let n = net(r#"g = 9.81  node "a" { node "b" { y = "g * t + dt" } }"#);
+    assert_eq!(expr_of(&n, "a.b.y"), "(g * t) + dt");
+}
+
+#[test]
+fn second_order_creates_dx() {
+    let n = net(r#"node "v" { x'' = "-x"  x = 1  dx = 0 }"#);
+    assert_eq!(paths(&n), ["v.x", "v.dx"]);
+    assert_eq!(actions_on(&n, "v.x"), [(ActionKind::Derivative, "v.dx".to_string())]);
+    assert_eq!(actions_on(&n, "v.dx"), [(ActionKind::Derivative, "-v.x".to_string())]);
+    assert!(n.var(n.find("v.dx").unwrap()).flags.integrated);
+}
+
+#[test]
+fn dotted_derivative_is_a_prime() {
+    let n = net("node \"a\" { x\u{307} = \"-x\"  ẏ = \"x\" }");
+    assert_eq!(actions_on(&n, "a.x").len(), 1);
+    assert_eq!(actions_on(&n, "a.y").len(), 1);
+}
+
+#[test]
+fn redefinition_keeps_flags_and_replaces_equation() {
+    let n = net(r#"node "a" { x = 1 | out  x = 2  y' = "1"  y' = "2" }"#);
+    let x = n.var(n.find("a.x").unwrap());
+    assert!(x.flags.output);
+    assert_eq!(expr_of(&n, "a.x"), "2");
+    assert_eq!(actions_on(&n, "a.y"), [(ActionKind::Derivative, "2".to_string())]);
+}
+
+#[test]
+fn templates_override_order() {
+    let n = net(r#"templates {
+            node "base" { a = 1  b = 1  c = 1 }
+            node "osc" : "base" { b = 2 }
+            node "other" { c = 3 }
+        }
+        node "n{1:2}" : "osc", "other" { a = 4 }"#);
+    assert_eq!(expr_of(&n, "n1.a"), "4");
+    assert_eq!(expr_of(&n, "n2.b"), "2");
+    assert_eq!(expr_of(&n, "n2.c"), "3");
+}
+
+#[test]
+fn edges_chain_with_groups_and_bidirectional_multivalues() {
+    let n = net(r#"defines { n = 3 }
+        templates { edge "coupling" { bias = ["1", "-1"]  p' += "sin(input.p - output.p - bias)" } }
+        node "h{1:@n}" { p = 0 }
+        <bidirectional> edge from "h{1:@n}" to "h$(@1 + 1)" : "coupling" { }"#);
+    // 2 links, both directions: 4 edges, 4 derivative actions.
+    assert_eq!(n.actions.len(), 4);
+    let biases: Vec<String> = n.variables.iter().filter(|v| v.name == "bias").map(|v| v.expr.display(&|_| String::new())).collect();
+    assert_eq!(biases, ["1", "-1", "1", "-1"]);
+    assert_eq!(actions_on(&n, "h2.p").len(), 2);
+    assert_eq!(actions_on(&n, "h1.p").len(), 1);
+}
+
+#[test]
+fn edge_actions_kinds() {
+    let n = net(r#"node "a" { x = 1 } node "b" { s = 0  d = 0  q = 0 }
+        edge from "a" to "b" { s += "x"  d <= "2 * x"  q' += "input.x" }"#);
+    assert_eq!(actions_on(&n, "b.s"), [(ActionKind::Add, "a.x".to_string())]);
+    assert_eq!(actions_on(&n, "b.d"), [(ActionKind::Assign, "2 * a.x".to_string())]);
+    assert_eq!(actions_on(&n, "b.q"), [(ActionKind::Derivative, "a.x".to_string())]);
+}
+
+#[test]
+fn doc_comments_attach_to_next_object_and_network() {
+    let n = net("## 0:0.1:1\n\n## the x\n## second line\nx = 1\n");
+    assert_eq!(n.doc, ["0:0.1:1"]);
+    assert_eq!(n.var(n.find("x").unwrap()).doc, ["the x", "second line"]);
+}
+
+#[test]
+fn keywords_are_case_insensitive_and_semicolons_separate() {
+    let n = net(r#"NODE "a" { x = 1; y = 2 } Integrator { METHOD = "euler" }"#);
+    assert_eq!(paths(&n), ["a.x", "a.y"]);
+    assert_eq!(n.method, tensile::model::network::Method::Euler);
+}
+
+#[test]
+fn reopening_a_node_extends_it() {
+    let n = net(r#"node "a" { x = 1 } node "a" { y = 2  x = 3 }"#);
+    assert_eq!(paths(&n), ["a.x", "a.y"]);
+    assert_eq!(expr_of(&n, "a.x"), "3");
+}
+
+#[test]
+fn operator_precedence() {
+    let n = net(r#"a = "-2^2"  b = "2^3^2"  c = "1 + 2 * 3 < 7 == 0 ? 4 : 5"  d = "x²"  x = 3"#);
+    assert_eq!(expr_of(&n, "a"), "-(2 ^ 2)");
+    assert_eq!(expr_of(&n, "b"), "2 ^ (3 ^ 2)");
+    assert_eq!(expr_of(&n, "c"), "(((1 + (2 * 3)) < 7) == 0) ? 4 : 5");
+    assert_eq!(expr_of(&n, "d"), "x * x");
+}
+
+#[test]
+fn unknown_name_suggests() {
+    let text = fails(r#"node "a" { alpha = 1  y = "alpah * 2" }"#, "E220");
+    assert!(text.contains("alpha"), "{text}");
+}
+
+#[test]
+fn template_cycle_is_reported() {
+    fails(r#"templates { node "a" : "b" { } node "b" : "a" { } } node "x" : "a" { }"#, "E232");
+}
+
+#[test]
+fn runaway_generator_stops() {
+    fails(r#"node "n{1:1000000}" { }"#, "E204");
+}
+
+#[test]
+fn deep_nesting_stops() {
+    let src = format!("x = \"{}1{}\"", "(".repeat(500), ")".repeat(500));
+    fails(&src, "E102");
+}
