@@ -1,4 +1,6 @@
 //! The one integration-test binary: declares the test modules.
+mod house;
 mod lang_model;
 mod lang_vm;
 mod robot;
+mod ui;
