@@ -1,1 +1,77 @@
-//! compile (in progress).
+//! compile: the flat [`Network`] to a register-machine [`Program`].
+//!
+//! Owns the pipeline phase between model and vm: classification of variables (states,
+//! direct, algebraic, once, in), dependency analysis with algebraic-loop detection, the
+//! evaluation order, and lowering to instruction lists. Error codes are listed in [`error`].
+//! The result is data only; `vm` executes it and `integrate` drives it.
+//!
+//! Submodules: [`classify`] (roles, validation), [`graph`] (dependencies, SCCs), [`emit`]
+//! (expressions to instructions), [`lower`] (layout and blocks), [`program`] (the data
+//! types), [`disasm`] (the listing).
+
+pub mod classify;
+pub mod disasm;
+pub mod emit;
+pub mod error;
+pub mod graph;
+pub mod lower;
+pub mod program;
+
+use crate::diagnostic::Diagnostic;
+use crate::model::network::Network;
+use classify::{Classes, Kind};
+use graph::{Graph, Node};
+use program::Program;
+
+/// Compiles a network, reporting every error found.
+pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {
+    let c = classify::classify(net)?;
+    if net.variables.len() + c.states.len() + net.rand_count as usize >= (1 << 29) {
+        return Err(vec![error::malformed("too many variables".into(), crate::source::Span::DUMMY)]);
+    }
+    let stage_g = graph::build(net, &c, false);
+    let stage = graph::sccs(&stage_g);
+    let mut errs = Vec::new();
+    for comp in stage.iter().filter(|comp| graph::is_cycle(&stage_g, comp)) {
+        errs.push(error::algebraic_loop(&members(net, &c, &stage_g, comp)));
+    }
+    let init_g = graph::build(net, &c, true);
+    let init = graph::sccs(&init_g);
+    for comp in init.iter().filter(|comp| graph::is_cycle(&init_g, comp)) {
+        if comp.iter().any(|&n| is_init_only(&c, init_g.node(n))) {
+            errs.push(error::init_cycle(&members(net, &c, &init_g, comp)));
+        }
+    }
+    if !errs.is_empty() {
+        return Err(errs);
+    }
+    let flat = |g: &Graph, v: Vec<Vec<u32>>| v.into_iter().flatten().map(|n| g.node(n)).collect();
+    let orders = lower::Orders { stage: flat(&stage_g, stage), init: flat(&init_g, init) };
+    Ok(lower::lower(net, &c, &stage_g, &orders))
+}
+
+/// Whether a node is computed only at begin (a state's initial value, once, in).
+fn is_init_only(c: &Classes, n: Node) -> bool {
+    match n {
+        Node::Val(v) => matches!(c.kind[v.0 as usize], Kind::State(_) | Kind::Once | Kind::Input),
+        Node::DSum(_) => false,
+    }
+}
+
+fn node_name(net: &Network, c: &Classes, n: Node) -> String {
+    match n {
+        Node::Val(v) => net.var(v).path.clone(),
+        Node::DSum(i) => format!("{}'", net.var(c.states[i as usize]).path),
+    }
+}
+
+/// The members of a cycle, each with one member it depends on.
+fn members(net: &Network, c: &Classes, g: &Graph, comp: &[u32]) -> Vec<error::Member> {
+    comp.iter()
+        .map(|&id| {
+            let n = g.node(id);
+            let dep = g.deps[id as usize].iter().copied().find(|d| comp.contains(d)).unwrap_or(id);
+            error::Member { name: node_name(net, c, n), span: lower::node_span(net, c, n), needs: node_name(net, c, g.node(dep)) }
+        })
+        .collect()
+}

@@ -1,0 +1,249 @@
+//! The compiled program: data only, the contract between `compile`, `vm` and `integrate`.
+//!
+//! Owns: the slot layout (where every variable, derivative sum, random draw, constant and
+//! temporary lives in the flat `f64` slot array), the register-machine instruction set
+//! ([`Instr`]) and the instruction lists ([`Block`]) run at begin, at every integrator stage
+//! and after every step, with a side table from instruction ranges to the equations they
+//! came from. Nothing here evaluates; `vm` executes and `integrate` drives.
+//!
+//! Every operand is a `u32` slot index, so a later JIT can consume the same lists. All values
+//! are scalars today; a matrix-valued variable would get a run of consecutive slots and
+//! instructions with a length, without changing the layout scheme.
+
+use crate::model::network::{Method, VarId};
+use crate::source::Span;
+
+/// A slot index into the slot array.
+pub type Slot = u32;
+
+/// One-argument built-ins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Fn1 {
+    Sin, Cos, Tan, Asin, Acos, Atan, Sinh, Cosh, Tanh, Exp, Exp2, Ln, Log10, Sqrt, Invsqrt,
+    Abs, Floor, Ceil, Round, Erf, Sign,
+}
+
+/// Two-argument built-ins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Fn2 {
+    Atan2, Pow, Csign, Hypot, Min, Max,
+}
+
+/// Three-argument built-ins.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[allow(missing_docs)]
+pub enum Fn3 {
+    Clip, Cycle, Lerp,
+}
+
+/// One register-machine instruction: reads slots, writes slot `dst`. Operands are read
+/// before `dst` is written, so `dst` may equal an operand.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[allow(missing_docs)]
+pub enum Instr {
+    /// `dst = a`
+    Copy { dst: Slot, a: Slot },
+    /// `dst = -a`
+    Neg { dst: Slot, a: Slot },
+    /// `dst = !a` (1 when a is tolerantly 0, else 0)
+    Not { dst: Slot, a: Slot },
+    Add { dst: Slot, a: Slot, b: Slot },
+    Sub { dst: Slot, a: Slot, b: Slot },
+    Mul { dst: Slot, a: Slot, b: Slot },
+    Div { dst: Slot, a: Slot, b: Slot },
+    /// floored modulo
+    Mod { dst: Slot, a: Slot, b: Slot },
+    Pow { dst: Slot, a: Slot, b: Slot },
+    Lt { dst: Slot, a: Slot, b: Slot },
+    Gt { dst: Slot, a: Slot, b: Slot },
+    Le { dst: Slot, a: Slot, b: Slot },
+    Ge { dst: Slot, a: Slot, b: Slot },
+    /// tolerant `==`
+    Eq { dst: Slot, a: Slot, b: Slot },
+    /// tolerant `!=`
+    Ne { dst: Slot, a: Slot, b: Slot },
+    And { dst: Slot, a: Slot, b: Slot },
+    Or { dst: Slot, a: Slot, b: Slot },
+    /// `dst = a * b + c`, two roundings (exactly a `Mul` then an `Add`, fused for dispatch)
+    MulAdd { dst: Slot, a: Slot, b: Slot, c: Slot },
+    /// `dst = a * b - c`, two roundings
+    MulSub { dst: Slot, a: Slot, b: Slot, c: Slot },
+    /// `dst = c - a * b`, two roundings
+    SubMul { dst: Slot, a: Slot, b: Slot, c: Slot },
+    /// `dst = f(a)`
+    Call1 { dst: Slot, f: Fn1, a: Slot },
+    /// `dst = f(a, b)`
+    Call2 { dst: Slot, f: Fn2, a: Slot, b: Slot },
+    /// `dst = f(a, b, c)`
+    Call3 { dst: Slot, f: Fn3, a: Slot, b: Slot, c: Slot },
+    /// `dst = truth(c) ? a : b` (both branches already evaluated; they have no effects)
+    Select { dst: Slot, c: Slot, a: Slot, b: Slot },
+}
+
+impl Instr {
+    /// The slot written.
+    pub fn dst(&self) -> Slot {
+        use Instr::*;
+        match *self {
+            Copy { dst, .. } | Neg { dst, .. } | Not { dst, .. } | Add { dst, .. } | Sub { dst, .. }
+            | Mul { dst, .. } | Div { dst, .. } | Mod { dst, .. } | Pow { dst, .. } | Lt { dst, .. }
+            | Gt { dst, .. } | Le { dst, .. } | Ge { dst, .. } | Eq { dst, .. } | Ne { dst, .. }
+            | And { dst, .. } | Or { dst, .. } | MulAdd { dst, .. } | MulSub { dst, .. }
+            | SubMul { dst, .. } | Call1 { dst, .. } | Call2 { dst, .. } | Call3 { dst, .. }
+            | Select { dst, .. } => dst,
+        }
+    }
+
+    /// Calls `f` on every slot read.
+    pub fn for_each_operand(&self, f: &mut impl FnMut(Slot)) {
+        let mut copy = *self;
+        copy.map_operands(&mut |s| {
+            f(s);
+            s
+        });
+    }
+
+    /// Replaces every slot, read or written, by `f(slot)`.
+    pub fn map_slots(&mut self, f: &mut impl FnMut(Slot) -> Slot) {
+        self.map_operands(f);
+        use Instr::*;
+        match self {
+            Copy { dst, .. } | Neg { dst, .. } | Not { dst, .. } | Add { dst, .. } | Sub { dst, .. }
+            | Mul { dst, .. } | Div { dst, .. } | Mod { dst, .. } | Pow { dst, .. } | Lt { dst, .. }
+            | Gt { dst, .. } | Le { dst, .. } | Ge { dst, .. } | Eq { dst, .. } | Ne { dst, .. }
+            | And { dst, .. } | Or { dst, .. } | MulAdd { dst, .. } | MulSub { dst, .. }
+            | SubMul { dst, .. } | Call1 { dst, .. } | Call2 { dst, .. } | Call3 { dst, .. }
+            | Select { dst, .. } => *dst = f(*dst),
+        }
+    }
+
+    /// Replaces every slot read by `f(slot)`.
+    pub fn map_operands(&mut self, f: &mut impl FnMut(Slot) -> Slot) {
+        use Instr::*;
+        match self {
+            Copy { a, .. } | Neg { a, .. } | Not { a, .. } | Call1 { a, .. } => *a = f(*a),
+            Add { a, b, .. } | Sub { a, b, .. } | Mul { a, b, .. } | Div { a, b, .. } | Mod { a, b, .. }
+            | Pow { a, b, .. } | Lt { a, b, .. } | Gt { a, b, .. } | Le { a, b, .. } | Ge { a, b, .. }
+            | Eq { a, b, .. } | Ne { a, b, .. } | And { a, b, .. } | Or { a, b, .. }
+            | Call2 { a, b, .. } => {
+                *a = f(*a);
+                *b = f(*b);
+            }
+            MulAdd { a, b, c, .. } | MulSub { a, b, c, .. } | SubMul { a, b, c, .. }
+            | Call3 { a, b, c, .. } => {
+                *a = f(*a);
+                *b = f(*b);
+                *c = f(*c);
+            }
+            Select { c, a, b, .. } => {
+                *c = f(*c);
+                *a = f(*a);
+                *b = f(*b);
+            }
+        }
+    }
+}
+
+/// What a run of instructions computes.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Target {
+    /// The value of a variable (algebraic, direct, or an initial value).
+    Value(VarId),
+    /// The derivative sum of a state.
+    Derivative(VarId),
+}
+
+/// A side-table entry: instructions `start..end` of a block compute `target`, from the
+/// equation at `span`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SpanEntry {
+    /// First instruction.
+    pub start: u32,
+    /// One past the last instruction.
+    pub end: u32,
+    /// What they compute.
+    pub target: Target,
+    /// The equation's source place.
+    pub span: Span,
+}
+
+/// An instruction list with its span side table.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Block {
+    /// The instructions, run in order.
+    pub code: Vec<Instr>,
+    /// Which instruction ranges compute what.
+    pub spans: Vec<SpanEntry>,
+}
+
+/// A state variable, in state order (state `i` lives at `layout.states + i`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateInfo {
+    /// The variable.
+    pub var: VarId,
+    /// Its dotted path.
+    pub path: String,
+    /// The span of its equation (first derivative action, else the variable).
+    pub span: Span,
+}
+
+/// Where everything lives in the slot array. Slots `0` and `1` are `t` and `dt`; the states
+/// are contiguous at `states..states+n_states` and their derivative sums directly after at
+/// `derivs..derivs+n_states`, so the integrator works on plain slices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layout {
+    /// Slot of each variable, indexed by `VarId`.
+    pub var_slot: Vec<Slot>,
+    /// First state slot.
+    pub states: Slot,
+    /// Number of states.
+    pub n_states: u32,
+    /// First derivative-sum slot.
+    pub derivs: Slot,
+    /// First random-draw slot (draw `k` at `rands + k`).
+    pub rands: Slot,
+    /// Number of draws.
+    pub n_rands: u32,
+    /// First constant slot.
+    pub consts: Slot,
+    /// The constant values, in slot order.
+    pub const_values: Vec<f64>,
+    /// First temporary slot.
+    pub temps: Slot,
+    /// Number of temporaries.
+    pub n_temps: u32,
+    /// Total number of slots.
+    pub n_slots: u32,
+    /// A printable name for every slot (for the disassembler and diagnostics).
+    pub slot_names: Vec<String>,
+}
+
+/// Slot of `t`.
+pub const T_SLOT: Slot = 0;
+/// Slot of `dt`.
+pub const DT_SLOT: Slot = 1;
+
+/// A compiled network.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Program {
+    /// The slot layout.
+    pub layout: Layout,
+    /// The states, in slot order.
+    pub states: Vec<StateInfo>,
+    /// Run once at begin (after `t`, `dt` and the draws are set): initial values of states,
+    /// once, input, algebraic and direct variables, then derivative sums.
+    pub init: Block,
+    /// Run at every integrator stage: the algebraic and direct variables the derivatives
+    /// need, in dependency order, then the derivative sums.
+    pub stage: Block,
+    /// Run after every step: every non-frozen algebraic and direct variable and every
+    /// derivative sum, in dependency order. Its derivative sums equal what `stage` would
+    /// compute at the same state and time.
+    pub post: Block,
+    /// Whether any `stage` instruction reads `dt`.
+    pub stage_reads_dt: bool,
+    /// The network's integration method.
+    pub method: Method,
+}
