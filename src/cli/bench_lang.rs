@@ -124,6 +124,9 @@ fn hand_run(steps: u64) -> Vec<f64> {
 /// Final states and the seconds spent stepping (compile and begin excluded).
 fn vm_run(net: &Network, xy: &[(VarId, VarId)], steps: u64) -> Result<(Vec<f64>, f64), String> {
     let program = compile(net).map_err(|e| format!("compile failed: {:?}", e.first().map(|d| &d.message)))?;
+    if std::env::var_os("TENSILE_BENCH_LISTING").is_some() {
+        eprintln!("{program}");
+    }
     let mut r = Runner::new(Arc::new(program), Method::RungeKutta, 1);
     r.begin(0.0).map_err(|d| d.message)?;
     let h = std::hint::black_box(H);

@@ -27,6 +27,13 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::Arc;
 
+#[derive(Clone, Copy)]
+enum Block {
+    Init,
+    Stage,
+    Post,
+}
+
 /// A running simulation of one program.
 pub struct Runner {
     program: Arc<Program>,
@@ -43,6 +50,8 @@ pub struct Runner {
     /// `(t, dt)` bits at which the derivative slots are valid for the current state.
     cache: Option<(u64, u64)>,
     begun: bool,
+    /// Whether the program passed `vm::check` against `slots` (blocks run only then).
+    valid: bool,
     failed: Option<Diagnostic>,
 }
 
@@ -69,6 +78,7 @@ impl Runner {
             steps: 0,
             cache: None,
             begun: false,
+            valid: failed.is_none(),
             failed,
             program,
         }
@@ -82,8 +92,8 @@ impl Runner {
 
     /// Evaluates the initial values (with fresh draws from the seed), sets `t = t0`, `dt = 0`.
     pub fn begin(&mut self, t0: f64) -> Result<(), Diagnostic> {
-        if let Some(d) = self.failed.as_ref().filter(|d| d.code == "E307") {
-            return Err(d.clone());
+        if !self.valid {
+            return Err(self.failed.clone().unwrap_or_else(|| error::malformed("invalid program".into(), crate::source::Span::DUMMY)));
         }
         self.failed = None;
         self.slots.iter_mut().for_each(|s| *s = 0.0);
@@ -94,7 +104,7 @@ impl Runner {
         self.slots[DT_SLOT as usize] = 0.0;
         self.rng = ChaCha8Rng::seed_from_u64(self.seed);
         self.draw();
-        vm::run(&self.program.init.code, &mut self.slots);
+        self.exec(Block::Init);
         (self.t, self.h, self.base_t, self.base_n, self.steps) = (t0, 0.0, t0, 0, 0);
         self.cache = Some((t0.to_bits(), 0f64.to_bits()));
         self.begun = true;
@@ -123,7 +133,7 @@ impl Runner {
         self.slots[T_SLOT as usize] = self.t;
         self.slots[DT_SLOT as usize] = h;
         self.draw();
-        vm::run(&self.program.post.code, &mut self.slots);
+        self.exec(Block::Post);
         self.cache = Some((self.t.to_bits(), h.to_bits()));
         self.check_finite()
     }
@@ -154,7 +164,7 @@ impl Runner {
     /// Re-evaluates the algebraic and direct variables at the current state (after host
     /// writes), without stepping.
     pub fn refresh(&mut self) {
-        vm::run(&self.program.post.code, &mut self.slots);
+        self.exec(Block::Post);
         self.cache = Some((self.t.to_bits(), self.slots[DT_SLOT as usize].to_bits()));
     }
 
@@ -195,7 +205,24 @@ impl Runner {
                 return;
             }
         }
-        vm::run(&self.program.stage.code, &mut self.slots);
+        self.exec(Block::Stage);
+    }
+
+    /// Runs one block. The program was checked against its slot count in `new` (a failed
+    /// check stops `begin`), and `slots` has exactly `n_slots` entries.
+    fn exec(&mut self, b: Block) {
+        let p = &self.program;
+        let code = match b {
+            Block::Init => &p.init.code,
+            Block::Stage => &p.stage.code,
+            Block::Post => &p.post.code,
+        };
+        if !self.valid || self.slots.len() != p.layout.n_slots as usize {
+            return;
+        }
+        // SAFETY: `vm::check(p)` succeeded in `new` (`valid`), so every slot of every block
+        // is below `n_slots`, which is `slots.len()`; the program is immutable behind the Arc.
+        unsafe { vm::run_unchecked(code, &mut self.slots) }
     }
 
     fn check_finite(&mut self) -> Result<(), Diagnostic> {

@@ -48,64 +48,85 @@ fn check_block(b: &Block, n_slots: u32) -> Result<(), BadSlot> {
     Ok(())
 }
 
-/// Runs `code` over `s`. Indexing is bounds-checked (an out-of-range slot panics), so callers
-/// [`check`] the program against the slot count once, up front.
+/// Runs `code` over `s`, bounds-checked: an out-of-range slot panics, so callers that take
+/// programs from elsewhere [`check`] them first.
 #[inline]
 pub fn run(code: &[Instr], s: &mut [f64]) {
     for ins in code {
-        exec(ins, s);
+        exec_checked(ins, s);
     }
 }
 
-#[inline(always)]
-fn exec(ins: &Instr, s: &mut [f64]) {
-    use Instr::*;
-    macro_rules! bin {
-        ($dst:expr, $a:expr, $b:expr, |$x:ident, $y:ident| $e:expr) => {{
-            let $x = s[$a as usize];
-            let $y = s[$b as usize];
-            s[$dst as usize] = $e;
-        }};
-    }
-    match *ins {
-        Copy { dst, a } => s[dst as usize] = s[a as usize],
-        Neg { dst, a } => s[dst as usize] = -s[a as usize],
-        Not { dst, a } => s[dst as usize] = ops::not(s[a as usize]),
-        Add { dst, a, b } => bin!(dst, a, b, |x, y| x + y),
-        Sub { dst, a, b } => bin!(dst, a, b, |x, y| x - y),
-        Mul { dst, a, b } => bin!(dst, a, b, |x, y| x * y),
-        Div { dst, a, b } => bin!(dst, a, b, |x, y| x / y),
-        Mod { dst, a, b } => bin!(dst, a, b, |x, y| ops::fmod_floored(x, y)),
-        Pow { dst, a, b } => bin!(dst, a, b, |x, y| libm::pow(x, y)),
-        Lt { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(x < y)),
-        Gt { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(x > y)),
-        Le { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(x <= y)),
-        Ge { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(x >= y)),
-        Eq { dst, a, b } => bin!(dst, a, b, |x, y| ops::eq(x, y)),
-        Ne { dst, a, b } => bin!(dst, a, b, |x, y| ops::ne(x, y)),
-        And { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(ops::truth(x) && ops::truth(y))),
-        Or { dst, a, b } => bin!(dst, a, b, |x, y| ops::b2f(ops::truth(x) || ops::truth(y))),
-        MulAdd { dst, a, b, c } => {
-            let p = s[a as usize] * s[b as usize];
-            s[dst as usize] = p + s[c as usize];
-        }
-        MulSub { dst, a, b, c } => {
-            let p = s[a as usize] * s[b as usize];
-            s[dst as usize] = p - s[c as usize];
-        }
-        SubMul { dst, a, b, c } => {
-            let p = s[a as usize] * s[b as usize];
-            s[dst as usize] = s[c as usize] - p;
-        }
-        Call1 { dst, f, a } => s[dst as usize] = ops::call1(f, s[a as usize]),
-        Call2 { dst, f, a, b } => bin!(dst, a, b, |x, y| ops::call2(f, x, y)),
-        Call3 { dst, f, a, b, c } => {
-            let v = ops::call3(f, s[a as usize], s[b as usize], s[c as usize]);
-            s[dst as usize] = v;
-        }
-        Select { dst, c, a, b } => {
-            let v = if ops::truth(s[c as usize]) { s[a as usize] } else { s[b as usize] };
-            s[dst as usize] = v;
-        }
+/// Runs `code` over `s` without bounds checks.
+///
+/// # Safety
+/// Every slot read or written by `code` must be below `s.len()` (as [`check`] verifies
+/// for a program against `layout.n_slots`).
+#[inline]
+pub unsafe fn run_unchecked(code: &[Instr], s: &mut [f64]) {
+    for ins in code {
+        // SAFETY: forwarded from the caller's contract.
+        unsafe { exec_unchecked(ins, s) }
     }
 }
+
+macro_rules! exec_fn {
+    ($(#[$m:meta])* $name:ident, $($unsafety:ident)?, |$s:ident, $i:ident| $get:expr, |$s2:ident, $j:ident, $val:ident| $set:expr) => {
+        $(#[$m])*
+        #[inline(always)]
+        #[allow(unused_unsafe)]
+        $($unsafety)? fn $name(ins: &Instr, s: &mut [f64]) {
+            use Instr::*;
+            macro_rules! g {
+                ($x:expr) => {{
+                    let $s: &[f64] = &*s;
+                    let $i = $x as usize;
+                    $get
+                }};
+            }
+            macro_rules! put {
+                ($x:expr, $v:expr) => {{
+                    let $val: f64 = $v;
+                    let $s2: &mut [f64] = &mut *s;
+                    let $j = $x as usize;
+                    $set
+                }};
+            }
+            match *ins {
+                Copy { dst, a } => put!(dst, g!(a)),
+                Neg { dst, a } => put!(dst, -g!(a)),
+                Not { dst, a } => put!(dst, ops::not(g!(a))),
+                Add { dst, a, b } => put!(dst, g!(a) + g!(b)),
+                Sub { dst, a, b } => put!(dst, g!(a) - g!(b)),
+                Mul { dst, a, b } => put!(dst, g!(a) * g!(b)),
+                Div { dst, a, b } => put!(dst, g!(a) / g!(b)),
+                Mod { dst, a, b } => put!(dst, ops::fmod_floored(g!(a), g!(b))),
+                Pow { dst, a, b } => put!(dst, libm::pow(g!(a), g!(b))),
+                Lt { dst, a, b } => put!(dst, ops::b2f(g!(a) < g!(b))),
+                Gt { dst, a, b } => put!(dst, ops::b2f(g!(a) > g!(b))),
+                Le { dst, a, b } => put!(dst, ops::b2f(g!(a) <= g!(b))),
+                Ge { dst, a, b } => put!(dst, ops::b2f(g!(a) >= g!(b))),
+                Eq { dst, a, b } => put!(dst, ops::eq(g!(a), g!(b))),
+                Ne { dst, a, b } => put!(dst, ops::ne(g!(a), g!(b))),
+                And { dst, a, b } => put!(dst, ops::b2f(ops::truth(g!(a)) && ops::truth(g!(b)))),
+                Or { dst, a, b } => put!(dst, ops::b2f(ops::truth(g!(a)) || ops::truth(g!(b)))),
+                MulAdd { dst, a, b, c } => put!(dst, { let p = g!(a) * g!(b); p + g!(c) }),
+                MulSub { dst, a, b, c } => put!(dst, { let p = g!(a) * g!(b); p - g!(c) }),
+                SubMul { dst, a, b, c } => put!(dst, { let p = g!(a) * g!(b); g!(c) - p }),
+                Call1 { dst, f, a } => put!(dst, ops::call1(f, g!(a))),
+                Call2 { dst, f, a, b } => put!(dst, ops::call2(f, g!(a), g!(b))),
+                Call3 { dst, f, a, b, c } => put!(dst, ops::call3(f, g!(a), g!(b), g!(c))),
+                Select { dst, c, a, b } => put!(dst, if ops::truth(g!(c)) { g!(a) } else { g!(b) }),
+            }
+        }
+    };
+}
+
+exec_fn!(exec_checked, , |s, i| s[i], |s, i, v| s[i] = v);
+exec_fn!(
+    /// # Safety
+    /// Every slot of `ins` is below `s.len()`.
+    exec_unchecked, unsafe,
+    |s, i| unsafe { *s.get_unchecked(i) },
+    |s, i, v| unsafe { *s.get_unchecked_mut(i) = v }
+);
