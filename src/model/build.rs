@@ -37,6 +37,7 @@ pub struct Builder<'m> {
     groups: Vec<Vec<String>>,
     multi: Vec<usize>,
     includes: Vec<PathBuf>,
+    include_names: Vec<String>,
     required: Vec<PathBuf>,
     pub(super) errors: Vec<Diagnostic>,
     pub(super) method: Option<Method>,
@@ -75,6 +76,7 @@ impl<'m> Builder<'m> {
             groups: Vec::new(),
             multi: Vec::new(),
             includes: Vec::new(),
+            include_names: Vec::new(),
             required: Vec::new(),
             errors: Vec::new(),
             method: None,
@@ -85,6 +87,7 @@ impl<'m> Builder<'m> {
     /// Replays a whole file at the network level.
     pub fn file(&mut self, file: &File, path: &Path) {
         self.includes.push(canonical(path));
+        self.include_names.push(path.display().to_string());
         self.net_doc.extend(file.doc.iter().cloned());
         self.items(&file.items, Target::Node(0));
         self.includes.pop();
@@ -262,10 +265,10 @@ impl<'m> Builder<'m> {
             let Some(resolved) = self.find_include(&e.text, path.span) else { continue };
             let canon = canonical(&resolved);
             if self.includes.contains(&canon) {
-                let chain: Vec<String> = self.includes.iter().map(|p| p.display().to_string()).collect();
-                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` includes itself", e.text), path.span)
+                let chain = self.include_names.join(" -> ");
+                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` is already being included", e.text), path.span)
                     .label("included again here")
-                    .note(format!("include chain: {} -> {}", chain.join(" -> "), canon.display())));
+                    .note(format!("include chain: {chain} -> {}", resolved.display())));
                 continue;
             }
             if once && self.required.contains(&canon) {
@@ -292,6 +295,7 @@ impl<'m> Builder<'m> {
         match crate::syntax::parse_file(self.map, id) {
             Ok(file) => {
                 self.includes.push(canon);
+                self.include_names.push(resolved.display().to_string());
                 if let Target::Node(n) = t {
                     self.tree.nodes[n].doc.extend(file.doc.iter().cloned());
                 }
@@ -300,6 +304,7 @@ impl<'m> Builder<'m> {
                     self.item(item, t);
                 }
                 self.includes.pop();
+                self.include_names.pop();
             }
             Err(mut ds) => self.errors.append(&mut ds),
         }

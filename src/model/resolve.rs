@@ -195,11 +195,11 @@ impl Resolver<'_> {
         }
         let Some((func, lo, hi)) = Func::lookup(f) else {
             let mut d = Diagnostic::error("E222", format!("unknown function `{f}`"), span).label("not a built-in function");
-            d.hint = did_you_mean(f, Func::NAMES.iter().copied()).or_else(|| match f {
-                "log" => Some("Codyn has `ln` (natural) and `log10`".into()),
+            d.hint = match f {
+                "log" => Some("Codyn has `ln` (natural logarithm) and `log10`".into()),
                 "mod" => Some("use the `%` operator (floored modulo)".into()),
-                _ => None,
-            });
+                _ => did_you_mean(f, Func::NAMES.iter().copied()),
+            };
             self.errors.push(d);
             return Expr::Const(0.0);
         };

@@ -8,6 +8,13 @@ use pest::iterators::{Pair, Pairs};
 
 type Res<T> = Result<T, Vec<Diagnostic>>;
 
+fn tight_end(p: &Pair<Rule>) -> usize {
+    match p.clone().into_inner().last() {
+        Some(last) => tight_end(&last),
+        None => p.as_span().end(),
+    }
+}
+
 struct Cx<'a> {
     file: FileId,
     text: &'a str,
@@ -15,9 +22,10 @@ struct Cx<'a> {
 }
 
 impl Cx<'_> {
+    /// The span of a pair without the whitespace and comments pest consumed after its last
+    /// token (an optional part that did not match still eats them).
     fn span(&self, p: &Pair<Rule>) -> Span {
-        let s = p.as_span();
-        Span::new(self.file, s.start(), s.end())
+        Span::new(self.file, p.as_span().start(), tight_end(p))
     }
 
     fn line_of(&self, byte: usize) -> usize {

@@ -30,7 +30,7 @@ pub const MAX_NESTING: usize = 200;
 pub fn parse_file(map: &SourceMap, file: FileId) -> Result<ast::File, Vec<Diagnostic>> {
     let text = &map.file(file).expect("file id comes from this map").text;
     check_nesting(text, file, 0)?;
-    let pairs = CdnParser::parse(Rule::file, text).map_err(|e| vec![pest_error(e, file, 0)])?;
+    let pairs = CdnParser::parse(Rule::file, text).map_err(|e| vec![pest_error_in(e, file, 0, text)])?;
     convert::file(pairs, file, text)
 }
 
@@ -41,7 +41,7 @@ pub fn parse_expr(text: &str, base: Option<usize>, whole: Span) -> Result<ast::E
     let offset = base.unwrap_or(0);
     let fix = |d: Diagnostic| if base.is_some() { d } else { relocate(d, whole) };
     check_nesting(text, file, offset).map_err(|mut v| fix(v.remove(0)))?;
-    let pairs = CdnParser::parse(Rule::expression, text).map_err(|e| fix(pest_error(e, file, offset)))?;
+    let pairs = CdnParser::parse(Rule::expression, text).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
     let pos = exprs::Pos { file, offset, whole: if base.is_some() { None } else { Some(whole) } };
     exprs::expression(pairs, &pos).map_err(fix)
 }
@@ -71,6 +71,30 @@ fn check_nesting(text: &str, file: FileId, offset: usize) -> Result<(), Vec<Diag
     Ok(())
 }
 
+/// A syntax error; one at the very end of the input points at the last real character
+/// instead (a place past the last line cannot be shown) and says which brackets are open.
+fn pest_error_in(e: pest::error::Error<Rule>, file: FileId, offset: usize, text: &str) -> Diagnostic {
+    let at_end = match e.location {
+        pest::error::InputLocation::Pos(p) => p >= text.trim_end().len(),
+        pest::error::InputLocation::Span((s, _)) => s >= text.trim_end().len(),
+    };
+    let mut d = pest_error(e, file, offset);
+    if at_end {
+        let last = text.trim_end().len();
+        let start = text[..last].char_indices().last().map(|(i, _)| i).unwrap_or(0);
+        for l in &mut d.labels {
+            l.span = Span::new(file, offset + start, offset + last.max(start + 1));
+        }
+        d.message = "syntax error: unexpected end of input".into();
+        let opens = text.matches(['(', '{', '[']).count();
+        let closes = text.matches([')', '}', ']']).count();
+        if opens > closes {
+            d = d.hint(format!("{} bracket(s) opened here are never closed", opens - closes));
+        }
+    }
+    d
+}
+
 fn pest_error(e: pest::error::Error<Rule>, file: FileId, offset: usize) -> Diagnostic {
     use pest::error::{ErrorVariant, InputLocation};
     let (a, b) = match e.location {
@@ -84,7 +108,11 @@ fn pest_error(e: pest::error::Error<Rule>, file: FileId, offset: usize) -> Diagn
     };
     let found = e.line().get(e.line_col_pos()).unwrap_or("");
     let found = found.chars().next().map(|c| format!("`{c}`")).unwrap_or_else(|| "end of input".into());
-    Diagnostic::error("E101", format!("syntax error: unexpected {found}"), span).label(format!("expected {expected}"))
+    let d = Diagnostic::error("E101", format!("syntax error: unexpected {found}"), span).label(format!("expected {expected}"));
+    if found == "`\"`" {
+        return d.hint("this string is never closed: add the closing `\"`");
+    }
+    d
 }
 
 trait LineColPos {
