@@ -68,7 +68,13 @@ fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
             continue;
         }
         if let Some(mut item) = item(cx, inner) {
-            item.doc = std::mem::take(&mut pending);
+            // Blocks (integrator, defines, templates, include) carry no docs of their own:
+            // a doc block before them belongs to the enclosing object (a test range, say).
+            if matches!(item.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Var(_)) {
+                item.doc = std::mem::take(&mut pending);
+            } else {
+                enclosing.append(&mut pending);
+            }
             items.push(item);
         }
     }
