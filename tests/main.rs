@@ -1,4 +1,5 @@
 //! The one integration-test binary: declares the test modules.
+mod cli;
 mod examples;
 mod house;
 mod lang_model;

@@ -67,6 +67,10 @@ fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
             pending.push(t.strip_prefix(' ').unwrap_or(t).trim_end().to_string());
             continue;
         }
+        let starts = cx.line_of(inner.as_span().start());
+        if is_range_block(&pending) && starts > last_doc_line.wrapping_add(1) {
+            enclosing.append(&mut pending);
+        }
         if let Some(mut item) = item(cx, inner) {
             // Blocks (integrator, defines, templates, include) carry no docs of their own:
             // a doc block before them belongs to the enclosing object (a test range, say).
@@ -80,6 +84,18 @@ fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
     }
     enclosing.append(&mut pending);
     (items, enclosing)
+}
+
+/// A lone `## from:step:to` line: a test range, which belongs to the enclosing object (the
+/// network) when a blank line separates it from the next declaration.
+fn is_range_block(lines: &[String]) -> bool {
+    match lines {
+        [one] => {
+            let parts: Vec<&str> = one.trim().split(':').collect();
+            (2..=3).contains(&parts.len()) && parts.iter().all(|p| p.trim().parse::<f64>().is_ok())
+        }
+        _ => false,
+    }
 }
 
 fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
