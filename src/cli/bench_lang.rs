@@ -143,16 +143,23 @@ pub fn lang_bench(quick: bool) -> String {
     let steps: u64 = if quick { 10_000 } else { 100_000 };
     let (net, xy) = network();
     let mut out = String::new();
-    let (compiled, t_vm) = match vm_run(&net, &xy, steps) {
-        Ok(v) => v,
-        Err(e) => return format!("language benchmark failed: {e}\n"),
-    };
-    let t = Instant::now();
-    let hand = hand_run(steps);
-    let t_hand = t.elapsed().as_secs_f64();
+    // Alternate the two runs and keep the fastest of each: the machine may be shared.
+    let rounds = if quick { 1 } else { 5 };
+    let (mut t_vm, mut t_hand) = (f64::INFINITY, f64::INFINITY);
+    let (mut compiled, mut hand) = (Vec::new(), Vec::new());
+    for _ in 0..rounds {
+        let (c, t) = match vm_run(&net, &xy, steps) {
+            Ok(v) => v,
+            Err(e) => return format!("language benchmark failed: {e}\n"),
+        };
+        (compiled, t_vm) = (c, t_vm.min(t));
+        let t = Instant::now();
+        hand = hand_run(steps);
+        t_hand = t_hand.min(t.elapsed().as_secs_f64());
+    }
     let diff = compiled.iter().zip(&hand).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let ns = |s: f64| s * 1e9 / steps as f64;
-    let _ = writeln!(out, "language benchmark: Hopf ring, {N} oscillators ({} states), RK4, h = {H}, {steps} steps", 2 * N);
+    let _ = writeln!(out, "language benchmark: Hopf ring, {N} oscillators ({} states), RK4, h = {H}, {steps} steps, best of {rounds}", 2 * N);
     let _ = writeln!(out, "  compiled (register VM): {:8.3} s  {:9.1} ns/step", t_vm, ns(t_vm));
     let _ = writeln!(out, "  hand-written Rust:      {:8.3} s  {:9.1} ns/step", t_hand, ns(t_hand));
     let _ = writeln!(out, "  ratio compiled/hand:    {:8.2}x", t_vm / t_hand);

@@ -52,6 +52,8 @@ pub struct Runner {
     begun: bool,
     /// Whether the program passed `vm::check` against `slots` (blocks run only then).
     valid: bool,
+    /// The init, stage and post blocks, prepared.
+    code: [vm::Code; 3],
     failed: Option<Diagnostic>,
 }
 
@@ -79,6 +81,7 @@ impl Runner {
             cache: None,
             begun: false,
             valid: failed.is_none(),
+            code: [vm::Code::new(&program.init.code), vm::Code::new(&program.stage.code), vm::Code::new(&program.post.code)],
             failed,
             program,
         }
@@ -211,18 +214,14 @@ impl Runner {
     /// Runs one block. The program was checked against its slot count in `new` (a failed
     /// check stops `begin`), and `slots` has exactly `n_slots` entries.
     fn exec(&mut self, b: Block) {
-        let p = &self.program;
         let code = match b {
-            Block::Init => &p.init.code,
-            Block::Stage => &p.stage.code,
-            Block::Post => &p.post.code,
+            Block::Init => &self.code[0],
+            Block::Stage => &self.code[1],
+            Block::Post => &self.code[2],
         };
-        if !self.valid || self.slots.len() != p.layout.n_slots as usize {
-            return;
+        if self.valid {
+            code.run(&mut self.slots);
         }
-        // SAFETY: `vm::check(p)` succeeded in `new` (`valid`), so every slot of every block
-        // is below `n_slots`, which is `slots.len()`; the program is immutable behind the Arc.
-        unsafe { vm::run_unchecked(code, &mut self.slots) }
     }
 
     fn check_finite(&mut self) -> Result<(), Diagnostic> {
