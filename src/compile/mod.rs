@@ -21,7 +21,7 @@ use crate::diagnostic::Diagnostic;
 use crate::model::network::Network;
 use classify::{Classes, Kind};
 use graph::{Graph, Node};
-use program::Program;
+pub use program::Program;
 
 /// Compiles a network, reporting every error found.
 pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {
