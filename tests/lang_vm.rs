@@ -344,6 +344,21 @@ fn blow_up_reports_e401_with_path_and_equation() {
 }
 
 #[test]
+fn listing_shows_each_block() {
+    let mut b = B::new();
+    let x = b.state("x", c(1.0));
+    let k = b.flagged("k", c(0.5), Flags { input: true, ..Flags::default() });
+    b.deriv(x, neg(mul(v(k), v(x))));
+    let p = compile(&b.net).unwrap();
+    let text = p.to_string();
+    // Hand-written expectation: stage = one product into a temporary, then its negation.
+    assert!(text.contains("stage: 2 instructions"), "{text}");
+    assert!(text.contains("tmp0 = mul k, x") && text.contains("x' = neg tmp0"), "{text}");
+    assert_eq!(p.states.len(), 1);
+    assert_eq!(p.stage.spans.len(), 1);
+}
+
+#[test]
 fn language_benchmark_agrees() {
     let report = tensile::cli::bench_lang::lang_bench(true);
     assert!(report.contains("(agree)"), "{report}");
