@@ -251,29 +251,48 @@ impl Func {
     }
 }
 
-impl Expr {
-    /// Prints the expression with full parentheses, naming variables through `name`.
-    pub fn display(&self, name: &dyn Fn(VarId) -> String) -> String {
+impl BinOp {
+    /// Binding strength (reference 2.1): higher binds tighter.
+    pub fn precedence(self) -> u8 {
+        use BinOp::*;
         match self {
-            Expr::Const(v) => crate::model::expand::format_number(*v),
-            Expr::Var(v) => name(*v),
-            Expr::Deriv(v) => format!("{}'", name(*v)),
-            Expr::Unary(op, a) => format!("{}{}", op.symbol(), a.display_atom(name)),
-            Expr::Binary(op, a, b) => format!("{} {} {}", a.display_atom(name), op.symbol(), b.display_atom(name)),
-            Expr::Cond(c, a, b) => format!("{} ? {} : {}", c.display_atom(name), a.display_atom(name), b.display_atom(name)),
-            Expr::Call(f, args) => {
-                let a: Vec<String> = args.iter().map(|x| x.display(name)).collect();
-                format!("{}({})", f.name(), a.join(", "))
-            }
-            Expr::Rand(k) => format!("rand#{k}()"),
+            Pow => 9,
+            Mul | Div | Mod => 7,
+            Add | Sub => 6,
+            Lt | Gt | Le | Ge => 5,
+            Eq | Ne => 4,
+            And => 3,
+            Or => 2,
         }
     }
+}
 
-    fn display_atom(&self, name: &dyn Fn(VarId) -> String) -> String {
-        match self {
-            Expr::Unary(..) | Expr::Binary(..) | Expr::Cond(..) => format!("({})", self.display(name)),
-            Expr::Const(v) if *v < 0.0 => format!("({})", self.display(name)),
-            _ => self.display(name),
-        }
+impl Expr {
+    /// Prints the expression with the fewest parentheses that keep its meaning, naming
+    /// variables through `name`.
+    pub fn display(&self, name: &dyn Fn(VarId) -> String) -> String {
+        self.show(name, 0)
+    }
+
+    fn show(&self, name: &dyn Fn(VarId) -> String, outer: u8) -> String {
+        let (text, prec) = match self {
+            Expr::Const(v) => (crate::model::expand::format_number(*v), if *v < 0.0 { 8 } else { 10 }),
+            Expr::Var(v) => (name(*v), 10),
+            Expr::Deriv(v) => (format!("{}'", name(*v)), 10),
+            Expr::Unary(op, a) => (format!("{}{}", op.symbol(), a.show(name, 9)), 8),
+            Expr::Binary(op, a, b) => {
+                let p = op.precedence();
+                // Left-associative levels need a tighter right side; `^` is right-associative.
+                let (lp, rp) = if *op == BinOp::Pow { (p + 1, p) } else { (p, p + 1) };
+                (format!("{} {} {}", a.show(name, lp), op.symbol(), b.show(name, rp)), p)
+            }
+            Expr::Cond(c, a, b) => (format!("{} ? {} : {}", c.show(name, 2), a.show(name, 1), b.show(name, 1)), 1),
+            Expr::Call(f, args) => {
+                let a: Vec<String> = args.iter().map(|x| x.show(name, 0)).collect();
+                (format!("{}({})", f.name(), a.join(", ")), 10)
+            }
+            Expr::Rand(k) => (format!("rand#{k}()"), 10),
+        };
+        if prec < outer { format!("({text})") } else { text }
     }
 }

@@ -86,7 +86,7 @@ fn params_override_values() {
 #[test]
 fn lookup_goes_outward_then_time() {
     let n = net(r#"g = 9.81  node "a" { node "b" { y = "g * t + dt" } }"#);
-    assert_eq!(expr_of(&n, "a.b.y"), "(g * t) + dt");
+    assert_eq!(expr_of(&n, "a.b.y"), "g * t + dt");
 }
 
 #[test]
@@ -171,13 +171,34 @@ fn reopening_a_node_extends_it() {
     assert_eq!(expr_of(&n, "a.x"), "3");
 }
 
+fn values(src: &str, names: &[&str]) -> Vec<f64> {
+    let n = net(src);
+    let p = tensile::compile::compile(&n).expect("compiles");
+    let mut r = tensile::integrate::Runner::new(std::sync::Arc::new(p), n.method, 1);
+    r.begin(0.0).expect("begins");
+    names.iter().map(|x| r.value(n.find(x).expect("var"))).collect()
+}
+
 #[test]
-fn operator_precedence() {
-    let n = net(r#"a = "-2^2"  b = "2^3^2"  c = "1 + 2 * 3 < 7 == 0 ? 4 : 5"  d = "x²"  x = 3"#);
-    assert_eq!(expr_of(&n, "a"), "-(2 ^ 2)");
-    assert_eq!(expr_of(&n, "b"), "2 ^ (3 ^ 2)");
-    assert_eq!(expr_of(&n, "c"), "(((1 + (2 * 3)) < 7) == 0) ? 4 : 5");
-    assert_eq!(expr_of(&n, "d"), "x * x");
+fn operator_precedence_and_associativity() {
+    let v = values(
+        r#"a = "-2^2"  b = "2^3^2"  c = "1 + 2 * 3 < 7 == 0 ? 4 : 5"  d = "x²"  x = 3
+           e = "10 - 4 - 3"  f = "2 * 3 % 4"  g = "-7 % 3"  h = "1 || 0 && 0"  i = "0.1 + 0.2 == 0.3"
+           j = "-3 * (-2 < 0)"  k = "2 ** -1""#,
+        &["a", "b", "c", "d", "e", "f", "g", "h", "i", "j", "k"],
+    );
+    // -(2^2); 2^(3^2); ((7 < 7) == 0) ? 4 : 5; x*x; (10-4)-3; (2*3)%4; floored modulo;
+    // && binds tighter than ||; tolerant ==; comparisons are numbers; power of a negated exponent.
+    assert_eq!(v, [-4.0, 512.0, 4.0, 9.0, 3.0, 2.0, 2.0, 1.0, 1.0, -3.0, 0.5]);
+}
+
+#[test]
+fn display_keeps_meaning_with_few_parentheses() {
+    let n = net(r#"a = "(1 - 2) - (3 - 4)"  b = "2 ^ (3 ^ 2)"  c = "(2 ^ 3) ^ 2"  d = "-(x + 1) * 2"  x = 1"#);
+    assert_eq!(expr_of(&n, "a"), "1 - 2 - (3 - 4)");
+    assert_eq!(expr_of(&n, "b"), "2 ^ 3 ^ 2");
+    assert_eq!(expr_of(&n, "c"), "(2 ^ 3) ^ 2");
+    assert_eq!(expr_of(&n, "d"), "-(x + 1) * 2");
 }
 
 #[test]
@@ -200,4 +221,79 @@ fn runaway_generator_stops() {
 fn deep_nesting_stops() {
     let src = format!("x = \"{}1{}\"", "(".repeat(500), ")".repeat(500));
     fails(&src, "E102");
+}
+
+#[test]
+fn groups_inside_edges_see_both_ends() {
+    // @1 is the `to` side's group inside the body, @@1 the `from` side's.
+    let n = net(r#"node "a{1:2}" { x = 0 } node "b{1:2}" { y = 0 }
+        edge from "a{1:2}" to "b{@1,9}" { tag = "@@1 * 10 + @1"  y <= "input.x" }"#);
+    let tags: Vec<String> = n.variables.iter().filter(|v| v.name == "tag").map(|v| v.expr.display(&|_| String::new())).collect();
+    assert_eq!(tags, ["1 * 10 + 1", "2 * 10 + 2"]);
+}
+
+#[test]
+fn several_errors_are_reported_together() {
+    let mut map = SourceMap::new();
+    let src = r#"node "a" { x = "y1 + 1"  z = "max(1, 2, 3)"  w = "foo(1)" }"#;
+    let ds = load_str(&mut map, "t.cdn", src, &LoadOptions::default()).expect_err("broken");
+    let codes: Vec<&str> = ds.iter().map(|d| d.code).collect();
+    assert_eq!(codes, ["E220", "E221", "E222"]);
+    let src = r#"node "b" : "nope" { v = 1 | outt } node "c{1:0:2}" { }"#;
+    let ds = load_str(&mut map, "u.cdn", src, &LoadOptions::default()).expect_err("broken");
+    let codes: Vec<&str> = ds.iter().map(|d| d.code).collect();
+    assert_eq!(codes, ["E231", "E213", "E204"]);
+}
+
+#[test]
+fn generated_variable_names_and_multi_values() {
+    let n = net(r#"node "p{1:3}" { m = ["0.6", "0.3", "0.4"] } node "q" { "γ_{x,y}" = ["1", "2"] }"#);
+    assert_eq!(expr_of(&n, "p1.m"), "0.6");
+    assert_eq!(expr_of(&n, "p3.m"), "0.4");
+    assert_eq!(expr_of(&n, "q.γ_x"), "1");
+    assert_eq!(expr_of(&n, "q.γ_y"), "2");
+}
+
+#[test]
+fn escaped_braces_and_at_signs_stay_literal() {
+    let n = net(r#"defines { k = 3 } node "n\{1\}" { v = "@k" }"#);
+    assert!(n.find("n{1}.v").is_some(), "{:?}", n.variables.iter().map(|v| &v.path).collect::<Vec<_>>());
+}
+
+mod never_panics {
+    use proptest::prelude::*;
+    use tensile::model::{load_str, LoadOptions};
+    use tensile::source::SourceMap;
+
+    const PIECES: &[&str] = &[
+        "node", "edge", "from", "to", "templates", "defines", "include", "integrator", "\"a\"", "\"b{1:3}\"", "{", "}", "(", ")",
+        "[", "]", "=", "?=", "+=", "<=", "'", "|", "out", "in", "x", "y", "1", "-2.5", "\"x + 1\"", "\"sin(x\"", "@n", "@1",
+        "$(1+", "<bidirectional>", ":", ",", ";", "##", "#", "\n", "\"{1:1000000}\"", "\"@@2\"", "\"\\{\"", "ẋ", "self", "on",
+    ];
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 300, ..ProptestConfig::default() })]
+        #[test]
+        fn random_token_soup_gives_a_result_not_a_panic(idx in proptest::collection::vec(0..PIECES.len(), 0..40)) {
+            let src: Vec<&str> = idx.iter().map(|&i| PIECES[i]).collect();
+            let src = src.join(" ");
+            let mut map = SourceMap::new();
+            match load_str(&mut map, "fuzz.cdn", &src, &LoadOptions::default()) {
+                Ok(net) => { let _ = tensile::compile::compile(&net); }
+                Err(ds) => {
+                    prop_assert!(!ds.is_empty());
+                    let _ = tensile::diagnostic::render(&map, &ds, false);
+                }
+            }
+        }
+
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(any::<u8>(), 0..200)) {
+            let src = String::from_utf8_lossy(&bytes).into_owned();
+            let mut map = SourceMap::new();
+            if let Err(ds) = load_str(&mut map, "bytes.cdn", &src, &LoadOptions::default()) {
+                let _ = tensile::diagnostic::render(&map, &ds, false);
+            }
+        }
+    }
 }
