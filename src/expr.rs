@@ -185,6 +185,12 @@ pub enum Expr {
     /// (every RK stage sees the same value) from the run's seeded generator.
     /// `rand(b)` and `rand(a, b)` are lowered to `lerp(Rand, 0, b)` / `lerp(Rand, a, b)`.
     Rand(u32),
+    /// The value of delay buffer `k` of the network (held constant within a step).
+    Delayed(u32),
+    /// Element `k` (column-major) of the result of block `b`.
+    BlockOut(u32, u32),
+    /// Column `c` of file input `k`, sampled at the step's start time.
+    Input(u32, u32),
 }
 
 impl Expr {
@@ -192,7 +198,7 @@ impl Expr {
     /// telling which).
     pub fn visit_vars(&self, f: &mut impl FnMut(VarId, bool)) {
         match self {
-            Expr::Const(_) | Expr::Rand(_) => {}
+            Expr::Const(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => {}
             Expr::Var(v) => f(*v, false),
             Expr::Deriv(v) => f(*v, true),
             Expr::Unary(_, a) => a.visit_vars(f),
@@ -292,6 +298,9 @@ impl Expr {
                 (format!("{}({})", f.name(), a.join(", ")), 10)
             }
             Expr::Rand(k) => (format!("rand#{k}()"), 10),
+            Expr::Delayed(k) => (format!("delayed#{k}"), 10),
+            Expr::BlockOut(b, k) => (format!("block#{b}[{k}]"), 10),
+            Expr::Input(k, c) => (format!("input#{k}[{c}]"), 10),
         };
         if prec < outer { format!("({text})") } else { text }
     }

@@ -19,7 +19,7 @@ struct B {
 impl B {
     fn new() -> B {
         let root = Node { path: String::new(), parent: None, span: Span::DUMMY, doc: vec![] };
-        let net = Network { nodes: vec![root], variables: vec![], actions: vec![], method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: vec![] };
+        let net = Network { nodes: vec![root], variables: vec![], actions: vec![], method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: vec![], ..Network::default() };
         let mut b = B { net, pos: 0 };
         b.flagged("t", c(0.0), Flags::default());
         b.flagged("dt", c(0.0), Flags::default());
@@ -31,7 +31,7 @@ impl B {
     }
     fn flagged(&mut self, name: &str, expr: Expr, flags: Flags) -> VarId {
         let span = self.span();
-        let v = Variable { name: name.into(), path: name.into(), node: NodeId(0), expr, flags, span, doc: vec![] };
+        let v = Variable { name: name.into(), path: name.into(), node: NodeId(0), expr, flags, span, doc: vec![], element: None, constraint: None };
         self.net.variables.push(v);
         VarId(self.net.variables.len() as u32 - 1)
     }
@@ -43,7 +43,7 @@ impl B {
     }
     fn act(&mut self, target: VarId, kind: ActionKind, expr: Expr) -> Span {
         let span = self.span();
-        self.net.actions.push(Action { target, kind, expr, span, origin: "test".into() });
+        self.net.actions.push(Action { target, kind, expr, span, origin: "test".into(), gate: None });
         span
     }
     fn deriv(&mut self, target: VarId, expr: Expr) -> Span {
@@ -425,7 +425,7 @@ fn eval(e: &Expr, vars: &[f64]) -> f64 {
         }
         Expr::Cond(c, a, b) => if truth(eval(c, vars)) { eval(a, vars) } else { eval(b, vars) },
         Expr::Call(func, args) => call(*func, &args.iter().map(|a| eval(a, vars)).collect::<Vec<_>>()),
-        Expr::Deriv(_) | Expr::Rand(_) => unreachable!(),
+        Expr::Deriv(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => unreachable!(),
     }
 }
 

@@ -42,19 +42,19 @@ fn add_var(net: &mut Network, node: NodeId, name: &str, expr: Expr, integrated: 
     let prefix = &net.nodes[node.0 as usize].path;
     let path = if prefix.is_empty() { name.to_string() } else { format!("{prefix}.{name}") };
     let flags = Flags { integrated, ..Flags::default() };
-    let v = Variable { name: name.into(), path, node, expr, flags, span: Span::DUMMY, doc: Vec::new() };
+    let v = Variable { name: name.into(), path, node, expr, flags, span: Span::DUMMY, doc: Vec::new(), element: None, constraint: None };
     net.variables.push(v);
     VarId(net.variables.len() as u32 - 1)
 }
 
 fn add_action(net: &mut Network, target: VarId, expr: Expr, origin: String) {
-    net.actions.push(Action { target, kind: ActionKind::Derivative, expr, span: Span::DUMMY, origin });
+    net.actions.push(Action { target, kind: ActionKind::Derivative, expr, span: Span::DUMMY, origin, gate: None });
 }
 
 /// The Hopf ring as a network, with the (x, y) ids of every oscillator.
 fn network() -> (Network, Vec<(VarId, VarId)>) {
     let root = Node { path: String::new(), parent: None, span: Span::DUMMY, doc: Vec::new() };
-    let mut net = Network { nodes: vec![root], variables: Vec::new(), actions: Vec::new(), method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: Vec::new() };
+    let mut net = Network { nodes: vec![root], variables: Vec::new(), actions: Vec::new(), method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: Vec::new(), ..Network::default() };
     add_var(&mut net, NodeId(0), "t", Expr::Const(0.0), false);
     add_var(&mut net, NodeId(0), "dt", Expr::Const(0.0), false);
     let gamma = add_var(&mut net, NodeId(0), "gamma", Expr::Const(GAMMA), false);

@@ -144,6 +144,7 @@ fn validate(net: &Network) -> Result<(), Vec<Diagnostic>> {
 fn check_expr(e: &Expr, n: usize, rands: u32, err: &mut impl FnMut(String)) {
     match e {
         Expr::Const(_) => {}
+        Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => err("delayed, block and file-input reads are not supported by compile yet".into()),
         Expr::Var(v) | Expr::Deriv(v) => {
             if v.0 as usize >= n {
                 err(format!("variable id {} out of range", v.0))

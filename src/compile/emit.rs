@@ -22,7 +22,7 @@ pub const INDEX_MASK: u32 = 0x3fff_ffff;
 /// Folds constant subtrees; drops unary `+`.
 pub fn fold(e: &Expr) -> Expr {
     match e {
-        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) | Expr::Rand(_) => e.clone(),
+        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => e.clone(),
         Expr::Unary(UnOp::Plus, a) => fold(a),
         Expr::Unary(op, a) => match fold(a) {
             Expr::Const(x) => Expr::Const(ops::unop(*op, x)),

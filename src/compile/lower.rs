@@ -143,7 +143,7 @@ fn varying(net: &Network, c: &Classes, order: &[Node]) -> Vec<bool> {
 fn reads_rand(e: &Expr) -> bool {
     match e {
         Expr::Rand(_) => true,
-        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) => false,
+        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => false,
         Expr::Unary(_, a) => reads_rand(a),
         Expr::Binary(_, a, b) => reads_rand(a) || reads_rand(b),
         Expr::Cond(x, a, b) => reads_rand(x) || reads_rand(a) || reads_rand(b),

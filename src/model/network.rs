@@ -16,9 +16,10 @@ pub struct VarId(pub u32);
 pub struct NodeId(pub u32);
 
 /// The integration methods.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub enum Method {
     /// Classic fourth-order Runge-Kutta (tensile's default).
+    #[default]
     RungeKutta,
     /// Forward Euler (Codyn's default).
     Euler,
@@ -35,8 +36,23 @@ pub struct Flags {
     pub output: bool,
     /// Evaluated once at begin, then frozen.
     pub once: bool,
-    /// Difference equation (not implemented by lang-core; rejected by compile).
+    /// Difference equation: x[n+1] = x[n] + sum of its derivative actions (not scaled by dt),
+    /// the actions evaluated at the state of step n.
     pub discrete: bool,
+}
+
+/// Where one element of a matrix variable sits (matrices are scalarized by model: each element
+/// is its own variable, created in column-major order, named `path[r,c]`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Element {
+    /// Row (0-based).
+    pub row: u32,
+    /// Column (0-based).
+    pub col: u32,
+    /// Rows of the whole matrix.
+    pub rows: u32,
+    /// Columns of the whole matrix.
+    pub cols: u32,
 }
 
 /// A node (the root network is node 0, with an empty path).
@@ -69,6 +85,13 @@ pub struct Variable {
     pub span: Span,
     /// Its `##` documentation lines (also the expected rows of a Codyn test annotation).
     pub doc: Vec<String>,
+    /// For an element of a matrix variable: which one (`name` is the matrix's name then).
+    pub element: Option<Element>,
+    /// A constraint (reference 1.3): reading the variable gives this expression, in which
+    /// `Expr::Var(self)` is the raw value. For a state the integrator also starts each step,
+    /// and each RK stage, from the constrained value (a projection: `cycle(x, 0, 2π)` wraps a
+    /// phase). For an algebraic variable it is applied to its expression's value.
+    pub constraint: Option<Expr>,
 }
 
 /// What an action does to its target.
@@ -95,10 +118,132 @@ pub struct Action {
     pub span: Span,
     /// The edge's path for messages (`"h1.x'"` for a node's own equation).
     pub origin: String,
+    /// Active only while a state machine is in one of these states (None: always active).
+    pub gate: Option<Gate>,
+}
+
+/// State gating of an action (reference 1.13).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gate {
+    /// The state machine (index into [`Network::machines`]).
+    pub machine: u32,
+    /// The states in which the action is active.
+    pub states: Vec<u32>,
+}
+
+/// A node's discrete state (`initial-state "air"` and the states its events name).
+#[derive(Clone, Debug, PartialEq)]
+pub struct StateMachine {
+    /// The owning node.
+    pub node: NodeId,
+    /// State names; index = state id.
+    pub states: Vec<String>,
+    /// The state at begin.
+    pub initial: u32,
+}
+
+/// Where an event takes its machine.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventTarget {
+    /// Stay in the current state (`event when ...`).
+    Stay,
+    /// Switch to this state.
+    State(u32),
+    /// Stop the simulation (`to terminate`).
+    Terminate,
+}
+
+/// `event "from" to "to" when "cond" [within eps] { set v = "e" }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Event {
+    /// The state machine of the owning node.
+    pub machine: u32,
+    /// States in which the event is armed (None: any).
+    pub from: Option<Vec<u32>>,
+    /// What happens when it fires.
+    pub to: EventTarget,
+    /// The condition; the event fires when it goes from false to true between two steps
+    /// (edge-triggered). Built from comparisons with `&&` and `||`.
+    pub condition: Expr,
+    /// Locate the crossing within this tolerance by splitting the step (None: fire at the
+    /// end of the step where it became true).
+    pub within: Option<f64>,
+    /// Assignments done when it fires; all values are computed before any is assigned.
+    pub sets: Vec<(VarId, Expr)>,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// `delayed[expr, initial](delay)`: the value of `expr` `delay` seconds ago.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Delay {
+    /// The delayed expression (recorded after begin and after every step).
+    pub expr: Expr,
+    /// The delay in seconds (a build-time constant, > 0).
+    pub delay: f64,
+    /// The value used before `delay` seconds of history exist.
+    pub initial: Expr,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// Matrix operations that do not scalarize: evaluated as a whole, once per evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockOp {
+    /// `inv(A)`, A square.
+    Inv,
+    /// `pinv(A)`: Moore-Penrose pseudo-inverse by SVD (singular values below
+    /// max(rows, cols) * eps * largest are treated as zero).
+    Pinv,
+    /// `linsolve(A, B)`: X with A X = B (A square; LU with partial pivoting).
+    Linsolve,
+    /// `qr(A)`: the m x (m + n) matrix [Q, R] of A = Q R (Q orthogonal m x m, R upper m x n).
+    Qr,
+}
+
+/// One matrix argument of a block: its elements in column-major order.
+#[derive(Clone, Debug, PartialEq)]
+pub struct BlockArg {
+    /// The elements, column-major.
+    pub elems: Vec<Expr>,
+    /// Rows.
+    pub rows: u32,
+    /// Columns.
+    pub cols: u32,
+}
+
+/// A whole-matrix operation; its results are read with `Expr::BlockOut(block, k)`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Block {
+    /// The operation.
+    pub op: BlockOp,
+    /// Its matrix arguments.
+    pub args: Vec<BlockArg>,
+    /// Result rows.
+    pub rows: u32,
+    /// Result columns.
+    pub cols: u32,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// A table read from a file (`input "name" type "file"`), sampled by `Expr::Input`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FileInput {
+    /// Sample times (strictly increasing).
+    pub times: Vec<f64>,
+    /// One column of samples per input variable.
+    pub columns: Vec<Vec<f64>>,
+    /// Linear interpolation (true) or the nearest earlier sample (false).
+    pub interpolate: bool,
+    /// Wrap around after the last sample (true), or hold the last value.
+    pub repeat: bool,
+    /// Where it was declared.
+    pub span: Span,
 }
 
 /// The whole flat network.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Network {
     /// Nodes; index 0 is the network itself.
     pub nodes: Vec<Node>,
@@ -114,6 +259,16 @@ pub struct Network {
     pub rand_count: u32,
     /// The network's own `##` annotation (e.g. a test range `0:0.1:1`).
     pub doc: Vec<String>,
+    /// Discrete states of nodes.
+    pub machines: Vec<StateMachine>,
+    /// Events.
+    pub events: Vec<Event>,
+    /// `delayed[...]` history buffers (`Expr::Delayed(k)`).
+    pub delays: Vec<Delay>,
+    /// Whole-matrix operations (`Expr::BlockOut(b, k)`).
+    pub blocks: Vec<Block>,
+    /// File inputs (`Expr::Input(k, column)`); sampled at the step's start time, held within a step.
+    pub inputs: Vec<FileInput>,
 }
 
 impl Network {

@@ -75,17 +75,17 @@ pub fn network(tree: &Tree, method: Method, declared: bool, doc: Vec<String>) ->
             Some(vt) => r.expr(vt, *scope),
             None => Expr::Const(0.0),
         };
-        variables.push(Variable { name: v.name.clone(), path: path.clone(), node: *node, expr, flags: v.flags, span: v.span, doc: v.doc.clone() });
+        variables.push(Variable { name: v.name.clone(), path: path.clone(), node: *node, expr, flags: v.flags, span: v.span, doc: v.doc.clone(), element: None, constraint: None });
     }
     let actions = r.actions(&order);
     if !r.errors.is_empty() {
         return Err(r.errors);
     }
-    Ok(Network { nodes, variables, actions, method, method_declared: declared, rand_count: r.rand_count, doc })
+    Ok(Network { nodes, variables, actions, method, method_declared: declared, rand_count: r.rand_count, doc, ..Network::default() })
 }
 
 fn builtin(name: &str) -> Variable {
-    Variable { name: name.into(), path: name.into(), node: NodeId(0), expr: Expr::Const(0.0), flags: Flags::default(), span: Span::DUMMY, doc: vec![] }
+    Variable { name: name.into(), path: name.into(), node: NodeId(0), expr: Expr::Const(0.0), flags: Flags::default(), span: Span::DUMMY, doc: vec![], element: None, constraint: None }
 }
 
 fn join(a: &str, b: &str) -> String {
@@ -137,7 +137,7 @@ impl Resolver<'_> {
             return None;
         };
         let expr = self.expr(&a.value, scope);
-        Some(Action { target, kind: a.kind, expr, span: a.span, origin })
+        Some(Action { target, kind: a.kind, expr, span: a.span, origin, gate: None })
     }
 
     fn expr(&mut self, vt: &ValueText, scope: Scope) -> Expr {
