@@ -1,7 +1,9 @@
 //! Selectors of `-m` and `--display`: variable paths with generators and globs.
 //!
 //! `h1.x` names one variable; `"h{1:5}".x` or `h{1:5}.x` expands braces (quotes are dropped);
-//! `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved `t`/`dt` may be named.
+//! `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved `t`/`dt` may be named;
+//! a matrix's name selects all its elements (`n.A` gives `n.A[0,0]`, `n.A[1,0]`, ...,
+//! column-major, as cdn-monitor flattens matrices), and `n.A[1,0]` one of them.
 
 use crate::diagnostic::did_you_mean;
 use crate::model::network::{Network, VarId};
@@ -13,9 +15,12 @@ pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
     let mut out = Vec::new();
     for p in &patterns {
         let before = out.len();
+        let matrix_prefix = format!("{p}[");
         for (i, v) in net.variables.iter().enumerate() {
             let id = VarId(i as u32);
-            if glob(p, &v.path) && !out.contains(&id) {
+            // A matrix is selected by its name: `n.A` records every `n.A[r,c]`, column-major.
+            let whole = glob(p, &v.path) || (v.element.is_some() && (v.path.starts_with(&matrix_prefix) || glob(p, v.path.split('[').next().unwrap_or(""))));
+            if whole && !out.contains(&id) {
                 out.push(id);
             }
         }

@@ -6,7 +6,7 @@
 //! block. Templates are registered and replayed by `template.rs`.
 
 use super::expand::{self, Expansion, Scope};
-use super::tree::{find_var, TAction, TEdge, TVar, Target, Tree, ValueText};
+use super::tree::{find_var, TAction, TEdge, TFunc, TVar, Target, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::model::network::{ActionKind, Flags, Method};
 use crate::source::{SourceMap, Span};
@@ -141,6 +141,8 @@ impl<'m> Builder<'m> {
             (ItemKind::Integrator(settings), _) => self.integrator(settings),
             (ItemKind::Var(v), _) => self.var_stmt(v, t, &item.doc, item.span),
             (ItemKind::Doc, Target::Node(n)) => self.tree.nodes[n].doc.extend(item.doc.iter().cloned()),
+            (ItemKind::InitialState(st), Target::Node(n)) => self.initial_state(st, n),
+            (ItemKind::Event(ev), Target::Node(n)) => self.event(ev, n, item.span),
             (ItemKind::Node(_) | ItemKind::Edge(_), Target::Edge(_)) => self.errors.push(
                 Diagnostic::error("E215", "nodes and edges cannot be declared inside an edge", item.span)
                     .label("inside an edge body")
@@ -148,6 +150,39 @@ impl<'m> Builder<'m> {
             ),
             _ => {}
         }
+    }
+
+    fn initial_state(&mut self, st: &Text, n: usize) {
+        let Some(e) = self.expand(st).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0))) else { return };
+        let node = &mut self.tree.nodes[n];
+        node.states.retain(|s| *s != e.text);
+        node.states.insert(0, e.text);
+        node.has_initial = true;
+    }
+
+    fn event(&mut self, ev: &EventDecl, n: usize, span: Span) {
+        let from = match &ev.from {
+            Some(f) => Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default()),
+            None => None,
+        };
+        let to = match &ev.to {
+            EventTo::Stay => None,
+            EventTo::Terminate => Some(None),
+            EventTo::State(t) => Some(self.expand(t).and_then(|mut v| v.pop()).map(|e| e.text)),
+        };
+        let Some(when) = self.value_text(&ev.when) else { return };
+        let within = ev.within.as_ref().and_then(|w| self.value_text(w));
+        let mut sets = Vec::new();
+        for (name, value) in &ev.sets {
+            let Some(target) = self.expand(name).and_then(|mut v| v.pop()) else { continue };
+            let Some(v) = self.value_text(value.pick(0)) else { continue };
+            sets.push((target.text, v, name.span));
+        }
+        let node = &mut self.tree.nodes[n];
+        for s in from.iter().flatten().chain(to.iter().flatten()) {
+            node.state_id(s);
+        }
+        node.events.push(super::tree::TEvent { from, to, when, within, sets, span });
     }
 
     fn node(&mut self, d: &NodeDecl, parent: usize, doc: &[String]) {
@@ -366,11 +401,41 @@ impl<'m> Builder<'m> {
                 },
                 None => None,
             };
-            self.one_var_stmt(s, &e.text, value, t, doc, span);
+            let Some(extra) = self.extra(s) else { continue };
+            if !s.params.is_empty() {
+                self.function(s, &e.text, value, t, span);
+                continue;
+            }
+            self.one_var_stmt(s, &e.text, value, t, doc, span, &extra);
         }
     }
 
-    fn one_var_stmt(&mut self, s: &VarStmt, name: &str, value: Option<ValueText>, t: Target, doc: &[String], span: Span) {
+    /// Index, state tags and constraint of a statement, macro-expanded.
+    fn extra(&mut self, s: &VarStmt) -> Option<Extra> {
+        let index = match &s.index {
+            Some(i) => Some(self.value_text(i)?),
+            None => None,
+        };
+        let states = match &s.state {
+            Some(st) => self.expand(st)?.into_iter().map(|e| e.text).collect(),
+            None => Vec::new(),
+        };
+        let constraint = match &s.constraint {
+            Some(c) => {
+                let a = self.value_text(&c.a)?;
+                let b = match &c.b {
+                    Some(b) => Some(self.value_text(b)?),
+                    None => None,
+                };
+                Some((c.kind, a, b))
+            }
+            None => None,
+        };
+        Some(Extra { index, states, constraint })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn one_var_stmt(&mut self, s: &VarStmt, name: &str, value: Option<ValueText>, t: Target, doc: &[String], span: Span, x: &Extra) {
         if !valid_name(name) {
             self.errors.push(Diagnostic::error("E216", format!("invalid variable name `{name}`"), s.target.span)
                 .label("not a valid name")
@@ -380,12 +445,12 @@ impl<'m> Builder<'m> {
         let op = s.assign.as_ref().map(|(op, _)| *op);
         match (s.order, op, value) {
             (0, None, _) => self.flags_only(name, s, t),
-            (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc),
-            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, false),
-            (0, Some(AssignOp::Transmit), Some(v)) => self.action(t, name, ActionKind::Assign, v, span, true),
+            (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) if x.index.is_none() => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc, x),
+            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, false, x),
+            (0, Some(AssignOp::Transmit), Some(v)) => self.action(t, name, ActionKind::Assign, v, span, true, x),
             (n, Some(AssignOp::Set | AssignOp::AddAssign), Some(v)) if n > 0 => {
                 let replaceable = matches!(t, Target::Edge(_)) || op == Some(AssignOp::Set);
-                self.equation(name, n, v, t, span, replaceable, doc);
+                self.equation(name, n, v, t, span, replaceable, doc, x);
                 if !s.flags.is_empty() {
                     self.flags_only(name, s, t);
                 }
@@ -393,25 +458,59 @@ impl<'m> Builder<'m> {
             _ => self.errors.push(
                 Diagnostic::error("E214", format!("`{name}{}` cannot take this operator", "'".repeat(s.order as usize)), span)
                     .label("invalid equation")
-                    .hint("a derivative is written `x' = \"...\"` in a node or `x' += \"...\"` in an edge"),
+                    .hint("a derivative is written `x' = \"...\"` in a node or `x' += \"...\"` in an edge; an indexed target takes an action (`x[0] <= ...`)"),
             ),
         }
     }
 
-    fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool) {
-        self.tree.put_action(t, TAction { target: target.to_string(), kind, value, span, replaceable });
+    #[allow(clippy::too_many_arguments)]
+    fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool, x: &Extra) {
+        let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states: x.states.clone() };
+        self.tree.put_action(t, a);
+    }
+
+    /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
+    fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
+        let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
+            self.errors.push(Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
+                .label("not a function definition")
+                .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"));
+            return;
+        };
+        let mut params = Vec::new();
+        for p in split_params(&s.params[0].raw) {
+            match p.split_once('=') {
+                Some((a, b)) => {
+                    let v = b.trim().trim_matches('"').to_string();
+                    params.push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
+                }
+                None => params.push((p.trim().to_string(), None)),
+            }
+        }
+        let implicit: Vec<String> = s.params.get(1).map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect()).unwrap_or_default();
+        let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
+        if let Some(p) = bad {
+            self.errors.push(Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span).label("not a valid name"));
+            return;
+        }
+        let f = TFunc { name: name.to_string(), params, implicit, body, span };
+        let fs = &mut self.tree.nodes[n].functions;
+        match fs.iter_mut().find(|g| g.name == f.name) {
+            Some(old) => *old = f,
+            None => fs.push(f),
+        }
     }
 
     /// `x' = f` (order 1), `x'' = f` (order 2, with `dx`), ... on the output node of `t`.
     #[allow(clippy::too_many_arguments)]
-    fn equation(&mut self, name: &str, order: u8, value: ValueText, t: Target, span: Span, replaceable: bool, doc: &[String]) {
+    fn equation(&mut self, name: &str, order: u8, value: ValueText, t: Target, span: Span, replaceable: bool, doc: &[String], x: &Extra) {
         let out = self.tree.output_node(t);
         let names: Vec<String> = (0..order).map(|i| format!("{}{name}", "d".repeat(i as usize))).collect();
         for n in &names {
             let vars = &mut self.tree.nodes[out].vars;
             match find_var(vars, n) {
                 Some(v) => v.flags.integrated = true,
-                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![] }),
+                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![], constraint: None }),
             }
         }
         if let Some(v) = find_var(&mut self.tree.nodes[out].vars, name) {
@@ -419,14 +518,15 @@ impl<'m> Builder<'m> {
                 v.doc = doc.to_vec();
             }
         }
+        let plain = Extra { index: None, states: x.states.clone(), constraint: None };
         for i in 0..names.len() - 1 {
             let chain = ValueText { text: names[i + 1].clone(), base: None, span };
-            self.action(Target::Node(out), &names[i], ActionKind::Derivative, chain, span, true);
+            self.action(Target::Node(out), &names[i], ActionKind::Derivative, chain, span, true, &plain);
         }
-        self.action(t, &names[names.len() - 1], ActionKind::Derivative, value, span, replaceable);
+        self.action(t, &names[names.len() - 1], ActionKind::Derivative, value, span, replaceable, x);
     }
 
-    fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String]) {
+    fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String], x: &Extra) {
         let vars = self.tree.vars_mut(t);
         match find_var(vars, name) {
             Some(_) if default => {}
@@ -437,7 +537,12 @@ impl<'m> Builder<'m> {
                     var.doc = doc.to_vec();
                 }
             }
-            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec() }),
+            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec(), constraint: None }),
+        }
+        if let Some(c) = &x.constraint {
+            if let Some(var) = find_var(self.tree.vars_mut(t), name) {
+                var.constraint = Some(c.clone());
+            }
         }
         if !s.flags.is_empty() {
             self.flags_only(name, s, t);
@@ -471,6 +576,33 @@ impl<'m> Builder<'m> {
         }
         self.errors.append(&mut errs);
     }
+}
+
+/// Index, state tags and constraint of one statement.
+pub(super) struct Extra {
+    index: Option<ValueText>,
+    states: Vec<String>,
+    constraint: Option<(ConstraintKind, ValueText, Option<ValueText>)>,
+}
+
+/// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).
+fn split_params(s: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let (mut depth, mut quoted) = (0i32, false);
+    for c in s.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '(' | '[' if !quoted => depth += 1,
+            ')' | ']' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(String::new());
+                continue;
+            }
+            _ => {}
+        }
+        out.last_mut().expect("non-empty").push(c);
+    }
+    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
 }
 
 fn canonical(p: &Path) -> PathBuf {

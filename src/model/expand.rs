@@ -223,7 +223,7 @@ pub fn const_eval(e: &ExprAst) -> Option<f64> {
     Some(match &e.kind {
         ExprKind::Num(v) => *v,
         ExprKind::Name(p) if p.len() == 1 => super::resolve::constant(&p[0])?,
-        ExprKind::Name(_) | ExprKind::Prime(_) => return None,
+        ExprKind::Name(_) | ExprKind::Prime(_) | ExprKind::Transpose(_) | ExprKind::ElemMul(..) | ExprKind::Matrix(_) | ExprKind::Index(..) | ExprKind::Delayed { .. } => return None,
         ExprKind::Square(a) => {
             let a = const_eval(a)?;
             a * a

@@ -13,8 +13,13 @@
 //! E241 include cycle, E242 includes too deep, E250/E251 integrator settings,
 //! E260 unknown parameter, E261 bad define or parameter syntax.
 
+mod assemble;
 pub mod build;
+mod calls;
+mod diff;
 pub mod expand;
+mod lower;
+pub mod matrix;
 pub mod network;
 pub mod resolve;
 mod template;

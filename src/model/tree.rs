@@ -31,6 +31,8 @@ pub struct TVar {
     pub span: Span,
     /// Its doc lines.
     pub doc: Vec<String>,
+    /// Its constraint, values already macro-expanded: (kind, a, b).
+    pub constraint: Option<(crate::syntax::ast::ConstraintKind, ValueText, Option<ValueText>)>,
 }
 
 /// An action while building.
@@ -47,6 +49,25 @@ pub struct TAction {
     /// Replaced by a later action of the same target and kind (node equations, template
     /// overrides), or added beside it (`x' += ...` written twice in a node body).
     pub replaceable: bool,
+    /// Target indices, raw inside the brackets (`x'[0, 2]`), macro-expanded.
+    pub index: Option<ValueText>,
+    /// The states it is active in (names, already expanded).
+    pub states: Vec<String>,
+}
+
+/// A user function `f(x, k = 2)(implicit) = "body"` while building.
+#[derive(Clone, Debug)]
+pub struct TFunc {
+    /// Name.
+    pub name: String,
+    /// Parameters with optional default values.
+    pub params: Vec<(String, Option<ValueText>)>,
+    /// Implicit arguments: looked up by name at the call site.
+    pub implicit: Vec<String>,
+    /// The body.
+    pub body: ValueText,
+    /// Where.
+    pub span: Span,
 }
 
 /// A node while building.
@@ -62,10 +83,35 @@ pub struct TNode {
     pub vars: Vec<TVar>,
     /// Actions of its self-edge.
     pub actions: Vec<TAction>,
+    /// User functions declared in it (a redefinition replaces: templates can be overridden).
+    pub functions: Vec<TFunc>,
+    /// Its discrete states: `initial-state` first, then the states its events and gates name.
+    pub states: Vec<String>,
+    /// Whether `initial-state` was given.
+    pub has_initial: bool,
+    /// Events declared in it.
+    pub events: Vec<TEvent>,
     /// First declaration.
     pub span: Span,
     /// Doc lines.
     pub doc: Vec<String>,
+}
+
+/// An event while building (texts already macro-expanded).
+#[derive(Clone, Debug)]
+pub struct TEvent {
+    /// Armed states (None: any).
+    pub from: Option<Vec<String>>,
+    /// None: stay; Some(None): terminate; Some(Some(s)): switch to s.
+    pub to: Option<Option<String>>,
+    /// The condition.
+    pub when: ValueText,
+    /// The tolerance.
+    pub within: Option<ValueText>,
+    /// Assignments: variable name (resolved from the node) and value.
+    pub sets: Vec<(String, ValueText, Span)>,
+    /// Where.
+    pub span: Span,
 }
 
 /// An edge while building.
@@ -85,6 +131,36 @@ pub struct TEdge {
     pub actions: Vec<TAction>,
     /// Where.
     pub span: Span,
+}
+
+impl TNode {
+    /// An empty node.
+    pub fn new(name: String, parent: Option<usize>, span: Span) -> TNode {
+        TNode {
+            name,
+            parent,
+            children: vec![],
+            vars: vec![],
+            actions: vec![],
+            functions: vec![],
+            states: vec![],
+            has_initial: false,
+            events: vec![],
+            span,
+            doc: vec![],
+        }
+    }
+
+    /// The id of a state name, added when new.
+    pub fn state_id(&mut self, name: &str) -> u32 {
+        match self.states.iter().position(|s| s == name) {
+            Some(i) => i as u32,
+            None => {
+                self.states.push(name.to_string());
+                (self.states.len() - 1) as u32
+            }
+        }
+    }
 }
 
 /// The whole tree.
@@ -108,7 +184,7 @@ pub enum Target {
 impl Tree {
     /// A tree holding only the network node.
     pub fn new() -> Self {
-        let root = TNode { name: String::new(), parent: None, children: vec![], vars: vec![], actions: vec![], span: Span::DUMMY, doc: vec![] };
+        let root = TNode::new(String::new(), None, Span::DUMMY);
         Tree { nodes: vec![root], edges: vec![] }
     }
 
@@ -137,7 +213,7 @@ impl Tree {
             return c;
         }
         let id = self.nodes.len();
-        self.nodes.push(TNode { name: name.to_string(), parent: Some(parent), children: vec![], vars: vec![], actions: vec![], span, doc: vec![] });
+        self.nodes.push(TNode::new(name.to_string(), Some(parent), span));
         self.nodes[parent].children.push(id);
         id
     }
@@ -171,7 +247,7 @@ impl Tree {
     pub fn put_action(&mut self, t: Target, a: TAction) {
         let list = self.actions_mut(t);
         if a.replaceable {
-            if let Some(old) = list.iter_mut().find(|o| o.replaceable && o.target == a.target && o.kind == a.kind) {
+            if let Some(old) = list.iter_mut().find(|o| o.replaceable && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states) {
                 *old = a;
                 return;
             }

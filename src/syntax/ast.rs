@@ -70,11 +70,42 @@ pub enum AssignOp {
     Transmit,
 }
 
-/// `target['...] op value | flags`.
+/// How a constraint is written.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum ConstraintKind {
+    /// `("expr")`: the expression, in which the variable's name is its raw value.
+    Expr,
+    /// `("lo", "hi")`: clip.
+    Clip,
+    /// `("lo" : "hi")`: cycle (wrap).
+    Cycle,
+}
+
+/// `(lo, hi)`, `(lo : hi)` or `(expr)` after a variable.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Constraint {
+    /// The form.
+    pub kind: ConstraintKind,
+    /// The first (or only) value.
+    pub a: Text,
+    /// The second value of a clip or cycle.
+    pub b: Option<Text>,
+}
+
+/// `target['...][index][(params)] op value | flags (constraint) state "s"`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VarStmt {
     /// The target name (raw, may generate several).
     pub target: Text,
+    /// An index on the target, raw inside the brackets (`x'[0, 2] = ...`).
+    pub index: Option<Text>,
+    /// Parameter lists of a function definition `f(x, k = 2)(implicit)`, raw inside the
+    /// parentheses; empty for a variable.
+    pub params: Vec<Text>,
+    /// A constraint.
+    pub constraint: Option<Constraint>,
+    /// A state tag: the equation or action is active only in these states.
+    pub state: Option<Text>,
     /// Number of primes (or dots): 0 a value, 1 a first-order, 2 a second-order equation.
     pub order: u8,
     /// The operator and value; None for a flags-only statement.
@@ -149,6 +180,32 @@ pub struct Define {
     pub value: Value,
 }
 
+/// Where an event takes its node.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventTo {
+    /// `event when ...`: no state change.
+    Stay,
+    /// `to "s"`.
+    State(Text),
+    /// `to terminate`.
+    Terminate,
+}
+
+/// `event ["from" | any] [to "to" | terminate] when "cond" [within eps] { set v = "e" }`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventDecl {
+    /// The states it is armed in (None: any; the text may generate several).
+    pub from: Option<Text>,
+    /// The target.
+    pub to: EventTo,
+    /// The condition.
+    pub when: Text,
+    /// The crossing tolerance.
+    pub within: Option<Text>,
+    /// `set` assignments.
+    pub sets: Vec<(Text, Value)>,
+}
+
 /// One statement with its place and documentation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Item {
@@ -184,6 +241,10 @@ pub enum ItemKind {
     Var(VarStmt),
     /// A construct of the full language not supported by this version (its keyword).
     Unsupported(String),
+    /// `initial-state "s"`.
+    InitialState(Text),
+    /// An event.
+    Event(EventDecl),
     /// A doc block that attaches to the enclosing object (it was followed by another block).
     Doc,
 }
@@ -228,4 +289,30 @@ pub enum ExprKind {
     Prime(Box<ExprAst>),
     /// Postfix `²`.
     Square(Box<ExprAst>),
+    /// Postfix `ᵀ`.
+    Transpose(Box<ExprAst>),
+    /// `a .* b`: elementwise product (`*` is the matrix product when both sides are matrices).
+    ElemMul(Box<ExprAst>, Box<ExprAst>),
+    /// A matrix literal: rows of elements (elements may be blocks).
+    Matrix(Vec<Vec<ExprAst>>),
+    /// `m[i]`, `m[i, j]`, with ranges.
+    Index(Box<ExprAst>, Vec<IndexArg>),
+    /// `delayed[expr, initial](delay)`.
+    Delayed {
+        /// The delayed expression.
+        expr: Box<ExprAst>,
+        /// The value before enough history exists.
+        initial: Option<Box<ExprAst>>,
+        /// The delay (a build-time constant).
+        delay: Box<ExprAst>,
+    },
+}
+
+/// One index of `m[...]`.
+#[derive(Clone, Debug, PartialEq)]
+pub enum IndexArg {
+    /// An index expression (a number or a matrix of indices).
+    At(ExprAst),
+    /// `a:b` (half-open), `:` (all), `a:` or `:b`.
+    Range(Option<ExprAst>, Option<ExprAst>),
 }

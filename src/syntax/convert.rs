@@ -74,7 +74,7 @@ fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
         if let Some(mut item) = item(cx, inner) {
             // Blocks (integrator, defines, templates, include) carry no docs of their own:
             // a doc block before them belongs to the enclosing object (a test range, say).
-            if matches!(item.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Var(_)) {
+            if matches!(item.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Var(_) | ItemKind::Event(_)) {
                 item.doc = std::mem::take(&mut pending);
             } else {
                 enclosing.append(&mut pending);
@@ -129,11 +129,13 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             cx.errors.push(
                 Diagnostic::error("E105", format!("`{kw}` is not supported by this version of tensile yet"), span)
                     .label("not supported yet")
-                    .note("the full Codyn language (interfaces, imports, events, io, selectors) is planned; see docs"),
+                    .note("interfaces, imports, selectors, `set`, polynomials and io objects are planned; see README"),
             );
             ItemKind::Unsupported(kw)
         }
         Rule::var_stmt => ItemKind::Var(var_stmt(cx, p)),
+        Rule::initial_state => ItemKind::InitialState(text(cx, p.into_inner().next().expect("state name"))),
+        Rule::event_decl => ItemKind::Event(event_decl(cx, p)),
         _ => return None,
     };
     Some(Item { kind, span, doc: Vec::new() })
@@ -218,12 +220,22 @@ fn define(cx: &mut Cx, p: Pair<Rule>) -> Define {
 fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
     let mut it = p.into_inner().peekable();
     let target = it.next().expect("target");
-    let mut tparts = target.into_inner();
-    let mut target_t = name(cx, tparts.next().expect("name"));
-    let mut order = tparts.filter(|q| q.as_rule() == Rule::prime).count() as u8;
+    let mut target_t = None;
+    let mut order = 0u8;
+    let mut index = None;
+    let mut params = Vec::new();
+    for q in target.into_inner() {
+        match q.as_rule() {
+            Rule::name => target_t = Some(name(cx, q)),
+            Rule::prime => order += 1,
+            Rule::target_index => index = Some(inner_text(cx, &q)),
+            Rule::fn_params => params.push(inner_text(cx, &q)),
+            _ => {}
+        }
+    }
+    let mut target_t = target_t.expect("target name");
     order += strip_dots(&mut target_t);
-    let mut assign = None;
-    let mut flags = Vec::new();
+    let mut stmt = VarStmt { target: target_t, index, params, constraint: None, state: None, order, assign: None, flags: Vec::new() };
     while let Some(q) = it.next() {
         match q.as_rule() {
             Rule::assign_op => {
@@ -234,13 +246,64 @@ fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
                     _ => AssignOp::Set,
                 };
                 let v = value(cx, it.next().expect("value"));
-                assign = Some((op, v));
+                stmt.assign = Some((op, v));
             }
-            Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            Rule::flags => stmt.flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            Rule::constraint => stmt.constraint = Some(constraint(cx, q)),
+            Rule::state_tag => stmt.state = Some(text(cx, q.into_inner().next().expect("state name"))),
             _ => {}
         }
     }
-    VarStmt { target: target_t, order, assign, flags }
+    stmt
+}
+
+/// The text between the brackets of `[...]` or `(...)`, with its span.
+fn inner_text(cx: &Cx, p: &Pair<Rule>) -> Text {
+    let s = p.as_str();
+    let span = p.as_span();
+    Text { raw: s[1..s.len() - 1].to_string(), quoted: false, span: Span::new(cx.file, span.start() + 1, span.end() - 1) }
+}
+
+fn constraint(cx: &mut Cx, p: Pair<Rule>) -> Constraint {
+    let mut kind = ConstraintKind::Expr;
+    let mut values = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::constraint_op => kind = if q.as_str() == ":" { ConstraintKind::Cycle } else { ConstraintKind::Clip },
+            _ => values.push(single(cx, q)),
+        }
+    }
+    let mut it = values.into_iter();
+    Constraint { kind, a: it.next().expect("constraint value"), b: it.next() }
+}
+
+fn event_decl(cx: &mut Cx, p: Pair<Rule>) -> EventDecl {
+    let mut ev = EventDecl { from: None, to: EventTo::Stay, when: Text { raw: String::new(), quoted: true, span: cx.span(&p) }, within: None, sets: Vec::new() };
+    let mut seen_when = false;
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::event_from => {
+                let r = q.into_inner().next().expect("from");
+                ev.from = (r.as_rule() == Rule::string).then(|| text(cx, r));
+            }
+            Rule::event_to => {
+                let r = q.into_inner().next().expect("to");
+                ev.to = if r.as_rule() == Rule::string { EventTo::State(text(cx, r)) } else { EventTo::Terminate };
+            }
+            Rule::single_value if !seen_when => {
+                ev.when = single(cx, q);
+                seen_when = true;
+            }
+            Rule::single_value => ev.within = Some(single(cx, q)),
+            Rule::event_set => {
+                let mut it = q.into_inner();
+                let n = name(cx, it.next().expect("set target"));
+                ev.sets.push((n, value(cx, it.next().expect("set value"))));
+            }
+            _ => {}
+        }
+    }
+    ev
 }
 
 /// `ẋ` (combining dot U+0307, or a precomposed dotted letter) and `ẍ` (U+0308) count as primes.

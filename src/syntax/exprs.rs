@@ -1,6 +1,6 @@
 //! Pest pairs of an expression to [`ExprAst`], one function per precedence level.
 
-use super::ast::{BinOp, ExprAst, ExprKind, UnOp};
+use super::ast::{BinOp, ExprAst, ExprKind, IndexArg, UnOp};
 use super::Rule;
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, Span};
@@ -59,13 +59,14 @@ fn binary_level(p: Pair<Rule>, pos: &Pos) -> Res {
     let mut it = p.into_inner();
     let mut acc = binary_level(it.next().expect("operand"), pos)?;
     while let Some(q) = it.next() {
-        let (op, rhs) = match fixed {
-            Some(op) => (op, q),
-            None => (bin_op(q.as_str()), it.next().expect("rhs")),
+        let (op, elementwise, rhs) = match fixed {
+            Some(op) => (op, false, q),
+            None => (bin_op(q.as_str()), q.as_str() == ".*", it.next().expect("rhs")),
         };
         let r = binary_level(rhs, pos)?;
         let span = acc.span.to(r.span);
-        acc = ExprAst { kind: ExprKind::Binary(op, Box::new(acc), Box::new(r)), span };
+        let kind = if elementwise { ExprKind::ElemMul(Box::new(acc), Box::new(r)) } else { ExprKind::Binary(op, Box::new(acc), Box::new(r)) };
+        acc = ExprAst { kind, span };
     }
     Ok(acc)
 }
@@ -129,7 +130,11 @@ fn postfix(p: Pair<Rule>, pos: &Pos) -> Res {
         e = match inner.as_rule() {
             Rule::e_prime => ExprAst { kind: ExprKind::Prime(Box::new(e)), span },
             Rule::e_square => ExprAst { kind: ExprKind::Square(Box::new(e)), span },
-            _ => return Err(unsupported(span, "the transpose `ᵀ`")),
+            Rule::e_transpose => ExprAst { kind: ExprKind::Transpose(Box::new(e)), span },
+            _ => {
+                let args = inner.into_inner().map(|a| index_arg(a, pos)).collect::<Result<Vec<_>, _>>()?;
+                ExprAst { kind: ExprKind::Index(Box::new(e), args), span }
+            }
         };
     }
     Ok(e)
@@ -151,13 +156,39 @@ fn primary(p: Pair<Rule>, pos: &Pos) -> Res {
             let args = it.map(|a| ternary(a, pos)).collect::<Result<Vec<_>, _>>()?;
             Ok(ExprAst { kind: ExprKind::Call(f, args), span })
         }
-        Rule::e_matrix => Err(unsupported(span, "matrix literals")),
+        Rule::e_matrix => {
+            let mut rows = Vec::new();
+            for r in q.into_inner() {
+                rows.push(r.into_inner().map(|x| ternary(x, pos)).collect::<Result<Vec<_>, _>>()?);
+            }
+            Ok(ExprAst { kind: ExprKind::Matrix(rows), span })
+        }
+        Rule::e_delayed => {
+            let parts = q.into_inner().map(|x| ternary(x, pos)).collect::<Result<Vec<_>, _>>()?;
+            let mut it = parts.into_iter();
+            let expr = Box::new(it.next().expect("delayed expression"));
+            let (initial, delay) = match (it.next(), it.next()) {
+                (Some(i), Some(d)) => (Some(Box::new(i)), Box::new(d)),
+                (Some(d), None) => (None, Box::new(d)),
+                _ => unreachable!("grammar gives 2 or 3 parts"),
+            };
+            Ok(ExprAst { kind: ExprKind::Delayed { expr, initial, delay }, span })
+        }
         _ => ternary(q, pos),
     }
 }
 
-fn unsupported(span: Span, what: &str) -> Diagnostic {
-    Diagnostic::error("E104", format!("{what} are not supported by this version of tensile yet"), span)
-        .label("not supported yet")
-        .note("vectors and matrices come with the full language; write scalar equations for now")
+fn index_arg(p: Pair<Rule>, pos: &Pos) -> Result<IndexArg, Diagnostic> {
+    let q = p.into_inner().next().expect("index argument");
+    if q.as_rule() != Rule::index_range {
+        return Ok(IndexArg::At(ternary(q, pos)?));
+    }
+    let colon = q.as_span().start() + q.as_str().find(':').expect("a range has a colon");
+    let (mut lo, mut hi) = (None, None);
+    for part in q.into_inner() {
+        let before = part.as_span().start() < colon;
+        let e = ternary(part, pos)?;
+        if before { lo = Some(e) } else { hi = Some(e) }
+    }
+    Ok(IndexArg::Range(lo, hi))
 }

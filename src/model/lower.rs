@@ -1,0 +1,279 @@
+//! Lowering expressions: [`ExprAst`] (names, matrices) to [`Mat`] of scalar [`Expr`]s.
+//!
+//! Owns: operators with broadcasting and the matrix product, matrix literals and
+//! concatenation, static indexing (`m[i, j]`, `m[k]`, half-open `a:b` slices, gathers by
+//! index matrices, pairwise picks), transpose, `x'` of states, `delayed[...]`, and shape
+//! errors (E270 index out of range, E271 shape mismatch showing both shapes and both places,
+//! E272 non-constant index, E226 bad delay). Calls are in `calls.rs`.
+
+use super::matrix::{self, const_value, Mat};
+use super::resolve::{Resolver, Scope};
+use crate::diagnostic::Diagnostic;
+use crate::expr::{BinOp, Expr};
+use crate::model::network::Delay;
+use crate::source::Span;
+use crate::syntax::ast::{ExprAst, ExprKind, IndexArg};
+
+impl Resolver<'_> {
+    /// Lowers an expression; None when an error was reported.
+    pub fn lower(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
+        Some(match &e.kind {
+            ExprKind::Num(v) => Mat::scalar(Expr::Const(*v)),
+            ExprKind::Name(path) => self.name(path, e.span, scope)?,
+            ExprKind::Unary(op, a) => {
+                let op = *op;
+                self.lower(a, scope)?.map(|x| Expr::Unary(op, Box::new(x)))
+            }
+            ExprKind::Binary(op, a, b) => self.binary(*op, a, b, scope)?,
+            ExprKind::ElemMul(a, b) => {
+                let (ma, mb) = (self.lower(a, scope)?, self.lower(b, scope)?);
+                self.elementwise(BinOp::Mul, (&ma, a.span), (&mb, b.span))?
+            }
+            ExprKind::Cond(c, a, b) => {
+                let (mc, ma, mb) = (self.lower(c, scope)?, self.lower(a, scope)?, self.lower(b, scope)?);
+                let zipped = matrix::zip(&[&mc, &ma, &mb], |v| {
+                    let mut it = v.into_iter();
+                    let (c, a, b) = (it.next().expect("3"), it.next().expect("3"), it.next().expect("3"));
+                    Expr::Cond(Box::new(c), Box::new(a), Box::new(b))
+                });
+                self.shaped(zipped, (&ma, a.span), (&mb, b.span), "the branches of `?:`")?
+            }
+            ExprKind::Square(a) => self.lower(a, scope)?.map(|x| matrix::bin(BinOp::Mul, x.clone(), x)),
+            ExprKind::Transpose(a) => self.lower(a, scope)?.transpose(),
+            ExprKind::Matrix(rows) => self.literal(rows, e.span, scope)?,
+            ExprKind::Index(base, args) => {
+                let m = self.lower(base, scope)?;
+                self.index(&m, args, e.span, scope)?
+            }
+            ExprKind::Prime(inner) => self.prime(inner, e.span, scope)?,
+            ExprKind::Call(f, args) => self.call(f, args, e.span, scope)?,
+            ExprKind::Delayed { expr, initial, delay } => self.delayed(expr, initial.as_deref(), delay, e.span, scope)?,
+        })
+    }
+
+    fn name(&mut self, path: &[String], span: Span, scope: Scope) -> Option<Mat> {
+        if path.len() == 1 {
+            if let Some(m) = self.locals.last().and_then(|l| l.iter().rev().find(|(n, _)| *n == path[0])).map(|(_, m)| m.clone()) {
+                return Some(m);
+            }
+        }
+        if let Some(s) = self.lookup(path, scope) {
+            return Some(self.slot_mat(s, false));
+        }
+        if path.len() == 1 {
+            if let Some(c) = super::resolve::constant(&path[0]) {
+                return Some(Mat::scalar(Expr::Const(c)));
+            }
+        }
+        self.unknown_name(&path.join("."), span, scope);
+        None
+    }
+
+    fn prime(&mut self, inner: &ExprAst, span: Span, scope: Scope) -> Option<Mat> {
+        if let ExprKind::Name(path) = &inner.kind {
+            if let Some(s) = self.lookup(path, scope) {
+                return Some(self.slot_mat(s, true));
+            }
+        }
+        let m = self.lower(inner, scope)?;
+        self.time_derivative(m, span)
+    }
+
+    fn binary(&mut self, op: BinOp, a: &ExprAst, b: &ExprAst, scope: Scope) -> Option<Mat> {
+        let (ma, mb) = (self.lower(a, scope)?, self.lower(b, scope)?);
+        if op == BinOp::Mul && !ma.is_scalar() && !mb.is_scalar() {
+            return match matrix::matmul(&ma, &mb) {
+                Some(m) => Some(m),
+                None => {
+                    self.mismatch("the matrix product needs the left columns to equal the right rows", (&ma, a.span), (&mb, b.span));
+                    None
+                }
+            };
+        }
+        self.elementwise(op, (&ma, a.span), (&mb, b.span))
+    }
+
+    /// `a op b` elementwise with broadcasting.
+    pub fn elementwise(&mut self, op: BinOp, a: (&Mat, Span), b: (&Mat, Span)) -> Option<Mat> {
+        let zipped = matrix::zip(&[a.0, b.0], |v| {
+            let mut it = v.into_iter();
+            matrix::bin(op, it.next().expect("2"), it.next().expect("2"))
+        });
+        self.shaped(zipped, a, b, &format!("`{}` works elementwise", op.symbol()))
+    }
+
+    /// Reports a broadcast failure.
+    pub fn shaped(&mut self, m: Option<Mat>, a: (&Mat, Span), b: (&Mat, Span), what: &str) -> Option<Mat> {
+        if m.is_none() {
+            self.mismatch(&format!("{what}: the shapes do not broadcast"), a, b);
+        }
+        m
+    }
+
+    /// E271 with both shapes and both places.
+    pub fn mismatch(&mut self, what: &str, a: (&Mat, Span), b: (&Mat, Span)) {
+        let d = Diagnostic::error("E271", format!("shape mismatch: {} and {}", a.0.shape(), b.0.shape()), a.1)
+            .label(format!("this is {}", a.0.shape()))
+            .with_label(b.1, format!("this is {}", b.0.shape()))
+            .note(what.to_string())
+            .hint(if what.contains("matrix product") {
+                "`*` of two matrices is the matrix product; use `.*` for the elementwise product, or transpose a side with `ᵀ`"
+            } else {
+                "elementwise operations take equal shapes, a scalar, or a row/column vector matching the other side"
+            });
+        self.errors.push(d);
+    }
+
+    fn literal(&mut self, rows: &[Vec<ExprAst>], span: Span, scope: Scope) -> Option<Mat> {
+        if rows.is_empty() {
+            return Some(Mat { rows: 0, cols: 0, e: vec![] });
+        }
+        let mut lowered_rows = Vec::new();
+        for row in rows {
+            let mut parts = Vec::new();
+            for x in row {
+                parts.push((self.lower(x, scope)?, x.span));
+            }
+            let mats: Vec<Mat> = parts.iter().map(|p| p.0.clone()).collect();
+            match matrix::hcat(&mats) {
+                Some(m) => lowered_rows.push((m, parts[0].1.to(parts[parts.len() - 1].1))),
+                None => {
+                    let bad = parts.iter().find(|p| p.0.rows != parts[0].0.rows).expect("a mismatch");
+                    self.mismatch("the blocks of a matrix row need the same number of rows", (&parts[0].0, parts[0].1), (&bad.0, bad.1));
+                    return None;
+                }
+            }
+        }
+        let mats: Vec<Mat> = lowered_rows.iter().map(|p| p.0.clone()).collect();
+        match matrix::vcat(&mats) {
+            Some(m) => Some(m),
+            None => {
+                let bad = lowered_rows.iter().find(|p| p.0.cols != lowered_rows[0].0.cols).expect("a mismatch");
+                self.mismatch("the rows of a matrix need the same number of columns", (&lowered_rows[0].0, lowered_rows[0].1), (&bad.0, bad.1));
+                let _ = span;
+                None
+            }
+        }
+    }
+
+    /// Constant integer indices of an index argument.
+    fn indices(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
+        let m = self.lower(e, scope)?;
+        for x in &m.e {
+            match self.constant_of(x) {
+                Some(v) if v >= 0.0 && v.fract() == 0.0 => {}
+                _ => {
+                    self.errors.push(Diagnostic::error("E272", "indices must be non-negative integer constants", e.span)
+                        .label("not a constant index")
+                        .hint("shapes are static in tensile, as in Codyn: index with numbers, defines or constant variables"));
+                    return None;
+                }
+            }
+        }
+        Some(m)
+    }
+
+    /// The constant value of an element, following constant variables.
+    pub fn constant_of(&mut self, e: &Expr) -> Option<f64> {
+        match e {
+            Expr::Var(id) => {
+                let (s, k) = self.refs[id.0 as usize];
+                let is_plain = self.slots[s].var.map(|v| !v.flags.integrated && !v.flags.input).unwrap_or(false);
+                let x = self.slots[s].value.as_ref()?.e.get(k)?.clone();
+                if is_plain { self.constant_of(&x) } else { None }
+            }
+            _ => const_value(e),
+        }
+    }
+
+    /// The list of positions an index argument selects along a dimension of length `n`.
+    fn positions(&mut self, a: &IndexArg, n: usize, span: Span, scope: Scope) -> Option<(Vec<usize>, Option<Mat>)> {
+        match a {
+            IndexArg::Range(lo, hi) => {
+                let lo = match lo { Some(e) => self.scalar_index(e, scope)?, None => 0 };
+                let hi = match hi { Some(e) => self.scalar_index(e, scope)?, None => n };
+                if lo > hi || hi > n {
+                    self.out_of_range(&format!("{lo}:{hi}"), n, span);
+                    return None;
+                }
+                Some(((lo..hi).collect(), None))
+            }
+            IndexArg::At(e) => {
+                let m = self.indices(e, scope)?;
+                let pos: Vec<usize> = m.e.iter().map(|x| self.constant_of(x).expect("checked") as usize).collect();
+                if let Some(bad) = pos.iter().find(|&&p| p >= n) {
+                    self.out_of_range(&bad.to_string(), n, span);
+                    return None;
+                }
+                Some((pos, Some(m)))
+            }
+        }
+    }
+
+    fn scalar_index(&mut self, e: &ExprAst, scope: Scope) -> Option<usize> {
+        let m = self.indices(e, scope)?;
+        let v = self.constant_of(&m.e[0])?;
+        Some(v as usize)
+    }
+
+    fn out_of_range(&mut self, what: &str, n: usize, span: Span) {
+        self.errors.push(Diagnostic::error("E270", format!("index {what} is out of range (the dimension has {n} elements)"), span)
+            .label("out of range")
+            .hint("indices are 0-based and ranges a:b are half-open"));
+    }
+
+    fn index(&mut self, m: &Mat, args: &[IndexArg], span: Span, scope: Scope) -> Option<Mat> {
+        match args {
+            [one] => {
+                let (pos, shape) = self.positions(one, m.e.len(), span, scope)?;
+                let pick = |k: usize| m.e[pos[k]].clone();
+                Some(match shape {
+                    Some(s) => Mat { rows: s.rows, cols: s.cols, e: (0..pos.len()).map(pick).collect() },
+                    None if m.rows == 1 => Mat { rows: 1, cols: pos.len(), e: (0..pos.len()).map(pick).collect() },
+                    None => Mat { rows: pos.len(), cols: 1, e: (0..pos.len()).map(pick).collect() },
+                })
+            }
+            [r, c] => {
+                let (rows, rs) = self.positions(r, m.rows, span, scope)?;
+                let (cols, cs) = self.positions(c, m.cols, span, scope)?;
+                let pairwise = rs.as_ref().is_some_and(|x| !x.is_scalar()) && cs.as_ref().is_some_and(|x| !x.is_scalar());
+                if pairwise {
+                    if rows.len() != cols.len() {
+                        self.errors.push(Diagnostic::error("E271", "pairwise picks need as many rows as columns", span).label("different lengths"));
+                        return None;
+                    }
+                    let s = rs.expect("pairwise");
+                    return Some(Mat { rows: s.rows, cols: s.cols, e: rows.iter().zip(&cols).map(|(&r, &c)| m.at(r, c).clone()).collect() });
+                }
+                Some(Mat::from_fn(rows.len(), cols.len(), |i, j| m.at(rows[i], cols[j]).clone()))
+            }
+            _ => {
+                self.errors.push(Diagnostic::error("E270", "an index takes one or two arguments", span).label("too many indices"));
+                None
+            }
+        }
+    }
+
+    fn delayed(&mut self, expr: &ExprAst, initial: Option<&ExprAst>, delay: &ExprAst, span: Span, scope: Scope) -> Option<Mat> {
+        let m = self.lower(expr, scope)?;
+        let init = match initial {
+            Some(i) => self.lower(i, scope)?,
+            None => Mat::scalar(Expr::Const(0.0)),
+        };
+        let d = self.lower(delay, scope)?;
+        let value = if d.is_scalar() { self.constant_of(&d.e[0]) } else { None };
+        let Some(dv) = value.filter(|v| *v > 0.0 && v.is_finite()) else {
+            self.errors.push(Diagnostic::error("E226", "the delay of `delayed[...]` must be a positive build-time constant", delay.span)
+                .label("not a positive constant")
+                .hint("write the delay in seconds, e.g. `delayed[x](0.1)`"));
+            return None;
+        };
+        let mut out = Vec::with_capacity(m.e.len());
+        for (k, x) in m.e.iter().enumerate() {
+            let initial = if init.is_scalar() { init.e[0].clone() } else { init.e.get(k).cloned().unwrap_or(Expr::Const(0.0)) };
+            out.push(Expr::Delayed(self.delays.len() as u32));
+            self.delays.push(Delay { expr: x.clone(), delay: dv, initial, span });
+        }
+        Some(Mat { rows: m.rows, cols: m.cols, e: out })
+    }
+}
