@@ -4,6 +4,7 @@ mod examples;
 mod house;
 mod lang_full;
 mod lang_model;
+mod lang_objects;
 mod lang_vm;
 mod robot;
 mod ui;

@@ -122,7 +122,7 @@ impl Resolver<'_> {
 
     #[allow(clippy::too_many_arguments)]
     fn action(&mut self, a: &TAction, out_node: usize, scope: Scope, origin: String, owner: usize, machines: &mut Vec<(usize, StateMachine)>, pending: &mut Vec<Pending>) {
-        let Some(slot) = self.node_vars[out_node].iter().find(|(n, _)| *n == a.target).map(|(_, s)| *s) else {
+        let Some(slot) = self.var_in(out_node, &a.target) else {
             let names: Vec<&str> = self.node_vars[out_node].iter().map(|(n, _)| n.as_str()).collect();
             let node = self.tree.path(out_node);
             let node = if node.is_empty() { "the network".to_string() } else { format!("node `{node}`") };

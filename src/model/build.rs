@@ -32,16 +32,19 @@ pub struct Builder<'m> {
     pub(super) tree: Tree,
     pub(super) templates: BTreeMap<String, (TemplateDef, Span)>,
     pub(super) template_stack: Vec<String>,
-    frames: Vec<Vec<(String, String)>>,
-    locked: Vec<(String, String)>,
-    groups: Vec<Vec<String>>,
-    multi: Vec<usize>,
-    includes: Vec<PathBuf>,
-    include_names: Vec<String>,
-    required: Vec<PathBuf>,
+    pub(super) frames: Vec<Vec<(String, String)>>,
+    pub(super) locked: Vec<(String, String)>,
+    pub(super) groups: Vec<Vec<String>>,
+    pub(super) multi: Vec<usize>,
+    pub(super) includes: Vec<PathBuf>,
+    pub(super) include_names: Vec<String>,
+    pub(super) required: Vec<PathBuf>,
     pub(super) errors: Vec<Diagnostic>,
     pub(super) method: Option<Method>,
     pub(super) net_doc: Vec<String>,
+    pub(super) inputs: Vec<crate::model::network::FileInput>,
+    /// States given on the headers of the edges being replayed (`edge ... state "s"`).
+    pub(super) edge_states: Vec<Vec<String>>,
 }
 
 impl Scope for Builder<'_> {
@@ -81,6 +84,8 @@ impl<'m> Builder<'m> {
             errors: Vec::new(),
             method: None,
             net_doc: Vec::new(),
+            inputs: Vec::new(),
+            edge_states: Vec::new(),
         }
     }
 
@@ -103,7 +108,7 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn value_text(&mut self, t: &Text) -> Option<ValueText> {
+    pub(super) fn value_text(&mut self, t: &Text) -> Option<ValueText> {
         match expand::expand_one(t, self) {
             Ok(e) => Some(ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span }),
             Err(d) => {
@@ -131,7 +136,7 @@ impl<'m> Builder<'m> {
         self.frames.pop();
     }
 
-    fn item(&mut self, item: &Item, t: Target) {
+    pub(super) fn item(&mut self, item: &Item, t: Target) {
         match (&item.kind, t) {
             (ItemKind::Node(d), Target::Node(n)) => self.node(d, n, &item.doc),
             (ItemKind::Edge(d), Target::Node(n)) => self.edge(d, n, item.span),
@@ -143,6 +148,11 @@ impl<'m> Builder<'m> {
             (ItemKind::Doc, Target::Node(n)) => self.tree.nodes[n].doc.extend(item.doc.iter().cloned()),
             (ItemKind::InitialState(st), Target::Node(n)) => self.initial_state(st, n),
             (ItemKind::Event(ev), Target::Node(n)) => self.event(ev, n, item.span),
+            (ItemKind::Interface(items), _) => self.interface(items, t),
+            (ItemKind::Import { path, name }, _) => self.import(path, name, t),
+            (ItemKind::Polynomial { name, pieces }, _) => self.polynomial(name, pieces, t, item.span),
+            (ItemKind::Input { name, kind, settings }, _) => self.file_input(name, kind, settings, t, item.span),
+            (ItemKind::Set { selector, value, flags }, _) => self.set_stmt(selector, value.as_ref(), flags, t, item.span),
             (ItemKind::Node(_) | ItemKind::Edge(_), Target::Edge(_)) => self.errors.push(
                 Diagnostic::error("E215", "nodes and edges cannot be declared inside an edge", item.span)
                     .label("inside an edge body")
@@ -186,6 +196,16 @@ impl<'m> Builder<'m> {
     }
 
     fn node(&mut self, d: &NodeDecl, parent: usize, doc: &[String]) {
+        if super::objects::is_regex(&d.name) {
+            // `node /re/ { }` reopens every existing child whose name matches.
+            for (k, (child, groups)) in self.regex_children(&d.name, parent).into_iter().enumerate() {
+                self.with_context(groups, k, |b| {
+                    b.apply_templates(&d.templates, Target::Node(child));
+                    b.items(&d.body, Target::Node(child));
+                });
+            }
+            return;
+        }
         let Some(names) = self.expand(&d.name) else { return };
         for (k, e) in names.into_iter().enumerate() {
             if e.text.is_empty() || e.text.contains(['.', ' ']) {
@@ -203,7 +223,10 @@ impl<'m> Builder<'m> {
 
     /// Nodes a selector names, relative to `scope`, with their expansion groups. A plain name
     /// that matches nothing is an error; a generated one is skipped (chain ends).
-    fn select(&mut self, sel: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+    pub(super) fn select(&mut self, sel: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+        if super::objects::is_regex(sel) {
+            return self.regex_children(sel, scope);
+        }
         let Some(exps) = self.expand(sel) else { return vec![] };
         let mut out = Vec::new();
         for e in exps {
@@ -269,8 +292,14 @@ impl<'m> Builder<'m> {
         }
         let id = self.tree.edges.len();
         self.tree.edges.push(TEdge { name: unique, scope, from, to, vars: vec![], actions: vec![], span });
+        let states = match &d.state {
+            Some(st) => self.expand(st).map(|v| v.into_iter().map(|e| e.text).collect()).unwrap_or_default(),
+            None => Vec::new(),
+        };
+        self.edge_states.push(states);
         self.apply_edge_templates(&d.templates, id);
         self.items(&d.body, Target::Edge(id));
+        self.edge_states.pop();
     }
 
     fn define_item(&mut self, d: &Define) {
@@ -292,78 +321,6 @@ impl<'m> Builder<'m> {
             return;
         }
         self.frames.last_mut().expect("a frame").push((name.text, value));
-    }
-
-    fn include(&mut self, path: &Text, once: bool, t: Target) {
-        let Some(names) = self.expand(path) else { return };
-        for e in names {
-            let Some(resolved) = self.find_include(&e.text, path.span) else { continue };
-            let canon = canonical(&resolved);
-            if self.includes.contains(&canon) {
-                let chain = self.include_names.join(" -> ");
-                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` is already being included", e.text), path.span)
-                    .label("included again here")
-                    .note(format!("include chain: {chain} -> {}", resolved.display())));
-                continue;
-            }
-            if once && self.required.contains(&canon) {
-                continue;
-            }
-            if self.includes.len() >= MAX_INCLUDE_DEPTH {
-                self.errors.push(Diagnostic::error("E242", format!("includes nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
-                return;
-            }
-            self.required.push(canon.clone());
-            self.include_file(&resolved, canon, path.span, t);
-        }
-    }
-
-    fn include_file(&mut self, resolved: &Path, canon: PathBuf, at: Span, t: Target) {
-        let text = match std::fs::read_to_string(resolved) {
-            Ok(s) => s,
-            Err(err) => {
-                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at).label("included here"));
-                return;
-            }
-        };
-        let id = self.map.add(resolved.display().to_string(), resolved, text);
-        match crate::syntax::parse_file(self.map, id) {
-            Ok(file) => {
-                self.includes.push(canon);
-                self.include_names.push(resolved.display().to_string());
-                if let Target::Node(n) = t {
-                    self.tree.nodes[n].doc.extend(file.doc.iter().cloned());
-                }
-                // Included items land in the current scope (same define frame), as Codyn pastes them.
-                for item in &file.items {
-                    self.item(item, t);
-                }
-                self.includes.pop();
-                self.include_names.pop();
-            }
-            Err(mut ds) => self.errors.append(&mut ds),
-        }
-    }
-
-    /// The including file's directory, then `TENSILE_PATH`, then `CODYN_IMPORT_PATH`
-    /// (colon-separated lists of directories).
-    fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
-        let here = self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
-        let mut dirs = vec![here];
-        for var in ["TENSILE_PATH", "CODYN_IMPORT_PATH"] {
-            if let Ok(v) = std::env::var(var) {
-                dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
-            }
-        }
-        let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
-        if found.is_none() {
-            self.errors.push(
-                Diagnostic::error("E240", format!("cannot find include `{name}`"), at)
-                    .label("not found")
-                    .hint("includes are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
-            );
-        }
-        found
     }
 
     fn integrator(&mut self, settings: &[(Text, Value)]) {
@@ -465,7 +422,11 @@ impl<'m> Builder<'m> {
 
     #[allow(clippy::too_many_arguments)]
     fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool, x: &Extra) {
-        let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states: x.states.clone() };
+        let mut states = x.states.clone();
+        if states.is_empty() && matches!(t, Target::Edge(_)) {
+            states = self.edge_states.last().cloned().unwrap_or_default();
+        }
+        let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states };
         self.tree.put_action(t, a);
     }
 
@@ -507,10 +468,16 @@ impl<'m> Builder<'m> {
         let out = self.tree.output_node(t);
         let names: Vec<String> = (0..order).map(|i| format!("{}{name}", "d".repeat(i as usize))).collect();
         for n in &names {
+            if let Some((node, var)) = self.through_interface(out, n) {
+                if let Some(v) = find_var(&mut self.tree.nodes[node].vars, &var) {
+                    v.flags.integrated = true;
+                }
+                continue;
+            }
             let vars = &mut self.tree.nodes[out].vars;
             match find_var(vars, n) {
                 Some(v) => v.flags.integrated = true,
-                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![], constraint: None }),
+                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![], constraint: None, fixed: None }),
             }
         }
         if let Some(v) = find_var(&mut self.tree.nodes[out].vars, name) {
@@ -526,6 +493,25 @@ impl<'m> Builder<'m> {
         self.action(t, &names[names.len() - 1], ActionKind::Derivative, value, span, replaceable, x);
     }
 
+    /// The child variable an interface alias of `node` stands for, when `name` is an alias
+    /// and not a variable of the node itself.
+    fn through_interface(&self, node: usize, name: &str) -> Option<(usize, String)> {
+        if self.tree.nodes[node].vars.iter().any(|v| v.name == name) {
+            return None;
+        }
+        let (mut n, mut v) = (node, name.to_string());
+        for _ in 0..16 {
+            match self.tree.nodes[n].interfaces.iter().find(|i| i.alias == v) {
+                Some(i) => {
+                    n = i.child;
+                    v = i.var.clone();
+                }
+                None => break,
+            }
+        }
+        (n != node).then_some((n, v))
+    }
+
     fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String], x: &Extra) {
         let vars = self.tree.vars_mut(t);
         match find_var(vars, name) {
@@ -537,7 +523,7 @@ impl<'m> Builder<'m> {
                     var.doc = doc.to_vec();
                 }
             }
-            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec(), constraint: None }),
+            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec(), constraint: None, fixed: None }),
         }
         if let Some(c) = &x.constraint {
             if let Some(var) = find_var(self.tree.vars_mut(t), name) {
@@ -549,7 +535,7 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn flags_only(&mut self, name: &str, s: &VarStmt, t: Target) {
+    pub(super) fn flags_only(&mut self, name: &str, s: &VarStmt, t: Target) {
         let mut errs = Vec::new();
         let vars = self.tree.vars_mut(t);
         let Some(var) = find_var(vars, name) else {
@@ -605,7 +591,7 @@ fn split_params(s: &str) -> Vec<String> {
     out.into_iter().filter(|p| !p.trim().is_empty()).collect()
 }
 
-fn canonical(p: &Path) -> PathBuf {
+pub(super) fn canonical(p: &Path) -> PathBuf {
     std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
 }
 

@@ -21,7 +21,9 @@ pub mod expand;
 mod lower;
 pub mod matrix;
 pub mod network;
+mod objects;
 pub mod resolve;
+mod sources;
 mod template;
 pub mod tree;
 
@@ -62,11 +64,14 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     b.file(&file, &path);
     let mut errors = std::mem::take(&mut b.errors);
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
+    let inputs = std::mem::take(&mut b.inputs);
     apply_params(map, &mut tree, &opts.params, &mut errors);
     if !errors.is_empty() {
         return Err(errors);
     }
-    resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)
+    let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
+    net.inputs = inputs;
+    Ok(net)
 }
 
 fn apply_params(map: &mut SourceMap, tree: &mut tree::Tree, params: &[(String, String)], errors: &mut Vec<Diagnostic>) {

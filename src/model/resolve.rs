@@ -160,9 +160,10 @@ impl<'t> Resolver<'t> {
         self.slots[s].status = Status::Busy;
         let (scope, var) = (self.slots[s].scope, self.slots[s].var);
         let saved = std::mem::take(&mut self.locals);
-        let value = match var.and_then(|v| v.value.as_ref()) {
-            Some(vt) => self.lower_text(vt, scope).unwrap_or_else(|| Mat::scalar(Expr::Const(0.0))),
-            None => Mat::scalar(Expr::Const(0.0)),
+        let value = match (var.and_then(|v| v.fixed.clone()), var.and_then(|v| v.value.as_ref())) {
+            (Some(fixed), _) => Mat::scalar(fixed),
+            (None, Some(vt)) => self.lower_text(vt, scope).unwrap_or_else(|| Mat::scalar(Expr::Const(0.0))),
+            (None, None) => Mat::scalar(Expr::Const(0.0)),
         };
         self.locals = saved;
         self.slots[s].value = Some(value);
@@ -211,8 +212,17 @@ impl<'t> Resolver<'t> {
         }
     }
 
-    fn var_in(&self, n: usize, name: &str) -> Option<usize> {
-        self.node_vars[n].iter().find(|(v, _)| v == name).map(|(_, id)| *id)
+    /// A node's variable by name, following interface aliases to children.
+    pub fn var_in(&self, n: usize, name: &str) -> Option<usize> {
+        self.var_in_depth(n, name, 0)
+    }
+
+    fn var_in_depth(&self, n: usize, name: &str, depth: usize) -> Option<usize> {
+        if let Some(id) = self.node_vars[n].iter().find(|(v, _)| v == name).map(|(_, id)| *id) {
+            return Some(id);
+        }
+        let iface = self.tree.nodes[n].interfaces.iter().find(|i| i.alias == name)?;
+        (depth < 16).then(|| self.var_in_depth(iface.child, &iface.var, depth + 1)).flatten()
     }
 
     /// The slot a (dotted) name refers to in a scope.

@@ -44,6 +44,7 @@ impl Builder<'_> {
                     }
                 }
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
+                ItemKind::Import { path, name } => self.import_templates(path, name, prefix),
                 ItemKind::Include { .. } | ItemKind::Defines(_) => {
                     self.errors.push(Diagnostic::error("E234", "only nodes and edges can be declared inside `templates {}`", item.span)
                         .label("not a template")

@@ -33,6 +33,21 @@ pub struct TVar {
     pub doc: Vec<String>,
     /// Its constraint, values already macro-expanded: (kind, a, b).
     pub constraint: Option<(crate::syntax::ast::ConstraintKind, ValueText, Option<ValueText>)>,
+    /// A value made by the builder rather than written (a file input column).
+    pub fixed: Option<crate::expr::Expr>,
+}
+
+/// `alias = var in child`: the parent reads and acts on the child's variable as `alias`.
+#[derive(Clone, Debug)]
+pub struct TInterface {
+    /// The name on the parent.
+    pub alias: String,
+    /// The child node's index.
+    pub child: usize,
+    /// The child's variable.
+    pub var: String,
+    /// Where.
+    pub span: Span,
 }
 
 /// An action while building.
@@ -91,6 +106,8 @@ pub struct TNode {
     pub has_initial: bool,
     /// Events declared in it.
     pub events: Vec<TEvent>,
+    /// Interface aliases.
+    pub interfaces: Vec<TInterface>,
     /// First declaration.
     pub span: Span,
     /// Doc lines.
@@ -146,6 +163,7 @@ impl TNode {
             states: vec![],
             has_initial: false,
             events: vec![],
+            interfaces: vec![],
             span,
             doc: vec![],
         }

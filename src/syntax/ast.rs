@@ -152,6 +152,8 @@ pub struct EdgeDecl {
     pub attrs: Vec<(String, Span)>,
     /// The header.
     pub head: EdgeHead,
+    /// `state "s"` on the header: every action is active only in these states.
+    pub state: Option<Text>,
     /// Templates applied in order.
     pub templates: Vec<Vec<Text>>,
     /// The body: actions and edge-local variables.
@@ -206,6 +208,30 @@ pub struct EventDecl {
     pub sets: Vec<(Text, Value)>,
 }
 
+/// `alias = var in child` (or `?=`: only if the child has the variable).
+#[derive(Clone, Debug, PartialEq)]
+pub struct InterfaceItem {
+    /// The name seen on the parent.
+    pub alias: Text,
+    /// Whether `?=` was used.
+    pub optional: bool,
+    /// The child's variable.
+    pub var: Text,
+    /// The child (a dotted path).
+    pub child: Text,
+}
+
+/// `piece from a to b = c_n, ..., c_0` (coefficients high to low, in x - a).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Piece {
+    /// Start of the piece.
+    pub from: Text,
+    /// End of the piece.
+    pub to: Text,
+    /// Coefficients, highest order first.
+    pub coeffs: Vec<Text>,
+}
+
 /// One statement with its place and documentation.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Item {
@@ -243,6 +269,40 @@ pub enum ItemKind {
     Unsupported(String),
     /// `initial-state "s"`.
     InitialState(Text),
+    /// `interface { alias = var in child }`.
+    Interface(Vec<InterfaceItem>),
+    /// `import "file.cdn" as "name"`.
+    Import {
+        /// The file.
+        path: Text,
+        /// The namespace node (or template namespace inside `templates {}`).
+        name: Text,
+    },
+    /// `polynomial "name" { piece from a to b = c_n, ..., c_0 }`.
+    Polynomial {
+        /// The function name.
+        name: Text,
+        /// The pieces.
+        pieces: Vec<Piece>,
+    },
+    /// `input "name" type "file" { settings { ... } }`.
+    Input {
+        /// The node the columns become variables of.
+        name: Text,
+        /// The input type (`file`).
+        kind: Text,
+        /// Its settings.
+        settings: Vec<(Text, Value)>,
+    },
+    /// `set SELECTOR [= value] [| flags]`.
+    Set {
+        /// The selector (a regex `/.../` or a name with generators) over variable paths.
+        selector: Text,
+        /// The value.
+        value: Option<Value>,
+        /// Flag changes.
+        flags: Vec<FlagChange>,
+    },
     /// An event.
     Event(EventDecl),
     /// A doc block that attaches to the enclosing object (it was followed by another block).

@@ -135,6 +135,20 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
         }
         Rule::var_stmt => ItemKind::Var(var_stmt(cx, p)),
         Rule::initial_state => ItemKind::InitialState(text(cx, p.into_inner().next().expect("state name"))),
+        Rule::interface_block => ItemKind::Interface(p.into_inner().filter(|q| q.as_rule() == Rule::interface_item).map(|q| interface_item(cx, q)).collect()),
+        Rule::import_stmt => {
+            let mut it = p.into_inner();
+            let path = name(cx, it.next().expect("file"));
+            ItemKind::Import { path, name: name(cx, it.next().expect("as name")) }
+        }
+        Rule::polynomial_decl => {
+            let mut it = p.into_inner();
+            let n = name(cx, it.next().expect("name"));
+            let pieces = it.filter(|q| q.as_rule() == Rule::piece).map(|q| piece(cx, q)).collect();
+            ItemKind::Polynomial { name: n, pieces }
+        }
+        Rule::input_decl => input_decl(cx, p),
+        Rule::set_stmt => set_stmt(cx, p),
         Rule::event_decl => ItemKind::Event(event_decl(cx, p)),
         _ => return None,
     };
@@ -167,8 +181,55 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
     NodeDecl { name: name_t.expect("node name"), templates, body }
 }
 
+fn interface_item(cx: &mut Cx, p: Pair<Rule>) -> InterfaceItem {
+    let mut it = p.into_inner();
+    let alias = name(cx, it.next().expect("alias"));
+    let optional = it.next().expect("operator").as_rule() == Rule::default_op;
+    let var = name(cx, it.next().expect("variable"));
+    InterfaceItem { alias, optional, var, child: name(cx, it.next().expect("child")) }
+}
+
+fn piece(cx: &mut Cx, p: Pair<Rule>) -> Piece {
+    let mut values: Vec<Text> = p.into_inner().map(|q| single(cx, q)).collect();
+    let coeffs = values.split_off(2);
+    let to = values.pop().expect("to");
+    Piece { from: values.pop().expect("from"), to, coeffs }
+}
+
+fn input_decl(cx: &mut Cx, p: Pair<Rule>) -> ItemKind {
+    let mut it = p.into_inner();
+    let n = name(cx, it.next().expect("name"));
+    let kind = name(cx, it.next().expect("type"));
+    let mut settings = Vec::new();
+    for block in it.filter(|q| q.as_rule() == Rule::settings_block) {
+        for q in block.into_inner().filter(|q| q.as_rule() == Rule::setting) {
+            let mut kv = q.into_inner();
+            let k = kv.next().expect("key");
+            let key = Text { raw: k.as_str().to_ascii_lowercase(), quoted: false, span: cx.span(&k) };
+            settings.push((key, value(cx, kv.next().expect("value"))));
+        }
+    }
+    ItemKind::Input { name: n, kind, settings }
+}
+
+fn set_stmt(cx: &mut Cx, p: Pair<Rule>) -> ItemKind {
+    let mut selector = None;
+    let mut value_v = None;
+    let mut flags = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::name => selector = Some(name(cx, q)),
+            Rule::value => value_v = Some(value(cx, q)),
+            Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            _ => {}
+        }
+    }
+    ItemKind::Set { selector: selector.expect("selector"), value: value_v, flags }
+}
+
 fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
     let mut attrs = Vec::new();
+    let mut state = None;
     let mut head = EdgeHead::Named(None);
     let mut templates = Vec::new();
     let mut body = Vec::new();
@@ -179,12 +240,13 @@ fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
                 attrs.push((q.into_inner().next().expect("attr").as_str().to_ascii_lowercase(), sp));
             }
             Rule::edge_head => head = edge_head(cx, q),
+            Rule::state_tag => state = Some(text(cx, q.into_inner().next().expect("state"))),
             Rule::template_list => templates = template_list(cx, q),
             Rule::block => body = block_items(cx, q).0,
             _ => {}
         }
     }
-    EdgeDecl { attrs, head, templates, body }
+    EdgeDecl { attrs, head, state, templates, body }
 }
 
 fn edge_head(cx: &mut Cx, p: Pair<Rule>) -> EdgeHead {

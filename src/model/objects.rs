@@ -1,0 +1,152 @@
+//! Object statements of the full language: interfaces, polynomials, `set`, and regular
+//! expression selectors.
+//!
+//! Owns: `interface { alias = var in child }` (the parent reads and acts on the child's
+//! variable through the alias; `?=` skips a missing one), `polynomial` (a piecewise
+//! polynomial becomes a user function of one argument, pieces evaluated in the local
+//! coordinate x - from, Horner form; below the first piece the first is used, above the last
+//! the last, and where pieces overlap the first listed wins, where Codyn averages),
+//! `set SELECTOR = value | flags`, and `/regex/` selectors (anchored, over names; capture
+//! groups become @1, @2 ...). Errors: E218 interface, E219 polynomial, E229 bad regex.
+
+use super::build::Builder;
+use super::tree::{TFunc, TInterface, Target, ValueText};
+use crate::diagnostic::Diagnostic;
+use crate::source::Span;
+use crate::syntax::ast::*;
+
+/// Whether a selector text is a `/regex/`.
+pub fn is_regex(t: &Text) -> bool {
+    !t.quoted && t.raw.len() >= 2 && t.raw.starts_with('/') && t.raw.ends_with('/')
+}
+
+impl Builder<'_> {
+    /// Compiles a `/regex/` selector (anchored at both ends).
+    pub(super) fn regex(&mut self, t: &Text) -> Option<regex::Regex> {
+        let body = &t.raw[1..t.raw.len() - 1];
+        match regex::Regex::new(&format!("^(?:{})$", body.replace("\\/", "/"))) {
+            Ok(r) => Some(r),
+            Err(e) => {
+                self.errors.push(Diagnostic::error("E229", "invalid regular expression", t.span).label("does not compile").note(e.to_string()));
+                None
+            }
+        }
+    }
+
+    /// Children of `scope` whose names match a regex, with capture groups.
+    pub(super) fn regex_children(&mut self, t: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+        let Some(re) = self.regex(t) else { return vec![] };
+        let mut out = Vec::new();
+        for &c in &self.tree.nodes[scope].children {
+            let name = &self.tree.nodes[c].name;
+            if let Some(caps) = re.captures(name) {
+                out.push((c, caps.iter().map(|m| m.map(|m| m.as_str().to_string()).unwrap_or_default()).collect()));
+            }
+        }
+        out
+    }
+
+    pub(super) fn interface(&mut self, items: &[InterfaceItem], t: Target) {
+        let Target::Node(n) = t else { return };
+        for it in items {
+            let (Some(alias), Some(var), Some(child)) = (self.one(&it.alias), self.one(&it.var), self.one(&it.child)) else { continue };
+            let Some(c) = self.tree.find_node(n, &child) else {
+                if !it.optional {
+                    self.errors.push(Diagnostic::error("E218", format!("interface: no child node `{child}`"), it.child.span)
+                        .label("unknown child")
+                        .hint("interfaces expose variables of child nodes declared before the interface"));
+                }
+                continue;
+            };
+            let exists = self.tree.nodes[c].vars.iter().any(|v| v.name == var) || self.tree.nodes[c].interfaces.iter().any(|i| i.alias == var);
+            if !exists {
+                if !it.optional {
+                    self.errors.push(Diagnostic::error("E218", format!("interface: `{child}` has no variable `{var}`"), it.var.span)
+                        .label("unknown variable")
+                        .hint("use `?=` for an alias that is optional"));
+                }
+                continue;
+            }
+            let iface = TInterface { alias, child: c, var, span: it.alias.span };
+            let list = &mut self.tree.nodes[n].interfaces;
+            match list.iter_mut().find(|i| i.alias == iface.alias) {
+                Some(old) if !it.optional => *old = iface,
+                Some(_) => {}
+                None => list.push(iface),
+            }
+        }
+    }
+
+    fn one(&mut self, t: &Text) -> Option<String> {
+        super::expand::expand_one(t, self).map(|e| e.text).map_err(|d| self.errors.push(d)).ok()
+    }
+
+    /// `polynomial "name" { piece from a to b = c_n, ..., c_0 }` as a function `name(x)`.
+    pub(super) fn polynomial(&mut self, name: &Text, pieces: &[Piece], t: Target, span: Span) {
+        let Target::Node(n) = t else { return };
+        let Some(fname) = self.one(name) else { return };
+        if pieces.is_empty() {
+            self.errors.push(Diagnostic::error("E219", format!("polynomial `{fname}` has no pieces"), span).label("empty polynomial"));
+            return;
+        }
+        let mut parts = Vec::new();
+        for p in pieces {
+            let (Some(a), Some(b)) = (self.value_text(&p.from), self.value_text(&p.to)) else { return };
+            let mut horner = String::from("0");
+            for c in &p.coeffs {
+                let Some(cv) = self.value_text(c) else { return };
+                horner = format!("({horner}) * (_x - ({})) + ({})", a.text, cv.text);
+            }
+            parts.push((b.text, horner));
+        }
+        let mut body = parts.last().expect("non-empty").1.clone();
+        for (to, poly) in parts.iter().rev().skip(1) {
+            body = format!("_x < ({to}) ? ({poly}) : ({body})");
+        }
+        let f = TFunc { name: fname, params: vec![("_x".into(), None)], implicit: vec![], body: ValueText { text: body, base: None, span }, span };
+        let fs = &mut self.tree.nodes[n].functions;
+        fs.retain(|g| g.name != f.name);
+        fs.push(f);
+    }
+
+    /// `set SELECTOR [= value] [| flags]` over the variables of this node and its descendants.
+    pub(super) fn set_stmt(&mut self, selector: &Text, value: Option<&Value>, flags: &[FlagChange], t: Target, span: Span) {
+        let Target::Node(n) = t else { return };
+        let targets = self.set_targets(selector, n);
+        if targets.is_empty() {
+            self.errors.push(Diagnostic::error("E212", "`set` matches no variable", selector.span).label("matches nothing"));
+            return;
+        }
+        for (node, var) in targets {
+            if let Some(v) = value {
+                let Some(vt) = self.value_text(v.pick(0)) else { return };
+                if let Some(x) = self.tree.nodes[node].vars.iter_mut().find(|x| x.name == var) {
+                    x.value = Some(vt);
+                }
+            }
+            if !flags.is_empty() {
+                let stmt = VarStmt { target: Text { raw: var.clone(), quoted: true, span }, index: None, params: vec![], constraint: None, state: None, order: 0, assign: None, flags: flags.to_vec() };
+                self.flags_only(&var, &stmt, Target::Node(node));
+            }
+        }
+    }
+
+    fn set_targets(&mut self, selector: &Text, n: usize) -> Vec<(usize, String)> {
+        let mut all = Vec::new();
+        let mut stack = vec![(n, String::new())];
+        while let Some((node, prefix)) = stack.pop() {
+            for v in &self.tree.nodes[node].vars {
+                all.push((node, v.name.clone(), format!("{prefix}{}", v.name)));
+            }
+            for &c in self.tree.nodes[node].children.iter().rev() {
+                stack.push((c, format!("{prefix}{}.", self.tree.nodes[c].name)));
+            }
+        }
+        if is_regex(selector) {
+            let Some(re) = self.regex(selector) else { return vec![] };
+            return all.into_iter().filter(|(_, _, p)| re.is_match(p)).map(|(n, v, _)| (n, v)).collect();
+        }
+        let Some(names) = self.expand(selector) else { return vec![] };
+        all.into_iter().filter(|(_, _, p)| names.iter().any(|e| e.text == *p)).map(|(n, v, _)| (n, v)).collect()
+    }
+}

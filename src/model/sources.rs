@@ -1,0 +1,242 @@
+//! Statements that read other files: `include`/`require`, `import ... as`, and file inputs.
+//!
+//! Owns: the include search path (the including file's directory, then `TENSILE_PATH`, then
+//! `CODYN_IMPORT_PATH`, colon-separated), include cycle detection, import namespaces (a node
+//! at the network level, template names `name.x` inside `templates {}`), and reading the
+//! tables of `input "name" type "file"` (a header row, a `t` or `time` column, columns
+//! separated by commas, tabs or spaces). Errors E240-E249.
+
+use super::build::{canonical, Builder, MAX_INCLUDE_DEPTH};
+use super::tree::Target;
+use crate::diagnostic::Diagnostic;
+use crate::source::Span;
+use crate::syntax::ast::*;
+use std::path::{Path, PathBuf};
+
+impl Builder<'_> {
+    pub(super) fn include(&mut self, path: &Text, once: bool, t: Target) {
+        let Some(names) = self.expand(path) else { return };
+        for e in names {
+            let Some(resolved) = self.find_include(&e.text, path.span) else { continue };
+            let canon = canonical(&resolved);
+            if self.includes.contains(&canon) {
+                let chain = self.include_names.join(" -> ");
+                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` is already being included", e.text), path.span)
+                    .label("included again here")
+                    .note(format!("include chain: {chain} -> {}", resolved.display())));
+                continue;
+            }
+            if once && self.required.contains(&canon) {
+                continue;
+            }
+            if self.includes.len() >= MAX_INCLUDE_DEPTH {
+                self.errors.push(Diagnostic::error("E242", format!("includes nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
+                return;
+            }
+            self.required.push(canon.clone());
+            self.include_file(&resolved, canon, path.span, t);
+        }
+    }
+
+    pub(super) fn include_file(&mut self, resolved: &Path, canon: PathBuf, at: Span, t: Target) {
+        let text = match std::fs::read_to_string(resolved) {
+            Ok(s) => s,
+            Err(err) => {
+                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at).label("included here"));
+                return;
+            }
+        };
+        let id = self.map.add(resolved.display().to_string(), resolved, text);
+        match crate::syntax::parse_file(self.map, id) {
+            Ok(file) => {
+                self.includes.push(canon);
+                self.include_names.push(resolved.display().to_string());
+                if let Target::Node(n) = t {
+                    self.tree.nodes[n].doc.extend(file.doc.iter().cloned());
+                }
+                // Included items land in the current scope (same define frame), as Codyn pastes them.
+                for item in &file.items {
+                    self.item(item, t);
+                }
+                self.includes.pop();
+                self.include_names.pop();
+            }
+            Err(mut ds) => self.errors.append(&mut ds),
+        }
+    }
+
+    /// The including file's directory, then `TENSILE_PATH`, then `CODYN_IMPORT_PATH`
+    /// (colon-separated lists of directories).
+    pub(super) fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
+        let here = self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
+        let mut dirs = vec![here];
+        for var in ["TENSILE_PATH", "CODYN_IMPORT_PATH"] {
+            if let Ok(v) = std::env::var(var) {
+                dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
+            }
+        }
+        let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
+        if found.is_none() {
+            self.errors.push(
+                Diagnostic::error("E240", format!("cannot find include `{name}`"), at)
+                    .label("not found")
+                    .hint("includes are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
+            );
+        }
+        found
+    }
+
+}
+
+/// A parsed table: times and named columns.
+struct Table {
+    names: Vec<String>,
+    times: Vec<f64>,
+    columns: Vec<Vec<f64>>,
+}
+
+fn parse_table(text: &str) -> Result<Table, String> {
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
+    let split = |l: &str| -> Vec<String> { l.split(|c: char| c == ',' || c == '\t' || c == ' ').filter(|s| !s.is_empty()).map(|s| s.trim().to_string()).collect() };
+    let header = split(lines.next().ok_or("the file is empty")?);
+    let tcol = header.iter().position(|h| h == "t" || h == "time").ok_or("the header has no `t` or `time` column")?;
+    let mut times = Vec::new();
+    let mut columns = vec![Vec::new(); header.len() - 1];
+    for (row, l) in lines.enumerate() {
+        let cells = split(l);
+        if cells.len() != header.len() {
+            return Err(format!("row {} has {} cells, the header {}", row + 2, cells.len(), header.len()));
+        }
+        let nums: Result<Vec<f64>, _> = cells.iter().map(|c| c.parse::<f64>()).collect();
+        let nums = nums.map_err(|_| format!("row {} holds a cell that is not a number", row + 2))?;
+        if times.last().is_some_and(|&t: &f64| nums[tcol] <= t) {
+            return Err(format!("row {}: times must increase", row + 2));
+        }
+        times.push(nums[tcol]);
+        let mut k = 0;
+        for (i, v) in nums.into_iter().enumerate() {
+            if i != tcol {
+                columns[k].push(v);
+                k += 1;
+            }
+        }
+    }
+    if times.is_empty() {
+        return Err("the file has no rows".into());
+    }
+    let names = header.into_iter().enumerate().filter(|(i, _)| *i != tcol).map(|(_, h)| h).collect();
+    Ok(Table { names, times, columns })
+}
+
+impl Builder<'_> {
+    /// `import "file.cdn" as "name"` at node level: the file's contents in a child node.
+    pub(super) fn import(&mut self, path: &Text, name: &Text, t: Target) {
+        let Target::Node(n) = t else { return };
+        let Some(file) = self.read_cdn(path) else { return };
+        let Some(ns) = self.expand(name).and_then(|mut v| v.pop()) else { return };
+        let child = self.tree.child_or_new(n, &ns.text, name.span);
+        let (canon, shown) = file.1;
+        self.includes.push(canon);
+        self.include_names.push(shown);
+        for item in &file.0.items {
+            self.item(item, Target::Node(child));
+        }
+        self.includes.pop();
+        self.include_names.pop();
+    }
+
+    /// `import "file.cdn" as "name"` inside `templates {}`: the file's nodes (and its own
+    /// templates) become templates `name.node`.
+    pub(super) fn import_templates(&mut self, path: &Text, name: &Text, prefix: &str) {
+        let Some(file) = self.read_cdn(path) else { return };
+        let Some(ns) = self.expand(name).and_then(|mut v| v.pop()) else { return };
+        let full = if prefix.is_empty() { ns.text } else { format!("{prefix}.{}", ns.text) };
+        let (canon, shown) = file.1;
+        self.includes.push(canon);
+        self.include_names.push(shown);
+        let items: Vec<Item> = file.0.items.iter().filter(|i| matches!(i.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Templates(_))).cloned().collect();
+        self.register_templates(&items, &full);
+        self.includes.pop();
+        self.include_names.pop();
+    }
+
+    /// Finds, reads and parses a `.cdn` file named by `path` (no cycles).
+    fn read_cdn(&mut self, path: &Text) -> Option<(File, (PathBuf, String))> {
+        let e = self.expand(path)?.pop()?;
+        let resolved = self.find_include(&e.text, path.span)?;
+        let canon = canonical(&resolved);
+        if self.includes.contains(&canon) {
+            let chain = self.include_names.join(" -> ");
+            self.errors.push(Diagnostic::error("E241", format!("import cycle: `{}` is already being read", e.text), path.span)
+                .label("imported again here")
+                .note(format!("chain: {chain} -> {}", resolved.display())));
+            return None;
+        }
+        if self.includes.len() >= MAX_INCLUDE_DEPTH {
+            self.errors.push(Diagnostic::error("E242", format!("imports nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
+            return None;
+        }
+        let text = match std::fs::read_to_string(&resolved) {
+            Ok(s) => s,
+            Err(err) => {
+                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), path.span).label("imported here"));
+                return None;
+            }
+        };
+        let id = self.map.add(resolved.display().to_string(), &resolved, text);
+        match crate::syntax::parse_file(self.map, id) {
+            Ok(f) => Some((f, (canon, resolved.display().to_string()))),
+            Err(mut ds) => {
+                self.errors.append(&mut ds);
+                None
+            }
+        }
+    }
+
+    /// `input "name" type "file" { settings { path = "data.txt" interpolate = "false" } }`.
+    pub(super) fn file_input(&mut self, name: &Text, kind: &Text, settings: &[(Text, Value)], t: Target, span: Span) {
+        let Target::Node(n) = t else { return };
+        if kind.raw != "file" {
+            self.errors.push(Diagnostic::error("E245", format!("unknown input type `{}`", kind.raw), kind.span).label("unknown type").hint("tensile reads `type \"file\"` inputs"));
+            return;
+        }
+        let (mut path, mut interpolate, mut repeat) = (None, true, true);
+        for (k, v) in settings {
+            let v = v.pick(0);
+            let flag = !matches!(v.raw.to_ascii_lowercase().as_str(), "false" | "0" | "no");
+            match k.raw.as_str() {
+                "path" => path = Some(v.clone()),
+                "interpolate" => interpolate = flag,
+                "repeat" => repeat = flag,
+                other => {
+                    let mut d = Diagnostic::error("E246", format!("unknown input setting `{other}`"), k.span).label("unknown setting");
+                    d.hint = crate::diagnostic::did_you_mean(other, ["path", "interpolate", "repeat"]);
+                    self.errors.push(d);
+                }
+            }
+        }
+        let Some(path) = path else {
+            self.errors.push(Diagnostic::error("E246", "a file input needs `settings { path = \"...\" }`", span).label("no path"));
+            return;
+        };
+        let Some(file) = self.find_include(&path.raw, path.span) else { return };
+        let table = std::fs::read_to_string(&file).map_err(|e| e.to_string()).and_then(|t| parse_table(&t));
+        let table = match table {
+            Ok(t) => t,
+            Err(msg) => {
+                self.errors.push(Diagnostic::error("E247", format!("cannot use `{}` as an input table: {msg}", file.display()), path.span).label("bad table"));
+                return;
+            }
+        };
+        let Some(ns) = self.expand(name).and_then(|mut v| v.pop()) else { return };
+        let k = self.inputs.len() as u32;
+        let child = self.tree.child_or_new(n, &ns.text, name.span);
+        for (c, col) in table.names.iter().enumerate() {
+            let fixed = Some(crate::expr::Expr::Input(k, c as u32));
+            let var = super::tree::TVar { name: col.clone(), value: None, flags: Default::default(), span: path.span, doc: vec![], constraint: None, fixed };
+            self.tree.nodes[child].vars.push(var);
+        }
+        self.inputs.push(crate::model::network::FileInput { times: table.times, columns: table.columns, interpolate, repeat, span });
+        let _ = Path::new("");
+    }
+}
