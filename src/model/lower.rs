@@ -112,15 +112,15 @@ impl Resolver<'_> {
 
     /// E271 with both shapes and both places.
     pub fn mismatch(&mut self, what: &str, a: (&Mat, Span), b: (&Mat, Span)) {
-        let d = Diagnostic::error("E271", format!("shape mismatch: {} and {}", a.0.shape(), b.0.shape()), a.1)
+        let mut d = Diagnostic::error("E271", format!("shape mismatch: {} and {}", a.0.shape(), b.0.shape()), a.1)
             .label(format!("this is {}", a.0.shape()))
             .with_label(b.1, format!("this is {}", b.0.shape()))
-            .note(what.to_string())
-            .hint(if what.contains("matrix product") {
-                "`*` of two matrices is the matrix product; use `.*` for the elementwise product, or transpose a side with `ᵀ`"
-            } else {
-                "elementwise operations take equal shapes, a scalar, or a row/column vector matching the other side"
-            });
+            .note(what.to_string());
+        if what.contains("matrix product") {
+            d = d.hint("`*` of two matrices is the matrix product; use `.*` for the elementwise product, or transpose a side with `ᵀ`");
+        } else if what.contains("broadcast") || what.contains("elementwise") {
+            d = d.hint("elementwise operations take equal shapes, a scalar, or a row/column vector matching the other side");
+        }
         self.errors.push(d);
     }
 

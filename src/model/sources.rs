@@ -78,9 +78,9 @@ impl Builder<'_> {
         let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
         if found.is_none() {
             self.errors.push(
-                Diagnostic::error("E240", format!("cannot find include `{name}`"), at)
+                Diagnostic::error("E240", format!("cannot find `{name}`"), at)
                     .label("not found")
-                    .hint("includes are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
+                    .hint("files are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
             );
         }
         found

@@ -129,7 +129,7 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             cx.errors.push(
                 Diagnostic::error("E105", format!("`{kw}` is not supported by this version of tensile yet"), span)
                     .label("not supported yet")
-                    .note("interfaces, imports, selectors, `set`, polynomials and io objects are planned; see README"),
+                    .note("`apply`, `unapply`, `delete`, `layout`, `object`, `parse`, output io objects and `link-library` are not supported; see README"),
             );
             ItemKind::Unsupported(kw)
         }

@@ -78,7 +78,13 @@ fn pest_error_in(e: pest::error::Error<Rule>, file: FileId, offset: usize, text:
         pest::error::InputLocation::Pos(p) => p >= text.trim_end().len(),
         pest::error::InputLocation::Span((s, _)) => s >= text.trim_end().len(),
     };
+    let unclosed = match e.location {
+        pest::error::InputLocation::Pos(p) | pest::error::InputLocation::Span((p, _)) => !text[p.min(text.len())..].chars().skip(1).any(|c| c == '"'),
+    };
     let mut d = pest_error(e, file, offset);
+    if !unclosed {
+        d.hint = None;
+    }
     if at_end {
         let last = text.trim_end().len();
         let start = text[..last].char_indices().last().map(|(i, _)| i).unwrap_or(0);
