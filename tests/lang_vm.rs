@@ -11,13 +11,13 @@ use tensile::model::network::{Action, ActionKind, Flags, Method, Network, Node, 
 use tensile::source::{FileId, Span};
 
 /// A network under construction; every variable and action gets its own span.
-struct B {
-    net: Network,
+pub(crate) struct B {
+    pub(crate) net: Network,
     pos: usize,
 }
 
 impl B {
-    fn new() -> B {
+    pub(crate) fn new() -> B {
         let root = Node { path: String::new(), parent: None, span: Span::DUMMY, doc: vec![] };
         let net = Network { nodes: vec![root], variables: vec![], actions: vec![], method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: vec![], ..Network::default() };
         let mut b = B { net, pos: 0 };
@@ -25,35 +25,35 @@ impl B {
         b.flagged("dt", c(0.0), Flags::default());
         b
     }
-    fn span(&mut self) -> Span {
+    pub(crate) fn span(&mut self) -> Span {
         self.pos += 10;
         Span::new(FileId(0), self.pos, self.pos + 5)
     }
-    fn flagged(&mut self, name: &str, expr: Expr, flags: Flags) -> VarId {
+    pub(crate) fn flagged(&mut self, name: &str, expr: Expr, flags: Flags) -> VarId {
         let span = self.span();
         let v = Variable { name: name.into(), path: name.into(), node: NodeId(0), expr, flags, span, doc: vec![], element: None, constraint: None };
         self.net.variables.push(v);
         VarId(self.net.variables.len() as u32 - 1)
     }
-    fn var(&mut self, name: &str, expr: Expr) -> VarId {
+    pub(crate) fn var(&mut self, name: &str, expr: Expr) -> VarId {
         self.flagged(name, expr, Flags::default())
     }
-    fn state(&mut self, name: &str, init: Expr) -> VarId {
+    pub(crate) fn state(&mut self, name: &str, init: Expr) -> VarId {
         self.flagged(name, init, Flags { integrated: true, ..Flags::default() })
     }
-    fn act(&mut self, target: VarId, kind: ActionKind, expr: Expr) -> Span {
+    pub(crate) fn act(&mut self, target: VarId, kind: ActionKind, expr: Expr) -> Span {
         let span = self.span();
         self.net.actions.push(Action { target, kind, expr, span, origin: "test".into(), gate: None });
         span
     }
-    fn deriv(&mut self, target: VarId, expr: Expr) -> Span {
+    pub(crate) fn deriv(&mut self, target: VarId, expr: Expr) -> Span {
         self.act(target, ActionKind::Derivative, expr)
     }
-    fn rand(&mut self) -> Expr {
+    pub(crate) fn rand(&mut self) -> Expr {
         self.net.rand_count += 1;
         Expr::Rand(self.net.rand_count - 1)
     }
-    fn run(&self, method: Method, seed: u64) -> Runner {
+    pub(crate) fn run(&self, method: Method, seed: u64) -> Runner {
         let p = compile(&self.net).unwrap_or_else(|e| panic!("compile failed: {e:?}"));
         let mut r = Runner::new(Arc::new(p), method, seed);
         r.begin(0.0).expect("begin");
@@ -61,25 +61,25 @@ impl B {
     }
 }
 
-fn c(x: f64) -> Expr {
+pub(crate) fn c(x: f64) -> Expr {
     Expr::Const(x)
 }
-fn v(id: VarId) -> Expr {
+pub(crate) fn v(id: VarId) -> Expr {
     Expr::Var(id)
 }
-fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
+pub(crate) fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
     Expr::Binary(op, Box::new(a), Box::new(b))
 }
-fn mul(a: Expr, b: Expr) -> Expr {
+pub(crate) fn mul(a: Expr, b: Expr) -> Expr {
     bin(BinOp::Mul, a, b)
 }
-fn add(a: Expr, b: Expr) -> Expr {
+pub(crate) fn add(a: Expr, b: Expr) -> Expr {
     bin(BinOp::Add, a, b)
 }
-fn sub(a: Expr, b: Expr) -> Expr {
+pub(crate) fn sub(a: Expr, b: Expr) -> Expr {
     bin(BinOp::Sub, a, b)
 }
-fn neg(a: Expr) -> Expr {
+pub(crate) fn neg(a: Expr) -> Expr {
     Expr::Unary(UnOp::Neg, Box::new(a))
 }
 
@@ -286,7 +286,7 @@ fn initial_values_in_dependency_order_and_derivative_reads() {
     assert_eq!(r.value(slope), -r.value(x));
 }
 
-fn compile_err(b: &B) -> Vec<tensile::diagnostic::Diagnostic> {
+pub(crate) fn compile_err(b: &B) -> Vec<tensile::diagnostic::Diagnostic> {
     match compile(&b.net) {
         Ok(_) => panic!("expected a compile error"),
         Err(e) => e,
@@ -317,9 +317,8 @@ fn other_compile_errors() {
     let a = b.var("a", c(1.0));
     b.act(x, ActionKind::Add, c(1.0));
     b.var("bad", Expr::Deriv(a));
-    b.flagged("d", c(0.0), Flags { discrete: true, ..Flags::default() });
     let codes: Vec<&str> = compile_err(&b).iter().map(|d| d.code).collect();
-    assert_eq!(codes, vec!["E305", "E303", "E304"]);
+    assert_eq!(codes, vec!["E303", "E304"]);
 }
 
 #[test]

@@ -1,13 +1,12 @@
-//! Classification of variables and actions (reference section 3.1), and validation of ids.
+//! Classification of variables and actions (reference section 3.1).
 //!
 //! Owns: deciding for every variable whether it is time, step, a state, a `once` or `in`
-//! variable, a direct variable (target of `+=`/`<=`) or a plain algebraic one, and grouping
-//! the actions per target in declaration order. Also rejects malformed input before any
-//! later stage indexes with it.
+//! variable, a direct variable (target of `+=`/`<=`) or a plain algebraic one, ordering the
+//! states (integrated ones first, then the `discrete` ones) and grouping the actions per
+//! target in declaration order. Validation of ids comes first ([`super::validate`]).
 
 use super::error;
 use crate::diagnostic::Diagnostic;
-use crate::expr::{Expr, Func};
 use crate::model::network::{ActionKind, Network, VarId};
 
 /// The role of a variable.
@@ -37,6 +36,10 @@ pub struct Classes {
     pub deriv_actions: Vec<Vec<usize>>,
     /// Direct `+=`/`<=` actions per variable; non-empty makes the variable direct.
     pub direct_actions: Vec<Vec<usize>>,
+    /// Number of discrete states (the last ones of `states`).
+    pub n_discrete: u32,
+    /// Variables some event sets (their readers can change between steps).
+    pub set_target: Vec<bool>,
 }
 
 impl Classes {
@@ -51,36 +54,33 @@ impl Classes {
 
 /// Validates ids and arities; classifies. Errors are collected, not short-circuited.
 pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
-    validate(net)?;
+    super::validate::validate(net)?;
     let n = net.variables.len();
-    let mut is_state: Vec<bool> = net.variables.iter().map(|v| v.flags.integrated).collect();
+    let mut is_state: Vec<bool> = net.variables.iter().map(|v| v.flags.integrated || v.flags.discrete).collect();
     for a in &net.actions {
         if a.kind == ActionKind::Derivative {
             is_state[a.target.0 as usize] = true;
         }
     }
+    is_state[0] = false;
+    is_state[1] = false;
+    // Integrated states first, then the discrete ones.
+    let discrete = |i: usize| net.variables[i].flags.discrete;
+    let states: Vec<VarId> = (0..n)
+        .filter(|&i| is_state[i] && !discrete(i))
+        .chain((0..n).filter(|&i| is_state[i] && discrete(i)))
+        .map(|i| VarId(i as u32))
+        .collect();
+    let n_discrete = states.iter().filter(|v| discrete(v.0 as usize)).count() as u32;
     let mut errs = Vec::new();
-    let mut kind = Vec::with_capacity(n);
-    let mut states = Vec::new();
-    for (i, v) in net.variables.iter().enumerate() {
-        let k = match i {
-            0 => Kind::Time,
-            1 => Kind::Step,
-            _ if is_state[i] => {
-                states.push(VarId(i as u32));
-                if v.flags.once {
-                    errs.push(error::once_state(&v.path, v.span));
-                }
-                Kind::State(states.len() as u32 - 1)
-            }
-            _ if v.flags.once => Kind::Once,
-            _ if v.flags.input => Kind::Input,
-            _ => Kind::Algebraic,
-        };
-        if v.flags.discrete {
-            errs.push(error::discrete(&v.path, v.span));
+    let mut kind: Vec<Kind> = net.variables.iter().map(|v| if v.flags.once { Kind::Once } else if v.flags.input { Kind::Input } else { Kind::Algebraic }).collect();
+    (kind[0], kind[1]) = (Kind::Time, Kind::Step);
+    for (i, v) in states.iter().enumerate() {
+        let var = net.var(*v);
+        if var.flags.once {
+            errs.push(error::once_state(&var.path, var.span));
         }
-        kind.push(k);
+        kind[v.0 as usize] = Kind::State(i as u32);
     }
     let mut deriv_actions = vec![Vec::new(); states.len()];
     let mut direct_actions = vec![Vec::new(); n];
@@ -94,7 +94,9 @@ pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
             (_, _) => direct_actions[t].push(ai),
         }
     }
-    let classes = Classes { kind, states, deriv_actions, direct_actions };
+    let mut set_target = vec![false; n];
+    net.events.iter().flat_map(|e| e.sets.iter()).for_each(|(v, _)| set_target[v.0 as usize] = true);
+    let classes = Classes { kind, states, n_discrete, deriv_actions, direct_actions, set_target };
     check_derivs(net, &classes, &mut errs);
     if errs.is_empty() {
         Ok(classes)
@@ -105,81 +107,11 @@ pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
 
 /// E304 for every `x'` with x not a state.
 fn check_derivs(net: &Network, c: &Classes, errs: &mut Vec<Diagnostic>) {
-    let exprs = net.variables.iter().map(|v| (&v.expr, v.span));
-    let actions = net.actions.iter().map(|a| (&a.expr, a.span));
-    for (e, span) in exprs.chain(actions) {
+    for (e, span) in super::validate::all_exprs(net) {
         e.visit_vars(&mut |v, deriv| {
             if deriv && c.state_index(v).is_none() {
                 errs.push(error::deriv_of_non_state(&net.var(v).path, span));
             }
         });
-    }
-}
-
-/// E307 for out-of-range ids, draw indices and argument counts.
-fn validate(net: &Network) -> Result<(), Vec<Diagnostic>> {
-    let n = net.variables.len();
-    let mut errs = Vec::new();
-    if n < 2 {
-        errs.push(error::malformed("the network lacks `t` and `dt`".into(), crate::source::Span::DUMMY));
-        return Err(errs);
-    }
-    let exprs = net.variables.iter().map(|v| (&v.expr, v.span));
-    let actions = net.actions.iter().map(|a| (&a.expr, a.span));
-    for (e, span) in exprs.chain(actions) {
-        check_expr(e, n, net.rand_count, &mut |what| errs.push(error::malformed(what, span)));
-    }
-    for a in &net.actions {
-        if a.target.0 as usize >= n {
-            errs.push(error::malformed(format!("action target {} out of range", a.target.0), a.span));
-        }
-    }
-    if errs.is_empty() {
-        Ok(())
-    } else {
-        Err(errs)
-    }
-}
-
-fn check_expr(e: &Expr, n: usize, rands: u32, err: &mut impl FnMut(String)) {
-    match e {
-        Expr::Const(_) => {}
-        Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => err("delayed, block and file-input reads are not supported by compile yet".into()),
-        Expr::Var(v) | Expr::Deriv(v) => {
-            if v.0 as usize >= n {
-                err(format!("variable id {} out of range", v.0))
-            }
-        }
-        Expr::Rand(k) => {
-            if *k >= rands {
-                err(format!("draw {k} out of range (rand_count {rands})"))
-            }
-        }
-        Expr::Unary(_, a) => check_expr(a, n, rands, err),
-        Expr::Binary(_, a, b) => {
-            check_expr(a, n, rands, err);
-            check_expr(b, n, rands, err);
-        }
-        Expr::Cond(c, a, b) => {
-            check_expr(c, n, rands, err);
-            check_expr(a, n, rands, err);
-            check_expr(b, n, rands, err);
-        }
-        Expr::Call(f, args) => {
-            if !arity_ok(*f, args.len()) {
-                err(format!("{f:?} called with {} arguments", args.len()))
-            }
-            args.iter().for_each(|a| check_expr(a, n, rands, err));
-        }
-    }
-}
-
-fn arity_ok(f: Func, n: usize) -> bool {
-    use Func::*;
-    match f {
-        Atan2 | Pow | Csign => n == 2,
-        Hypot | Min | Max => n == 1 || n == 2,
-        Clip | Cycle | Lerp => n == 3,
-        _ => n == 1,
     }
 }

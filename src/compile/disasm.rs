@@ -15,9 +15,13 @@ impl Display for Program {
         for (i, n) in l.slot_names.iter().enumerate() {
             writeln!(f, "  s{i:<4} {n}")?;
         }
-        for (name, b) in [("init", &self.init), ("stage", &self.stage), ("post", &self.post)] {
+        for (name, b) in [("init", &self.init), ("stage", &self.stage), ("post", &self.post), ("probe", &self.probe)] {
             writeln!(f, "{name}: {} instructions", b.code.len())?;
             write_block(f, self, b)?;
+        }
+        for (k, e) in self.events.iter().enumerate() {
+            writeln!(f, "event{k} (machine {}, to {:?}, within {:?}): {} instructions", e.machine, e.to, e.within, e.fire.code.len())?;
+            write_block(f, self, &e.fire)?;
         }
         Ok(())
     }
@@ -25,7 +29,11 @@ impl Display for Program {
 
 fn write_block(f: &mut Formatter<'_>, p: &Program, b: &Block) -> fmt::Result {
     let mut spans = b.spans.iter().peekable();
+    let mut calls = b.calls.iter().peekable();
     for (i, ins) in b.code.iter().enumerate() {
+        while let Some(&(_, m)) = calls.next_if(|c| c.0 as usize <= i) {
+            write_call(f, p, m)?;
+        }
         while let Some(s) = spans.next_if(|s| s.start as usize <= i) {
             if s.end > s.start {
                 writeln!(f, "  ; {}", target_name(p, &s.target))?;
@@ -33,7 +41,16 @@ fn write_block(f: &mut Formatter<'_>, p: &Program, b: &Block) -> fmt::Result {
         }
         writeln!(f, "  {i:04}  {}", Listing(p, ins))?;
     }
+    for &(_, m) in calls {
+        write_call(f, p, m)?;
+    }
     Ok(())
+}
+
+fn write_call(f: &mut Formatter<'_>, p: &Program, m: u32) -> fmt::Result {
+    let mc = &p.mats[m as usize];
+    let args: Vec<String> = mc.args.iter().map(|&(s, r, c)| format!("{}..+{} ({r}x{c})", p.layout.slot_names[s as usize], r * c)).collect();
+    writeln!(f, "        mat{m} = {:?}({}) -> {}x{}", mc.op, args.join(", "), mc.rows, mc.cols)
 }
 
 fn target_name(p: &Program, t: &Target) -> String {
@@ -41,6 +58,9 @@ fn target_name(p: &Program, t: &Target) -> String {
     match t {
         Target::Value(v) => l.slot_names[l.var_slot[v.0 as usize] as usize].clone(),
         Target::Derivative(v) => format!("{}'", l.slot_names[l.var_slot[v.0 as usize] as usize]),
+        Target::Delay(k) => format!("delayed{k}"),
+        Target::Mat(m) => format!("mat{m} arguments"),
+        Target::Event(e) => format!("event{e}"),
     }
 }
 

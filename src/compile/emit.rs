@@ -58,6 +58,12 @@ pub struct Emitter<'a> {
     rand_base: Slot,
     /// State index of every variable (for `x'`), u32::MAX if none.
     state_of: &'a [u32],
+    /// Slot of each delay's value.
+    pub delay_slot: Vec<Slot>,
+    /// First result slot of each matrix operation.
+    pub mat_out: Vec<Slot>,
+    /// Slot of column 0 of each file input.
+    pub input_base: Vec<Slot>,
     consts: BTreeMap<u64, u32>,
     /// Constant values by constant index.
     pub const_values: Vec<f64>,
@@ -69,7 +75,7 @@ pub struct Emitter<'a> {
 impl<'a> Emitter<'a> {
     /// An emitter for a fixed variable layout.
     pub fn new(var_slot: &'a [Slot], state_of: &'a [u32], deriv_base: Slot, rand_base: Slot) -> Self {
-        Emitter { var_slot, deriv_base, rand_base, state_of, consts: BTreeMap::new(), const_values: Vec::new(), next_temp: 0, max_temps: 0 }
+        Emitter { var_slot, deriv_base, rand_base, state_of, delay_slot: Vec::new(), mat_out: Vec::new(), input_base: Vec::new(), consts: BTreeMap::new(), const_values: Vec::new(), next_temp: 0, max_temps: 0 }
     }
 
     /// The (tagged) slot holding constant `x`, by bit pattern.
@@ -87,7 +93,8 @@ impl<'a> Emitter<'a> {
         self.var_slot[v.0 as usize]
     }
 
-    fn temp(&mut self) -> Slot {
+    /// A fresh temporary (reserved until [`Emitter::reset_temps`]).
+    pub fn temp(&mut self) -> Slot {
         let t = self.next_temp;
         self.next_temp += 1;
         self.max_temps = self.max_temps.max(self.next_temp);
@@ -117,6 +124,9 @@ impl<'a> Emitter<'a> {
             Expr::Var(v) => self.var_slot[v.0 as usize],
             Expr::Deriv(v) => self.deriv_base + self.state_of[v.0 as usize],
             Expr::Rand(k) => self.rand_base + k,
+            Expr::Delayed(k) => self.delay_slot[*k as usize],
+            Expr::BlockOut(b, k) => self.mat_out[*b as usize] + k,
+            Expr::Input(k, c) => self.input_base[*k as usize] + c,
             _ => return None,
         })
     }

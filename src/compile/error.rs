@@ -9,12 +9,21 @@
 //! - `E303` a state (integrated, or target of `x' +=`) is also the target of a direct
 //!   `+=`/`<=` action.
 //! - `E304` `x'` read where `x` is not a state.
-//! - `E305` `discrete` variables are not supported yet.
+//! - `E305` (retired: `discrete` variables are supported now).
 //! - `E306` a state is flagged `once`.
 //! - `E307` malformed network (a variable id, draw index or argument count out of range);
 //!   this points at a bug in the model phase, not in the user's file.
 //! - `E308` an action targets `t` or `dt`, which only the integrator sets.
+//! - `E309` a matrix operation (`inv`, `pinv`, `linsolve`, `qr`) with arguments of the wrong
+//!   shape.
+//! - `E310` a `delayed[...]` whose delay is not a positive finite number.
+//! - `E311` a file input whose table is empty, whose times are not strictly increasing, or
+//!   whose columns do not have one value per time.
+//! - `E312` an event whose `within` tolerance is not a positive finite number.
 //! - `E401` (runtime) a state became NaN or infinite.
+//! - `E402` (runtime) `inv` or `linsolve` of a singular matrix.
+//! - `E403` (runtime) `pinv`: the singular value decomposition did not converge (a matrix with
+//!   NaN or infinite elements).
 
 use crate::diagnostic::Diagnostic;
 use crate::source::Span;
@@ -70,13 +79,6 @@ pub fn deriv_of_non_state(path: &str, use_span: Span) -> Diagnostic {
         .hint("only integrated variables (with `x' = ...` or `| integrated`) have a derivative")
 }
 
-/// E305.
-pub fn discrete(path: &str, span: Span) -> Diagnostic {
-    Diagnostic::error("E305", format!("discrete variables are not supported yet (`{path}`)"), span)
-        .label("flagged `discrete`")
-        .hint("write it as a state with a derivative, or compute it algebraically")
-}
-
 /// E306.
 pub fn once_state(path: &str, span: Span) -> Diagnostic {
     Diagnostic::error("E306", format!("state `{path}` cannot be `once`"), span)
@@ -101,4 +103,40 @@ pub fn non_finite(path: &str, value: f64, t: f64, span: Span) -> Diagnostic {
     Diagnostic::error("E401", format!("state `{path}` became {value} at t = {t}"), span)
         .label(format!("the equation of `{path}`"))
         .hint("the state diverged; check the equation or reduce the step")
+}
+
+/// E309.
+pub fn block_shape(what: &str, span: Span) -> Diagnostic {
+    Diagnostic::error("E309", format!("matrix operation with the wrong shape: {what}"), span).label("this matrix operation")
+}
+
+/// E310.
+pub fn bad_delay(delay: f64, span: Span) -> Diagnostic {
+    Diagnostic::error("E310", format!("the delay of `delayed` must be a positive number, not {delay}"), span)
+        .label("this delay")
+        .hint("a delay is a constant number of seconds greater than 0")
+}
+
+/// E311.
+pub fn bad_input(what: &str, span: Span) -> Diagnostic {
+    Diagnostic::error("E311", format!("unusable file input: {what}"), span).label("this input")
+}
+
+/// E312.
+pub fn bad_within(eps: f64, span: Span) -> Diagnostic {
+    Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span).label("this event")
+}
+
+/// E402.
+pub fn singular(op: &str, t: f64, span: Span) -> Diagnostic {
+    Diagnostic::error("E402", format!("`{op}` of a singular matrix at t = {t}"), span)
+        .label("this matrix is singular here")
+        .hint("use `pinv` for matrices that can lose rank, or keep the matrix away from singular configurations")
+}
+
+/// E403.
+pub fn svd_failed(t: f64, span: Span) -> Diagnostic {
+    Diagnostic::error("E403", format!("`pinv`: the singular value decomposition did not converge at t = {t}"), span)
+        .label("this matrix")
+        .hint("the matrix probably has NaN or infinite elements")
 }

@@ -1,10 +1,12 @@
 //! Dependency graphs and their evaluation order.
 //!
-//! Owns: the graph whose nodes are "value of variable v" (node `v`) and "derivative sum of
-//! state i" (node `n_vars + i`), with an edge from each node to every node it reads, and a
+//! Owns: the graph whose nodes are "value of variable v", "derivative sum of state i",
+//! "projection of state i through its constraint", "initial value of delay k" and "matrix
+//! operation b" ([`Node`]), with an edge from each node to every node it reads, and a
 //! non-recursive Tarjan SCC pass that yields the nodes dependencies-first and exposes cycles.
-//! Two graphs are built: the stage graph (states, `t`, `dt`, once and in variables are given)
-//! and the init graph (only `t` and `dt` are given).
+//! Two graphs are built: the stage graph (states, `t`, `dt`, once and in variables, delays,
+//! inputs and gates are given; a read of a constrained state goes through its projection)
+//! and the init graph (only `t`, `dt`, inputs and gates are given).
 
 use super::classify::{Classes, Kind};
 use crate::expr::Expr;
@@ -13,16 +15,70 @@ use crate::model::network::{Network, VarId};
 /// A node of a dependency graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Node {
-    /// The value of a variable.
+    /// The value of a variable (for a state in the init graph: its constrained initial value).
     Val(VarId),
     /// The derivative sum of the state with this index.
     DSum(u32),
+    /// The projection of a constrained state through its constraint (stage graph only).
+    Proj(u32),
+    /// The `initial` value of a delay buffer (init graph only).
+    Delay(u32),
+    /// A whole-matrix operation.
+    Mat(u32),
 }
 
-/// A dependency graph over `n_vars + n_states` node ids.
+/// What an expression reads.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Read {
+    /// A variable's value.
+    Var(VarId),
+    /// A state's derivative.
+    Deriv(VarId),
+    /// A delay buffer's value.
+    Delayed(u32),
+    /// An element of a matrix operation's result.
+    Block(u32),
+    /// A draw.
+    Rand,
+    /// A file-input column.
+    Input,
+}
+
+/// Calls `f` on every read of `e`, in order of appearance.
+pub fn visit_reads(e: &Expr, f: &mut impl FnMut(Read)) {
+    match e {
+        Expr::Const(_) => {}
+        Expr::Var(v) => f(Read::Var(*v)),
+        Expr::Deriv(v) => f(Read::Deriv(*v)),
+        Expr::Rand(_) => f(Read::Rand),
+        Expr::Delayed(k) => f(Read::Delayed(*k)),
+        Expr::BlockOut(b, _) => f(Read::Block(*b)),
+        Expr::Input(..) => f(Read::Input),
+        Expr::Unary(_, a) => visit_reads(a, f),
+        Expr::Binary(_, a, b) => {
+            visit_reads(a, f);
+            visit_reads(b, f);
+        }
+        Expr::Cond(c, a, b) => {
+            visit_reads(c, f);
+            visit_reads(a, f);
+            visit_reads(b, f);
+        }
+        Expr::Call(_, args) => args.iter().for_each(|a| visit_reads(a, f)),
+    }
+}
+
+/// A dependency graph over node ids: variables, then derivative sums, projections, delays
+/// and matrix operations.
 pub struct Graph {
     /// Number of variables (offset of derivative-sum nodes).
     pub n_vars: usize,
+    /// Number of states.
+    pub n_states: usize,
+    /// Number of delays.
+    pub n_delays: usize,
+    /// Whether this is the init graph.
+    pub init: bool,
     /// Whether a node is computed in this graph (else it is given).
     pub present: Vec<bool>,
     /// The nodes each node reads, in order of appearance, without duplicates.
@@ -33,64 +89,105 @@ impl Graph {
     /// Node id to node.
     pub fn node(&self, id: u32) -> Node {
         let i = id as usize;
-        if i < self.n_vars {
+        let (nv, ns, nd) = (self.n_vars, self.n_states, self.n_delays);
+        if i < nv {
             Node::Val(VarId(id))
+        } else if i < nv + ns {
+            Node::DSum((i - nv) as u32)
+        } else if i < nv + 2 * ns {
+            Node::Proj((i - nv - ns) as u32)
+        } else if i < nv + 2 * ns + nd {
+            Node::Delay((i - nv - 2 * ns) as u32)
         } else {
-            Node::DSum((i - self.n_vars) as u32)
+            Node::Mat((i - nv - 2 * ns - nd) as u32)
         }
     }
 
     /// Node to node id.
     pub fn id(&self, n: Node) -> u32 {
+        let (nv, ns, nd) = (self.n_vars as u32, self.n_states as u32, self.n_delays as u32);
         match n {
             Node::Val(v) => v.0,
-            Node::DSum(i) => (self.n_vars as u32) + i,
+            Node::DSum(i) => nv + i,
+            Node::Proj(i) => nv + ns + i,
+            Node::Delay(k) => nv + 2 * ns + k,
+            Node::Mat(b) => nv + 2 * ns + nd + b,
         }
+    }
+
+    /// The node a read depends on, if it is computed in this graph. `own` is the variable
+    /// whose constraint is being read (its raw value is not a dependency).
+    fn read_node(&self, c: &Classes, r: Read, own: Option<VarId>) -> Option<u32> {
+        let id = match r {
+            Read::Var(u) if Some(u) == own => return None,
+            Read::Var(u) => match c.state_index(u) {
+                Some(s) if !self.init => self.id(Node::Proj(s)),
+                _ => u.0,
+            },
+            Read::Deriv(u) => self.id(Node::DSum(c.state_index(u)?)),
+            Read::Delayed(k) => self.id(Node::Delay(k)),
+            Read::Block(b) => self.id(Node::Mat(b)),
+            Read::Rand | Read::Input => return None,
+        };
+        Some(id).filter(|&i| self.present[i as usize])
     }
 }
 
-/// The expressions a node is computed from.
-pub fn node_exprs<'a>(net: &'a Network, c: &Classes, n: Node) -> Vec<&'a Expr> {
+/// Whether a direct variable has an action that is always active.
+pub fn has_ungated(net: &Network, acts: &[usize]) -> bool {
+    acts.iter().any(|&a| net.actions[a].gate.is_none())
+}
+
+/// The expressions a node is computed from, each with the variable whose raw value it may
+/// read without depending on it (a constraint's own variable).
+pub fn node_exprs<'a>(net: &'a Network, c: &Classes, n: Node) -> Vec<(&'a Expr, Option<VarId>)> {
+    let acts = |a: &[usize]| a.iter().map(|&a| (&net.actions[a].expr, None)).collect::<Vec<_>>();
     match n {
         Node::Val(v) => {
-            let acts = &c.direct_actions[v.0 as usize];
-            if acts.is_empty() {
-                vec![&net.var(v).expr]
-            } else {
-                acts.iter().map(|&a| &net.actions[a].expr).collect()
+            let var = net.var(v);
+            let direct = &c.direct_actions[v.0 as usize];
+            let mut out = acts(direct);
+            if !has_ungated(net, direct) {
+                out.push((&var.expr, None));
             }
+            out.extend(var.constraint.iter().map(|e| (e, Some(v))));
+            out
         }
-        Node::DSum(i) => c.deriv_actions[i as usize].iter().map(|&a| &net.actions[a].expr).collect(),
+        Node::DSum(i) => acts(&c.deriv_actions[i as usize]),
+        Node::Proj(i) => {
+            let v = c.states[i as usize];
+            net.var(v).constraint.iter().map(|e| (e, Some(v))).collect()
+        }
+        Node::Delay(k) => vec![(&net.delays[k as usize].initial, None)],
+        Node::Mat(b) => net.blocks[b as usize].args.iter().flat_map(|a| a.elems.iter()).map(|e| (e, None)).collect(),
     }
 }
 
 /// Builds the stage graph (`init == false`) or the init graph.
 pub fn build(net: &Network, c: &Classes, init: bool) -> Graph {
-    let n_vars = net.variables.len();
-    let total = n_vars + c.states.len();
-    let mut present = vec![false; total];
-    for (i, k) in c.kind.iter().enumerate() {
-        present[i] = match k {
-            Kind::Time | Kind::Step => false,
-            Kind::Algebraic => true,
-            Kind::State(_) | Kind::Once | Kind::Input => init,
+    let (n_vars, n_states, n_delays) = (net.variables.len(), c.states.len(), net.delays.len());
+    let total = n_vars + 2 * n_states + n_delays + net.blocks.len();
+    let mut g = Graph { n_vars, n_states, n_delays, init, present: vec![false; total], deps: vec![Vec::new(); total] };
+    for id in 0..total as u32 {
+        g.present[id as usize] = match g.node(id) {
+            Node::Val(v) => match c.kind[v.0 as usize] {
+                Kind::Time | Kind::Step => false,
+                Kind::Algebraic => true,
+                Kind::State(_) | Kind::Once | Kind::Input => init,
+            },
+            Node::DSum(_) | Node::Mat(_) => true,
+            Node::Proj(i) => !init && net.var(c.states[i as usize]).constraint.is_some(),
+            Node::Delay(_) => init,
         };
     }
-    present[n_vars..].iter_mut().for_each(|p| *p = true);
-    let mut g = Graph { n_vars, present, deps: vec![Vec::new(); total] };
     for id in 0..total as u32 {
         if !g.present[id as usize] {
             continue;
         }
         let mut deps = Vec::new();
-        for e in node_exprs(net, c, g.node(id)) {
-            e.visit_vars(&mut |v, deriv| {
-                let d = if deriv {
-                    c.state_index(v).map(|s| g.id(Node::DSum(s)))
-                } else {
-                    Some(v.0).filter(|&u| g.present[u as usize])
-                };
-                if let Some(d) = d {
+        for (e, own) in node_exprs(net, c, g.node(id)) {
+            visit_reads(e, &mut |r| {
+                if let Some(d) = g.read_node(c, r, own) {
                     if !deps.contains(&d) {
                         deps.push(d);
                     }

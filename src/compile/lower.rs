@@ -1,16 +1,18 @@
 //! Lowering a classified, ordered network into a [`Program`].
 //!
-//! Owns: the slot layout, the per-node code (algebraic value, direct `+=`/`<=` sequence,
-//! derivative sum), the selection of nodes per block (init, stage, post), hoisting of
-//! invariant algebraic variables into init, and relocation of temporaries and constants.
+//! Owns: the slot layout, the selection of nodes per block (init, stage, post), hoisting of
+//! invariant nodes into init, and relocation of temporaries and constants. The code of one
+//! node is in [`super::nodes`]; the tables beside the variables in [`super::tables`].
 
 use super::classify::{Classes, Kind};
-use super::emit::{self, Emitter, CONST_TAG, INDEX_MASK, TEMP_TAG};
-use super::graph::{node_exprs, Graph, Node};
-use super::program::{Block, Instr, Layout, Program, Slot, SpanEntry, StateInfo, Target, DT_SLOT};
-use crate::expr::Expr;
-use crate::model::network::{ActionKind, Network, VarId};
-use crate::source::Span;
+use super::emit::{Emitter, CONST_TAG, INDEX_MASK, TEMP_TAG};
+use super::graph::{node_exprs, visit_reads, Graph, Node, Read};
+use super::nodes::{emit_node, Ctx};
+use super::program::{Block, Layout, MachineInfo, Program, Slot, StateInfo, DT_SLOT};
+use super::tables;
+use crate::model::network::{Network, VarId};
+
+pub use super::nodes::node_span;
 
 /// Node orders (dependencies first) of the two graphs.
 pub struct Orders {
@@ -22,34 +24,39 @@ pub struct Orders {
 
 /// Builds the program.
 pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program {
-    let (var_slot, base) = var_slots(net, c);
+    let (var_slot, mut next) = var_slots(net, c);
+    let mut tabs = tables::layout(net, &var_slot, &mut next);
     let ns = c.states.len() as u32;
     let mut state_of = vec![u32::MAX; net.variables.len()];
     for (i, v) in c.states.iter().enumerate() {
         state_of[v.0 as usize] = i as u32;
     }
-    let rands = base;
+    let rands = next;
     let mut em = Emitter::new(&var_slot, &state_of, 2 + ns, rands);
-    let varying = varying(net, c, &orders.stage);
+    em.delay_slot = tabs.delays.iter().map(|d| d.value).collect();
+    em.mat_out = tabs.mats.iter().map(|m| m.out).collect();
+    em.input_base = tabs.inputs.iter().map(|i| i.base).collect();
+    let cx = Ctx { net, c, gate: tabs.gate_of_action.clone(), mat_args: tabs.mat_args.clone(), delay_slot: em.delay_slot.clone(), derivs: 2 + ns };
+    let varying = varying(net, c, g, &orders.stage);
     let needed = needed(g);
-    let mut init = Block::default();
-    let mut stage = Block::default();
-    let mut post = Block::default();
+    let (mut init, mut stage, mut post) = (Block::default(), Block::default(), Block::default());
     for &n in &orders.init {
-        emit_node(&mut em, net, c, n, &mut init);
+        emit_node(&mut em, &cx, n, &mut init);
     }
     for &n in &orders.stage {
         let id = g.id(n) as usize;
         if varying[id] {
-            emit_node(&mut em, net, c, n, &mut post);
+            emit_node(&mut em, &cx, n, &mut post);
             if needed[id] {
-                emit_node(&mut em, net, c, n, &mut stage);
+                emit_node(&mut em, &cx, n, &mut stage);
             }
         }
     }
+    let mut probe = tables::probe(&mut em, net, &tabs);
+    tables::fire_blocks(&mut em, net, &mut tabs);
     let temps = rands + net.rand_count;
     let consts = temps + em.max_temps;
-    for b in [&mut init, &mut stage, &mut post] {
+    for b in [&mut init, &mut stage, &mut post, &mut probe].into_iter().chain(tabs.events.iter_mut().map(|e| &mut e.fire)) {
         relocate(b, temps, consts);
     }
     let const_values = em.const_values.clone();
@@ -59,6 +66,7 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
         var_slot,
         states: 2,
         n_states: ns,
+        n_discrete: c.n_discrete,
         derivs: 2 + ns,
         rands,
         n_rands: net.rand_count,
@@ -69,11 +77,27 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
         n_slots,
         slot_names: Vec::new(),
     };
-    layout.slot_names = slot_names(net, c, &layout);
+    layout.slot_names = slot_names(net, c, &layout, &tabs);
     let mut stage_reads_dt = false;
     stage.code.iter().for_each(|i| i.for_each_operand(&mut |s| stage_reads_dt |= s == DT_SLOT));
     let states = c.states.iter().map(|&v| state_info(net, c, v)).collect();
-    Program { layout, states, init, stage, post, stage_reads_dt, method: net.method }
+    let machines = net.machines.iter().map(|m| MachineInfo { states: m.states.clone(), initial: m.initial }).collect();
+    Program {
+        layout,
+        states,
+        init,
+        stage,
+        post,
+        probe,
+        machines,
+        gates: tabs.gates,
+        events: tabs.events,
+        delays: tabs.delays,
+        inputs: tabs.inputs,
+        mats: tabs.mats,
+        stage_reads_dt,
+        method: net.method,
+    }
 }
 
 /// Variable slots: t, dt, the states, (their derivative sums), then every other variable in
@@ -98,41 +122,34 @@ fn var_slots(net: &Network, c: &Classes) -> (Vec<Slot>, Slot) {
 
 fn state_info(net: &Network, c: &Classes, v: VarId) -> StateInfo {
     let var = net.var(v);
-    StateInfo { var: v, path: var.path.clone(), span: node_span(net, c, Node::DSum(c.state_index(v).unwrap_or(0))) }
+    let span = node_span(net, c, Node::DSum(c.state_index(v).unwrap_or(0)));
+    StateInfo { var: v, path: var.path.clone(), span, discrete: var.flags.discrete }
 }
 
-/// The span reported for a node: its first action, else the variable.
-pub fn node_span(net: &Network, c: &Classes, n: Node) -> Span {
-    let (acts, v) = match n {
-        Node::Val(v) => (&c.direct_actions[v.0 as usize], v),
-        Node::DSum(i) => (&c.deriv_actions[i as usize], c.states[i as usize]),
-    };
-    acts.first().map(|&a| net.actions[a].span).unwrap_or(net.var(v).span)
-}
-
-/// Which stage-graph nodes change during a run (read `t`, `dt`, a state, an input, a draw,
-/// a derivative, or a changing node). Derivative sums always count as changing.
-fn varying(net: &Network, c: &Classes, order: &[Node]) -> Vec<bool> {
-    let nv = net.variables.len();
-    let mut var = vec![false; nv + c.states.len()];
+/// Which stage-graph nodes change during a run: they read `t`, `dt`, a state, an input, a
+/// variable an event sets, a draw, a delay, a file input, a derivative, a changing node, or
+/// have gated actions. Derivative sums and projections always count as changing.
+fn varying(net: &Network, c: &Classes, g: &Graph, order: &[Node]) -> Vec<bool> {
+    let mut var = vec![false; g.deps.len()];
     for &n in order {
-        let id = match n {
-            Node::Val(v) => v.0 as usize,
-            Node::DSum(i) => {
-                var[nv + i as usize] = true;
-                continue;
-            }
+        let id = g.id(n) as usize;
+        let mut changes = match n {
+            Node::DSum(_) | Node::Proj(_) => true,
+            Node::Val(v) => c.direct_actions[v.0 as usize].iter().any(|&a| net.actions[a].gate.is_some()),
+            _ => false,
         };
-        let mut changes = false;
-        for e in node_exprs(net, c, n) {
-            changes |= reads_rand(e);
-            e.visit_vars(&mut |u, deriv| {
-                changes |= deriv
-                    || match c.kind[u.0 as usize] {
+        for (e, _) in node_exprs(net, c, n) {
+            visit_reads(e, &mut |r| {
+                changes |= match r {
+                    Read::Var(u) if c.set_target[u.0 as usize] => true,
+                    Read::Var(u) => match c.kind[u.0 as usize] {
                         Kind::Time | Kind::Step | Kind::State(_) | Kind::Input => true,
                         Kind::Once => false,
                         Kind::Algebraic => var[u.0 as usize],
-                    };
+                    },
+                    Read::Block(b) => var[g.id(Node::Mat(b)) as usize],
+                    Read::Deriv(_) | Read::Delayed(_) | Read::Rand | Read::Input => true,
+                };
             });
         }
         var[id] = changes;
@@ -140,100 +157,16 @@ fn varying(net: &Network, c: &Classes, order: &[Node]) -> Vec<bool> {
     var
 }
 
-fn reads_rand(e: &Expr) -> bool {
-    match e {
-        Expr::Rand(_) => true,
-        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => false,
-        Expr::Unary(_, a) => reads_rand(a),
-        Expr::Binary(_, a, b) => reads_rand(a) || reads_rand(b),
-        Expr::Cond(x, a, b) => reads_rand(x) || reads_rand(a) || reads_rand(b),
-        Expr::Call(_, args) => args.iter().any(reads_rand),
-    }
-}
-
 /// Nodes the derivative sums depend on (transitively), themselves included.
 fn needed(g: &Graph) -> Vec<bool> {
     let mut seen = vec![false; g.deps.len()];
-    let mut todo: Vec<u32> = (g.n_vars as u32..g.deps.len() as u32).collect();
+    let mut todo: Vec<u32> = (g.n_vars as u32..(g.n_vars + g.n_states) as u32).collect();
     while let Some(n) = todo.pop() {
         if !std::mem::replace(&mut seen[n as usize], true) {
             todo.extend(g.deps[n as usize].iter().copied());
         }
     }
     seen
-}
-
-fn emit_node(em: &mut Emitter, net: &Network, c: &Classes, n: Node, b: &mut Block) {
-    let start = b.code.len() as u32;
-    let target = match n {
-        Node::Val(v) => {
-            let slot = em.var_slot(v);
-            let acts = &c.direct_actions[v.0 as usize];
-            if acts.is_empty() {
-                em.expr_into(&emit::fold(&net.var(v).expr), slot, &mut b.code);
-            } else {
-                emit_direct(em, net, acts, slot, &mut b.code);
-            }
-            Target::Value(v)
-        }
-        Node::DSum(i) => {
-            emit_sum(em, net, &c.deriv_actions[i as usize], 2 + c.states.len() as u32 + i, &mut b.code);
-            Target::Derivative(c.states[i as usize])
-        }
-    };
-    em.reset_temps();
-    let span = node_span(net, c, n);
-    b.spans.push(SpanEntry { start, end: b.code.len() as u32, target, span });
-}
-
-/// A direct variable: 0, then each `+=` adds and each `<=` overwrites, in order. Actions
-/// before the last `<=` cannot affect the result (expressions have no effects) and are
-/// skipped.
-fn emit_direct(em: &mut Emitter, net: &Network, acts: &[usize], slot: Slot, code: &mut Vec<Instr>) {
-    let last_assign = acts.iter().rposition(|&a| net.actions[a].kind == ActionKind::Assign);
-    let rest = match last_assign {
-        Some(j) => {
-            em.expr_into(&emit::fold(&net.actions[acts[j]].expr), slot, code);
-            &acts[j + 1..]
-        }
-        None => {
-            let zero = em.konst(0.0);
-            code.push(Instr::Copy { dst: slot, a: zero });
-            acts
-        }
-    };
-    for &a in rest {
-        accumulate(em, &net.actions[a].expr, slot, code);
-        em.reset_temps();
-    }
-}
-
-/// A derivative sum: the first action, then `+` each further one; 0 without actions.
-fn emit_sum(em: &mut Emitter, net: &Network, acts: &[usize], slot: Slot, code: &mut Vec<Instr>) {
-    let Some((&first, rest)) = acts.split_first() else {
-        let zero = em.konst(0.0);
-        code.push(Instr::Copy { dst: slot, a: zero });
-        return;
-    };
-    em.expr_into(&emit::fold(&net.actions[first].expr), slot, code);
-    em.reset_temps();
-    for &a in rest {
-        accumulate(em, &net.actions[a].expr, slot, code);
-        em.reset_temps();
-    }
-}
-
-/// `slot = slot + e` (as `MulAdd` when e is a product).
-fn accumulate(em: &mut Emitter, e: &Expr, slot: Slot, code: &mut Vec<Instr>) {
-    let e = emit::fold(e);
-    if let Some((x, y)) = emit::as_mul(&e) {
-        let a = em.operand(x, code);
-        let b = em.operand(y, code);
-        code.push(Instr::MulAdd { dst: slot, a, b, c: slot });
-    } else {
-        let x = em.operand(&e, code);
-        code.push(Instr::Add { dst: slot, a: slot, b: x });
-    }
 }
 
 fn relocate(b: &mut Block, temps: Slot, consts: Slot) {
@@ -250,22 +183,46 @@ fn relocate(b: &mut Block, temps: Slot, consts: Slot) {
     }
 }
 
-fn slot_names(net: &Network, c: &Classes, l: &Layout) -> Vec<String> {
+fn slot_names(net: &Network, c: &Classes, l: &Layout, t: &tables::Tables) -> Vec<String> {
     let mut names = vec![String::new(); l.n_slots as usize];
+    let mut name = |s: Slot, n: String| names[s as usize] = n;
     for (i, v) in net.variables.iter().enumerate() {
-        names[l.var_slot[i] as usize] = v.path.clone();
+        name(l.var_slot[i], v.path.clone());
     }
     for (i, v) in c.states.iter().enumerate() {
-        names[(l.derivs as usize) + i] = format!("{}'", net.var(*v).path);
+        name(l.derivs + i as u32, format!("{}'", net.var(*v).path));
+    }
+    for (k, gc) in t.gates.iter().enumerate() {
+        name(gc.slot, format!("gate{k}"));
+    }
+    for (k, d) in t.delays.iter().enumerate() {
+        name(d.value, format!("delayed{k}"));
+        name(d.record, format!("delayed{k}.record"));
+    }
+    for (k, inp) in t.inputs.iter().enumerate() {
+        (0..inp.columns.len() as u32).for_each(|j| name(inp.base + j, format!("input{k}[{j}]")));
+    }
+    for (k, m) in t.mats.iter().enumerate() {
+        for (a, &(base, r, cc)) in m.args.iter().enumerate() {
+            (0..r * cc).for_each(|j| name(base + j, format!("mat{k}.arg{a}[{j}]")));
+        }
+        (0..m.rows * m.cols).for_each(|j| name(m.out + j, format!("mat{k}[{j}]")));
+    }
+    for (k, e) in t.events.iter().enumerate() {
+        name(e.cond, format!("event{k}.cond"));
+        name(e.dist, format!("event{k}.dist"));
+        for (j, &(src, _)) in e.sets.iter().enumerate() {
+            name(src, format!("event{k}.set{j}"));
+        }
     }
     for k in 0..l.n_rands {
-        names[(l.rands + k) as usize] = format!("rand[{k}]");
+        name(l.rands + k, format!("rand[{k}]"));
     }
     for k in 0..l.n_temps {
-        names[(l.temps + k) as usize] = format!("tmp{k}");
+        name(l.temps + k, format!("tmp{k}"));
     }
     for (k, x) in l.const_values.iter().enumerate() {
-        names[l.consts as usize + k] = format!("{x:?}");
+        name(l.consts + k as u32, format!("{x:?}"));
     }
     names
 }

@@ -5,9 +5,10 @@
 //! evaluation order, and lowering to instruction lists. Error codes are listed in [`error`].
 //! The result is data only; `vm` executes it and `integrate` drives it.
 //!
-//! Submodules: [`classify`] (roles, validation), [`graph`] (dependencies, SCCs), [`emit`]
-//! (expressions to instructions), [`lower`] (layout and blocks), [`program`] (the data
-//! types), [`disasm`] (the listing).
+//! Submodules: [`validate`] (ids, table shapes), [`classify`] (roles), [`graph`]
+//! (dependencies, SCCs), [`emit`] (expressions to instructions), [`nodes`] (the code of one
+//! graph node), [`tables`] (gates, delays, inputs, matrix operations, events), [`lower`]
+//! (layout and blocks), [`program`] (the data types), [`disasm`] (the listing).
 
 pub mod classify;
 pub mod disasm;
@@ -15,7 +16,10 @@ pub mod emit;
 pub mod error;
 pub mod graph;
 pub mod lower;
+pub mod nodes;
 pub mod program;
+pub mod tables;
+pub mod validate;
 
 use crate::diagnostic::Diagnostic;
 use crate::model::network::Network;
@@ -26,7 +30,7 @@ pub use program::Program;
 /// Compiles a network, reporting every error found.
 pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {
     let c = classify::classify(net)?;
-    if net.variables.len() + c.states.len() + net.rand_count as usize >= (1 << 29) {
+    if net.variables.len() + 2 * c.states.len() + net.rand_count as usize + table_slots(net) >= (1 << 29) {
         return Err(vec![error::malformed("too many variables".into(), crate::source::Span::DUMMY)]);
     }
     let stage_g = graph::build(net, &c, false);
@@ -54,7 +58,8 @@ pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {
 fn is_init_only(c: &Classes, n: Node) -> bool {
     match n {
         Node::Val(v) => matches!(c.kind[v.0 as usize], Kind::State(_) | Kind::Once | Kind::Input),
-        Node::DSum(_) => false,
+        Node::Delay(_) => true,
+        Node::DSum(_) | Node::Proj(_) | Node::Mat(_) => false,
     }
 }
 
@@ -62,6 +67,9 @@ fn node_name(net: &Network, c: &Classes, n: Node) -> String {
     match n {
         Node::Val(v) => net.var(v).path.clone(),
         Node::DSum(i) => format!("{}'", net.var(c.states[i as usize]).path),
+        Node::Proj(i) => format!("the constraint of {}", net.var(c.states[i as usize]).path),
+        Node::Delay(k) => format!("the initial value of delayed#{k}"),
+        Node::Mat(b) => format!("{:?}#{b}", net.blocks[b as usize].op).to_lowercase(),
     }
 }
 
@@ -74,4 +82,12 @@ fn members(net: &Network, c: &Classes, g: &Graph, comp: &[u32]) -> Vec<error::Me
             error::Member { name: node_name(net, c, n), span: lower::node_span(net, c, n), needs: node_name(net, c, g.node(dep)) }
         })
         .collect()
+}
+
+/// Slots the tables beside the variables take (an upper bound, for the size check).
+fn table_slots(net: &Network) -> usize {
+    let mats: usize = net.blocks.iter().map(|b| (b.rows as usize) * (b.cols as usize) + b.args.iter().map(|a| a.elems.len()).sum::<usize>()).sum();
+    let inputs: usize = net.inputs.iter().map(|i| i.columns.len()).sum();
+    let events: usize = net.events.iter().map(|e| 2 + e.sets.len()).sum();
+    mats + inputs + events + 2 * net.delays.len() + net.actions.len()
 }

@@ -153,6 +153,12 @@ pub enum Target {
     Value(VarId),
     /// The derivative sum of a state.
     Derivative(VarId),
+    /// A delay buffer: its initial value (init) or its recorded value (probe).
+    Delay(u32),
+    /// The arguments of a matrix operation (the operation runs at the range's end).
+    Mat(u32),
+    /// An event's condition and distance (probe) or its set values (its fire block).
+    Event(u32),
 }
 
 /// A side-table entry: instructions `start..end` of a block compute `target`, from the
@@ -176,6 +182,9 @@ pub struct Block {
     pub code: Vec<Instr>,
     /// Which instruction ranges compute what.
     pub spans: Vec<SpanEntry>,
+    /// Matrix operations run between instructions: `(at, m)` runs `Program::mats[m]` before
+    /// instruction `at` (after all earlier ones), in order.
+    pub calls: Vec<(u32, u32)>,
 }
 
 /// A state variable, in state order (state `i` lives at `layout.states + i`).
@@ -187,19 +196,26 @@ pub struct StateInfo {
     pub path: String,
     /// The span of its equation (first derivative action, else the variable).
     pub span: Span,
+    /// A difference equation (`discrete`): updated once per step, not integrated.
+    pub discrete: bool,
 }
 
 /// Where everything lives in the slot array. Slots `0` and `1` are `t` and `dt`; the states
-/// are contiguous at `states..states+n_states` and their derivative sums directly after at
-/// `derivs..derivs+n_states`, so the integrator works on plain slices.
+/// are contiguous at `states..states+n_states` (integrated ones first, then the `discrete`
+/// ones) and their derivative sums directly after at `derivs..derivs+n_states`, so the
+/// integrator works on plain slices. The slots of delays, file inputs, gates, matrix
+/// operations and events follow the variables; their addresses are in the [`Program`]
+/// tables.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Layout {
     /// Slot of each variable, indexed by `VarId`.
     pub var_slot: Vec<Slot>,
     /// First state slot.
     pub states: Slot,
-    /// Number of states.
+    /// Number of states (integrated and discrete).
     pub n_states: u32,
+    /// Number of discrete states (the last `n_discrete` of the states).
+    pub n_discrete: u32,
     /// First derivative-sum slot.
     pub derivs: Slot,
     /// First random-draw slot (draw `k` at `rands + k`).
@@ -242,8 +258,111 @@ pub struct Program {
     /// derivative sum, in dependency order. Its derivative sums equal what `stage` would
     /// compute at the same state and time.
     pub post: Block,
+    /// Run after `post` (and after every event): the values `delayed` buffers record and
+    /// every event's condition and distance.
+    pub probe: Block,
+    /// The state machines.
+    pub machines: Vec<MachineInfo>,
+    /// One slot per distinct action gate: 1 while its machine is in one of its states.
+    pub gates: Vec<GateCode>,
+    /// The events, in declaration order.
+    pub events: Vec<EventCode>,
+    /// The `delayed` buffers.
+    pub delays: Vec<DelayCode>,
+    /// The file inputs.
+    pub inputs: Vec<InputCode>,
+    /// The whole-matrix operations.
+    pub mats: Vec<MatCode>,
     /// Whether any `stage` instruction reads `dt`.
     pub stage_reads_dt: bool,
     /// The network's integration method.
     pub method: Method,
+}
+
+/// A state machine (`Network::machines`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MachineInfo {
+    /// State names; index = state id.
+    pub states: Vec<String>,
+    /// The state at begin.
+    pub initial: u32,
+}
+
+/// The activity slot of an action gate.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GateCode {
+    /// The machine.
+    pub machine: u32,
+    /// The states in which the slot is 1.
+    pub states: Vec<u32>,
+    /// The slot (1.0 active, 0.0 inactive), written by the integrator.
+    pub slot: Slot,
+}
+
+/// A compiled event (`Network::events`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct EventCode {
+    /// The machine.
+    pub machine: u32,
+    /// States in which it is armed (None: any).
+    pub from: Option<Vec<u32>>,
+    /// What happens when it fires.
+    pub to: crate::model::network::EventTarget,
+    /// Crossing tolerance.
+    pub within: Option<f64>,
+    /// Slot of the condition's truth (1 or 0), computed by `probe`.
+    pub cond: Slot,
+    /// Slot of the condition's signed distance (positive when true), computed by `probe`.
+    pub dist: Slot,
+    /// Computes every `set` value into its source slot.
+    pub fire: Block,
+    /// `(source, target)` slots of the sets, assigned after all are computed.
+    pub sets: Vec<(Slot, Slot)>,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// A compiled `delayed[...]` buffer.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DelayCode {
+    /// The delay in seconds.
+    pub delay: f64,
+    /// Slot read by `Expr::Delayed` (the `initial` value after `init`).
+    pub value: Slot,
+    /// Slot of the recorded expression, computed by `probe`.
+    pub record: Slot,
+    /// Where it was written.
+    pub span: Span,
+}
+
+/// A compiled file input: its table and the slots of its columns.
+#[derive(Clone, Debug, PartialEq)]
+pub struct InputCode {
+    /// Sample times (strictly increasing, at least one).
+    pub times: Vec<f64>,
+    /// One column of samples per input variable.
+    pub columns: Vec<Vec<f64>>,
+    /// Linear interpolation, or the nearest earlier sample.
+    pub interpolate: bool,
+    /// Wrap around after the last sample.
+    pub repeat: bool,
+    /// Slot of column 0 (column `c` at `base + c`).
+    pub base: Slot,
+}
+
+/// A compiled whole-matrix operation.
+#[derive(Clone, Debug, PartialEq)]
+pub struct MatCode {
+    /// The operation.
+    pub op: crate::model::network::BlockOp,
+    /// Each argument: first slot (elements column-major), rows, columns.
+    pub args: Vec<(Slot, u32, u32)>,
+    /// First result slot (column-major).
+    pub out: Slot,
+    /// Result rows.
+    pub rows: u32,
+    /// Result columns.
+    pub cols: u32,
+    /// Where it was written.
+    pub span: Span,
 }

@@ -2,27 +2,39 @@
 //!
 //! Owns: the slot array and integrator scratch ([`Runner`]), the stage schedule of `t` and
 //! `dt` (reference 3.4, 3.5), time as `t_n = t_base + n·h` counted by integer steps (no drift),
-//! the random draws (ChaCha8, made at begin and after every step), and the non-finite state
-//! check (E401). Nothing is allocated per step.
+//! the random draws (ChaCha8, made at begin and after every step), discrete states
+//! ([`rk`]), constraint projections (run by the blocks), `delayed` histories and file inputs
+//! ([`history`]), state machines and events ([`events`]), and the runtime errors (E401
+//! non-finite state, E402/E403 matrix operations). Nothing is allocated per step (nalgebra's
+//! `pinv`/`qr` excepted, see `vm::linalg`).
 //!
 //! Semantics per step from `t_n` with step `h`:
+//! - Delays are set for the step (`history`); file inputs hold their `t_n` sample.
 //! - RK4: stage 1 `t = t_n, dt = h`; stages 2, 3 `t = t_n + h/2, dt = h/2`; stage 4
 //!   `t = t_n + h, dt = h`; `y = y0 + h/6·(k1 + 2k2 + 2k3 + k4)`.
 //! - Euler: `t = t_n, dt = h`; `y = y0 + h·k1`.
-//! - Then `t = t_{n+1}, dt = h`, new draws, and the post block re-evaluates every algebraic
-//!   and direct variable at the new state, so values read after a step are consistent.
+//! - Every stage reads the states through their constraints (the stage block projects the
+//!   states it needs in place), so `y0` is the projected state.
+//! - Discrete states: `x += Σ actions` evaluated at stage 1 (not scaled by `h`).
+//! - Then `t = t_{n+1}, dt = h`, new draws, file inputs sampled at `t_{n+1}`, and the post
+//!   block re-evaluates every algebraic and direct variable and projects every constrained
+//!   state, so values read after a step are consistent. Then events (`events`), then the
+//!   delays record.
 //!
 //! The post block also computes the derivative sums at the new state; when the next step
-//! starts at the same `t` and `dt` and the host wrote nothing in between, they are reused as
+//! starts at the same `t` and `dt` and nothing was written in between, they are reused as
 //! stage 1 (they are bit-identical to what stage 1 would compute).
 
+mod events;
+mod history;
 mod rk;
 
 use crate::compile::error;
 use crate::compile::program::{Program, DT_SLOT, T_SLOT};
 use crate::diagnostic::Diagnostic;
-use crate::model::network::{Method, VarId};
-use crate::vm;
+use crate::model::network::{BlockOp, Method, VarId};
+use crate::vm::linalg::{MatError, MatScratch};
+use crate::vm::{self, Prepared};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::Arc;
@@ -32,6 +44,7 @@ enum Block {
     Init,
     Stage,
     Post,
+    Probe,
 }
 
 /// A running simulation of one program.
@@ -52,9 +65,21 @@ pub struct Runner {
     begun: bool,
     /// Whether the program passed `vm::check` against `slots` (blocks run only then).
     valid: bool,
-    /// The init, stage and post blocks, prepared.
-    code: [vm::Code; 3],
+    /// The init, stage, post and probe blocks, prepared.
+    code: [Prepared; 4],
+    /// Each event's fire block, prepared.
+    fire_code: Vec<Prepared>,
+    mat_scratch: Vec<MatScratch>,
     failed: Option<Diagnostic>,
+    terminated: bool,
+    machine: Vec<u32>,
+    /// Per event: condition and distance after the last step (or firing).
+    ev_ref: Vec<(bool, f64)>,
+    /// Per event: fires now.
+    ev_fire: Vec<bool>,
+    /// The states at the start of the interval being integrated (events only).
+    y_save: Vec<f64>,
+    rings: Vec<history::Ring>,
 }
 
 impl Runner {
@@ -62,11 +87,15 @@ impl Runner {
     /// network's own choice, or use [`Runner::with_network_method`]) and the seed of its
     /// random draws. A program whose slots do not fit (a compiler bug) makes `begin` fail.
     pub fn new(program: Arc<Program>, method: Method, seed: u64) -> Runner {
-        let n = program.layout.n_slots as usize;
+        let l = &program.layout;
+        let n = l.n_slots as usize;
         let failed = vm::check(&program)
             .err()
             .map(|e| error::malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
-        let scratch = rk::Scratch::new(program.layout.n_states as usize);
+        let nd = l.n_discrete.min(l.n_states) as usize;
+        let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
+        let code = [Prepared::new(&program.init), Prepared::new(&program.stage), Prepared::new(&program.post), Prepared::new(&program.probe)];
+        let ne = program.events.len();
         Runner {
             method,
             seed,
@@ -80,9 +109,17 @@ impl Runner {
             steps: 0,
             cache: None,
             begun: false,
-            valid: failed.is_none(),
-            code: [vm::Code::new(&program.init.code), vm::Code::new(&program.stage.code), vm::Code::new(&program.post.code)],
+            valid: failed.is_none() && l.n_discrete <= l.n_states,
+            code,
+            fire_code: program.events.iter().map(|e| Prepared::new(&e.fire)).collect(),
+            mat_scratch: program.mats.iter().map(MatScratch::new).collect(),
             failed,
+            terminated: false,
+            machine: program.machines.iter().map(|m| m.initial).collect(),
+            ev_ref: vec![(false, 0.0); ne],
+            ev_fire: vec![false; ne],
+            y_save: vec![0.0; l.n_states as usize],
+            rings: vec![history::Ring::default(); program.delays.len()],
             program,
         }
     }
@@ -93,12 +130,14 @@ impl Runner {
         Runner::new(program, m, seed)
     }
 
-    /// Evaluates the initial values (with fresh draws from the seed), sets `t = t0`, `dt = 0`.
+    /// Evaluates the initial values (with fresh draws from the seed, the machines in their
+    /// initial states, file inputs at `t0`, delays at their `initial`), sets `t = t0`,
+    /// `dt = 0`.
     pub fn begin(&mut self, t0: f64) -> Result<(), Diagnostic> {
         if !self.valid {
             return Err(self.failed.clone().unwrap_or_else(|| error::malformed("invalid program".into(), crate::source::Span::DUMMY)));
         }
-        self.failed = None;
+        (self.failed, self.terminated) = (None, false);
         self.slots.iter_mut().for_each(|s| *s = 0.0);
         let l = &self.program.layout;
         let c = l.consts as usize;
@@ -107,15 +146,28 @@ impl Runner {
         self.slots[DT_SLOT as usize] = 0.0;
         self.rng = ChaCha8Rng::seed_from_u64(self.seed);
         self.draw();
+        for (m, info) in self.machine.iter_mut().zip(&self.program.machines) {
+            *m = info.initial;
+        }
+        self.set_gates();
+        self.t = t0;
+        self.sample_inputs();
         self.exec(Block::Init);
+        self.exec(Block::Probe);
+        self.store_refs();
+        for (r, d) in self.rings.iter_mut().zip(&self.program.delays) {
+            r.reset(self.slots[d.value as usize], t0, self.slots[d.record as usize]);
+        }
         (self.t, self.h, self.base_t, self.base_n, self.steps) = (t0, 0.0, t0, 0, 0);
         self.cache = Some((t0.to_bits(), 0f64.to_bits()));
         self.begun = true;
         self.check_finite()
     }
 
-    /// One RK4 or Euler step of size `h`. Calls `begin(0)` first if the run has not begun.
-    /// After an error every further step returns the same error until `begin`.
+    /// One RK4 or Euler step of size `h`, then events. Calls `begin(0)` first if the run
+    /// has not begun. After an error every further step returns the same error until
+    /// `begin`; after a terminating event every further step does nothing (see
+    /// [`Runner::terminated`]).
     pub fn step(&mut self, h: f64) -> Result<(), Diagnostic> {
         if !self.begun {
             self.begin(0.0)?;
@@ -123,27 +175,47 @@ impl Runner {
         if let Some(d) = &self.failed {
             return Err(d.clone());
         }
+        if self.terminated {
+            return Ok(());
+        }
         if h.to_bits() != self.h.to_bits() {
             (self.base_t, self.base_n, self.h) = (self.t, self.steps, h);
+            let p = Arc::clone(&self.program);
+            self.rings.iter_mut().zip(&p.delays).for_each(|(r, d)| r.size_for(d, h));
         }
         let tn = self.t;
-        match self.method {
-            Method::RungeKutta => self.rk4(tn, h),
-            Method::Euler => self.euler(tn, h),
+        self.set_delays(tn + h, h);
+        let has_events = !self.program.events.is_empty();
+        if has_events {
+            self.save_states();
         }
+        self.advance(tn, h, rk::Part { capture: true, apply: true });
         self.steps += 1;
         self.t = self.base_t + (self.steps - self.base_n) as f64 * h;
-        self.slots[T_SLOT as usize] = self.t;
-        self.slots[DT_SLOT as usize] = h;
         self.draw();
-        self.exec(Block::Post);
-        self.cache = Some((self.t.to_bits(), h.to_bits()));
+        self.sample_inputs();
+        self.settle(self.t, h);
+        if has_events {
+            self.process_events(tn, h);
+        }
+        self.record_delays();
         self.check_finite()
     }
 
     /// Current time.
     pub fn time(&self) -> f64 {
         self.t
+    }
+
+    /// Whether a terminating event fired (steps do nothing after it, until `begin`).
+    pub fn terminated(&self) -> bool {
+        self.terminated
+    }
+
+    /// The current state (an index into the machine's state names, see
+    /// `program().machines`) of state machine `m` (u32::MAX for a machine that does not exist).
+    pub fn machine_state(&self, m: usize) -> u32 {
+        self.machine.get(m).copied().unwrap_or(u32::MAX)
     }
 
     /// Current value of any variable (NaN for an id outside the network).
@@ -167,8 +239,8 @@ impl Runner {
     /// Re-evaluates the algebraic and direct variables at the current state (after host
     /// writes), without stepping.
     pub fn refresh(&mut self) {
-        self.exec(Block::Post);
-        self.cache = Some((self.t.to_bits(), self.slots[DT_SLOT as usize].to_bits()));
+        let dt = self.slots[DT_SLOT as usize];
+        self.settle(self.t, dt);
     }
 
     /// Steps done since `begin`.
@@ -199,6 +271,16 @@ impl Runner {
         }
     }
 
+    /// Sets `t = tx`, `dt = h` and runs post and probe: every value consistent with the
+    /// current state.
+    fn settle(&mut self, tx: f64, h: f64) {
+        self.slots[T_SLOT as usize] = tx;
+        self.slots[DT_SLOT as usize] = h;
+        self.exec(Block::Post);
+        self.exec(Block::Probe);
+        self.cache = Some((tx.to_bits(), h.to_bits()));
+    }
+
     /// Sets `t`, `dt` and evaluates the derivative sums, unless they are cached for these.
     fn stage(&mut self, t: f64, dt: f64) {
         self.slots[T_SLOT as usize] = t;
@@ -218,13 +300,67 @@ impl Runner {
             Block::Init => &self.code[0],
             Block::Stage => &self.code[1],
             Block::Post => &self.code[2],
+            Block::Probe => &self.code[3],
         };
         if self.valid {
-            code.run(&mut self.slots);
+            if let Err((m, e)) = code.run(&mut self.slots, &self.program.mats, &mut self.mat_scratch) {
+                self.mat_failed(m, e);
+            }
+        }
+    }
+
+    /// Runs event `i`'s fire block.
+    fn run_fire(&mut self, i: usize) {
+        if let Err((m, e)) = self.fire_code[i].run(&mut self.slots, &self.program.mats, &mut self.mat_scratch) {
+            self.mat_failed(m, e);
+        }
+    }
+
+    fn mat_failed(&mut self, m: u32, e: MatError) {
+        if self.failed.is_some() {
+            return;
+        }
+        let mc = &self.program.mats[m as usize];
+        let t = self.slots[T_SLOT as usize];
+        let op = match mc.op {
+            BlockOp::Inv => "inv",
+            BlockOp::Pinv => "pinv",
+            BlockOp::Linsolve => "linsolve",
+            BlockOp::Qr => "qr",
+        };
+        self.failed = Some(match e {
+            MatError::Singular => error::singular(op, t, mc.span),
+            MatError::NoConvergence => error::svd_failed(t, mc.span),
+        });
+    }
+
+    /// Writes each delay's value for the step ending at `t_end`.
+    fn set_delays(&mut self, t_end: f64, h: f64) {
+        if self.rings.is_empty() {
+            return;
+        }
+        for (r, d) in self.rings.iter().zip(&self.program.delays) {
+            self.slots[d.value as usize] = r.at(t_end - d.delay, 1e-9 * h.abs());
+        }
+        self.cache = None;
+    }
+
+    fn record_delays(&mut self) {
+        for (r, d) in self.rings.iter_mut().zip(&self.program.delays) {
+            r.record(self.t, self.slots[d.record as usize]);
+        }
+    }
+
+    fn sample_inputs(&mut self) {
+        for inp in &self.program.inputs {
+            history::sample(inp, self.t, &mut self.slots);
         }
     }
 
     fn check_finite(&mut self) -> Result<(), Diagnostic> {
+        if let Some(d) = &self.failed {
+            return Err(d.clone());
+        }
         let l = &self.program.layout;
         let st = &self.slots[l.states as usize..(l.states + l.n_states) as usize];
         let Some(i) = st.iter().position(|x| !x.is_finite()) else {

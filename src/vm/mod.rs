@@ -1,16 +1,20 @@
 //! vm: executes compiled instruction lists over a flat `f64` slot array.
 //!
-//! Owns: the interpreter loop ([`run`]) and the scalar semantics of operators and built-ins
-//! ([`ops`]), over blocks prepared once into [`Code`]. It knows nothing about states, stages
-//! or time; `integrate` decides which block runs when. [`check`] verifies that every slot
-//! index of a program is in range; no allocation, hashing or name lookup happens per run.
+//! Owns: the interpreter loop ([`run`], [`Prepared`]), the scalar semantics of operators and
+//! built-ins ([`ops`]) and the whole-matrix kernels ([`linalg`]), over blocks prepared once
+//! into [`Code`]. A block with matrix operations is split into segments at its calls. It
+//! knows nothing about states, stages or time; `integrate` decides which block runs when.
+//! [`check`] verifies that every slot index of a program is in range; no allocation, hashing
+//! or name lookup happens per run (nalgebra's `pinv`/`qr` decompositions excepted).
 
 pub mod code;
+pub mod linalg;
 pub mod ops;
 
 pub use code::Code;
 
-use crate::compile::program::{Block, Instr, Program};
+use crate::compile::program::{Block, Instr, MatCode, Program};
+use linalg::{MatError, MatScratch};
 
 /// A slot index out of range: the program does not fit its slot array.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -24,16 +28,39 @@ pub struct BadSlot {
     pub n_slots: u32,
 }
 
-/// Checks that every instruction of every block reads and writes slots below `n_slots`.
+/// Checks that every instruction of every block, and every table entry, reads and writes
+/// slots below `n_slots`, and that block calls name existing matrix operations.
 pub fn check(p: &Program) -> Result<(), BadSlot> {
     let n = p.layout.n_slots;
-    for b in [&p.init, &p.stage, &p.post] {
-        check_block(b, n)?;
+    let blocks = [&p.init, &p.stage, &p.post, &p.probe].into_iter().chain(p.events.iter().map(|e| &e.fire));
+    for b in blocks {
+        check_block(b, n, p.mats.len())?;
     }
-    Ok(())
+    let bad = |slot: u32| BadSlot { index: usize::MAX, slot, n_slots: n };
+    let mut spans: Vec<(u32, u32)> = Vec::new();
+    for m in &p.mats {
+        spans.extend(m.args.iter().map(|&(s, r, c)| (s, r * c)));
+        spans.push((m.out, m.rows * m.cols));
+        if m.args.is_empty() {
+            return Err(bad(m.out));
+        }
+    }
+    for e in &p.events {
+        spans.extend([(e.cond, 1), (e.dist, 1)]);
+        spans.extend(e.sets.iter().flat_map(|&(a, b)| [(a, 1), (b, 1)]));
+    }
+    spans.extend(p.delays.iter().flat_map(|d| [(d.value, 1), (d.record, 1)]));
+    spans.extend(p.inputs.iter().map(|i| (i.base, i.columns.len() as u32)));
+    spans.extend(p.gates.iter().map(|g| (g.slot, 1)));
+    let l = &p.layout;
+    spans.extend([(l.states, 2 * l.n_states), (l.rands, l.n_rands), (l.consts, l.const_values.len() as u32)]);
+    match spans.into_iter().find(|&(s, len)| s as u64 + len as u64 > n as u64) {
+        Some((s, _)) => Err(bad(s)),
+        None => Ok(()),
+    }
 }
 
-fn check_block(b: &Block, n_slots: u32) -> Result<(), BadSlot> {
+fn check_block(b: &Block, n_slots: u32, n_mats: usize) -> Result<(), BadSlot> {
     for (index, ins) in b.code.iter().enumerate() {
         let mut bad = None;
         ins.for_each_operand(&mut |s| {
@@ -48,6 +75,13 @@ fn check_block(b: &Block, n_slots: u32) -> Result<(), BadSlot> {
             return Err(BadSlot { index, slot, n_slots });
         }
     }
+    let mut last = 0;
+    for &(at, m) in &b.calls {
+        if at < last || at as usize > b.code.len() || m as usize >= n_mats {
+            return Err(BadSlot { index: at as usize, slot: m, n_slots });
+        }
+        last = at;
+    }
     Ok(())
 }
 
@@ -58,4 +92,43 @@ fn check_block(b: &Block, n_slots: u32) -> Result<(), BadSlot> {
 /// If a slot of `code` is outside `s`.
 pub fn run(code: &[Instr], s: &mut [f64]) {
     Code::new(code).run(s)
+}
+
+/// A block prepared for running: code segments, each followed by an optional matrix
+/// operation.
+#[derive(Clone, Debug, Default)]
+pub struct Prepared {
+    parts: Vec<(Code, Option<u32>)>,
+}
+
+impl Prepared {
+    /// Splits `b` at its calls and prepares each segment.
+    pub fn new(b: &Block) -> Prepared {
+        let mut parts = Vec::with_capacity(b.calls.len() + 1);
+        let mut from = 0usize;
+        for &(at, m) in &b.calls {
+            let at = (at as usize).clamp(from, b.code.len());
+            parts.push((Code::new(&b.code[from..at]), Some(m)));
+            from = at;
+        }
+        parts.push((Code::new(&b.code[from..]), None));
+        Prepared { parts }
+    }
+
+    /// Runs the block; on a failed matrix operation, stops and returns its index.
+    ///
+    /// # Panics
+    /// If `s` is shorter than a segment needs, or `mats`/`scratch` lack a called operation
+    /// (caller bugs; `vm::check` rules them out for a checked program).
+    #[inline]
+    pub fn run(&self, s: &mut [f64], mats: &[MatCode], scratch: &mut [MatScratch]) -> Result<(), (u32, MatError)> {
+        for (code, call) in &self.parts {
+            code.run(s);
+            if let Some(m) = *call {
+                let mu = m as usize;
+                linalg::apply(&mats[mu], s, &mut scratch[mu]).map_err(|e| (m, e))?;
+            }
+        }
+        Ok(())
+    }
 }

@@ -1,0 +1,166 @@
+//! Events and state machines (reference 1.13), checked after every step.
+//!
+//! Owns: the machine states and gate slots, edge detection (an armed event fires when its
+//! condition was false after the previous step, or after the last firing, and is true now),
+//! crossing location for `within` events, and firing (every `set` value computed before any
+//! is assigned, then the state switch or termination).
+//!
+//! Timing differs from Codyn on purpose. Codyn (Euler) checks events with `t` still at the
+//! step's start and, for `within`, redoes the step with a shorter time step, emitting an
+//! irregular output time. Here events are checked with the new state and the new time (the
+//! step's end); a `within ε` event locates its crossing inside the step by regula falsi on
+//! the signed distance of its condition (linear estimate first, alternating with bisection,
+//! at most 40 trials from the step's saved start state) until `|distance| <= ε`, fires
+//! there, and integrates the rest of the step, so the output grid stays regular. Events
+//! that become true in the same interval all fire, in declaration order; at most 8
+//! crossings are located per step. A fired `Terminate` makes later steps no-ops.
+
+use super::rk::Part;
+use super::Runner;
+use crate::model::network::EventTarget;
+use crate::vm::ops::{b2f, truth};
+
+/// Crossings located per step at most.
+const MAX_SPLITS: usize = 8;
+/// Trials per crossing at most.
+const MAX_TRIALS: usize = 40;
+
+impl Runner {
+    /// Sets every gate slot from the machine states.
+    pub(super) fn set_gates(&mut self) {
+        for g in &self.program.gates {
+            let cur = self.machine[g.machine as usize];
+            self.slots[g.slot as usize] = b2f(g.states.contains(&cur));
+        }
+    }
+
+    /// Remembers every event's condition and distance (the reference for edge detection).
+    pub(super) fn store_refs(&mut self) {
+        for (i, e) in self.program.events.iter().enumerate() {
+            self.ev_ref[i] = (truth(self.slots[e.cond as usize]), self.slots[e.dist as usize]);
+        }
+    }
+
+    /// Marks the events that fire now; returns whether any does.
+    fn detect(&mut self) -> bool {
+        let mut any = false;
+        for (i, e) in self.program.events.iter().enumerate() {
+            let armed = e.from.as_ref().is_none_or(|f| f.contains(&self.machine[e.machine as usize]));
+            let fire = armed && !self.ev_ref[i].0 && truth(self.slots[e.cond as usize]);
+            self.ev_fire[i] = fire;
+            any |= fire;
+        }
+        any
+    }
+
+    /// The firing `within` event with the earliest estimated crossing fraction.
+    fn earliest(&self) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, e) in self.program.events.iter().enumerate() {
+            if !self.ev_fire[i] || e.within.is_none() {
+                continue;
+            }
+            let (g0, g1) = (self.ev_ref[i].1, self.slots[e.dist as usize]);
+            let f = if g0 < g1 && g0.is_finite() && g1.is_finite() { (g0 / (g0 - g1)).clamp(0.0, 1.0) } else { 1.0 };
+            if best.is_none_or(|(_, b)| f < b) {
+                best = Some((i, f));
+            }
+        }
+        best
+    }
+
+    /// Processes the events of the step from `tn` (state saved in `y_save`) to `self.t`.
+    pub(super) fn process_events(&mut self, tn: f64, h: f64) {
+        let t_end = self.t;
+        let mut ta = tn;
+        for split in 0..=MAX_SPLITS {
+            if !self.detect() {
+                break;
+            }
+            let span = t_end - ta;
+            match self.earliest() {
+                Some((e, f)) if split < MAX_SPLITS && f < 1.0 && span * f > 1e-12 * h => {
+                    let tc = self.locate(e, ta, span, f, h);
+                    self.detect();
+                    self.ev_fire[e] = true;
+                    self.fire(tc, h);
+                    self.store_refs();
+                    if self.terminated {
+                        return;
+                    }
+                    self.save_states();
+                    ta = tc;
+                    self.advance(tc, t_end - tc, Part { capture: false, apply: true });
+                    self.settle(t_end, h);
+                }
+                _ => {
+                    self.fire(t_end, h);
+                    break;
+                }
+            }
+        }
+        self.store_refs();
+    }
+
+    /// Finds the crossing of event `e` in `[ta, ta + span]` from the first estimate `f`;
+    /// leaves the runner there and returns its time.
+    fn locate(&mut self, e: usize, ta: f64, span: f64, f: f64, h: f64) -> f64 {
+        let ev = &self.program.events[e];
+        let (eps, dist, cond) = (ev.within.unwrap_or(0.0), ev.dist as usize, ev.cond as usize);
+        let (mut lo, mut glo) = (0.0, self.ev_ref[e].1);
+        let (mut hi, mut ghi) = (1.0, self.slots[dist]);
+        let mut f = f;
+        for trial in 0..MAX_TRIALS {
+            self.restore_states();
+            self.advance(ta, f * span, Part { capture: false, apply: false });
+            self.settle(ta + f * span, h);
+            let g = self.slots[dist];
+            if g.abs() <= eps || trial + 1 == MAX_TRIALS {
+                break;
+            }
+            if truth(self.slots[cond]) {
+                (hi, ghi) = (f, g);
+            } else {
+                (lo, glo) = (f, g);
+            }
+            let secant = lo + (hi - lo) * (glo / (glo - ghi));
+            f = if trial % 2 == 1 || !(secant > lo && secant < hi) { 0.5 * (lo + hi) } else { secant };
+        }
+        ta + f * span
+    }
+
+    /// Fires the marked events at time `t`, in order.
+    fn fire(&mut self, t: f64, h: f64) {
+        for i in 0..self.program.events.len() {
+            if !self.ev_fire[i] {
+                continue;
+            }
+            self.run_fire(i);
+            let p = std::sync::Arc::clone(&self.program);
+            let e = &p.events[i];
+            for &(src, dst) in &e.sets {
+                self.slots[dst as usize] = self.slots[src as usize];
+            }
+            match e.to {
+                EventTarget::Stay => {}
+                EventTarget::State(s) => self.machine[e.machine as usize] = s,
+                EventTarget::Terminate => self.terminated = true,
+            }
+            self.set_gates();
+            self.settle(t, h);
+        }
+    }
+
+    pub(super) fn save_states(&mut self) {
+        let l = &self.program.layout;
+        let s = l.states as usize;
+        self.y_save.copy_from_slice(&self.slots[s..s + l.n_states as usize]);
+    }
+
+    fn restore_states(&mut self) {
+        let l = &self.program.layout;
+        let s = l.states as usize;
+        self.slots[s..s + l.n_states as usize].copy_from_slice(&self.y_save);
+        self.cache = None;
+    }
+}
