@@ -3,6 +3,7 @@ mod cli;
 mod examples;
 mod house;
 mod lang_model;
+mod lang_runtime;
 mod lang_vm;
 mod robot;
 mod ui;

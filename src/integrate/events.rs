@@ -13,7 +13,9 @@
 //! at most 40 trials from the step's saved start state) until `|distance| <= ε`, fires
 //! there, and integrates the rest of the step, so the output grid stays regular. Events
 //! that become true in the same interval all fire, in declaration order; at most 8
-//! crossings are located per step. A fired `Terminate` makes later steps no-ops.
+//! crossings are located per step. A fired `Terminate` makes later steps no-ops; a located
+//! one leaves the run at the crossing (so `Runner::time` is then the crossing time, off the
+//! grid).
 
 use super::rk::Part;
 use super::Runner;
@@ -86,6 +88,7 @@ impl Runner {
                     self.fire(tc, h);
                     self.store_refs();
                     if self.terminated {
+                        self.t = tc;
                         return;
                     }
                     self.save_states();
