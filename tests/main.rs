@@ -5,6 +5,7 @@ mod house;
 mod lang_full;
 mod lang_model;
 mod lang_objects;
+mod lang_runtime;
 mod lang_vm;
 mod robot;
 mod ui;
