@@ -149,5 +149,70 @@ fn tensile_test_passes_on_the_examples() {
     let out = Command::new(env!("CARGO_BIN_EXE_tensile")).args(["test", "cdn/examples"]).output().expect("run tensile");
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(out.status.success(), "tensile test failed:\n{err}");
-    assert!(err.contains("5 passed, 0 failed"), "{err}");
+    assert!(err.contains("8 passed, 0 failed"), "{err}");
+}
+
+#[test]
+fn awo_golden_matches_reference_and_learns() {
+    let g = golden("awo");
+    let (a, gamma, eps, kappa, tau) = (1.0, 4.0, 0.6, 0.8, 5.0);
+    // state: f̄, φ, ω, l ; f(t) = 0.5 + sin 2t ; g(φ)' = A cos φ φ'.
+    let f = |t: f64, s: &[f64]| {
+        let ft = 0.5 + libm::sin(2.0 * t);
+        let dphi = s[2] + kappa * (ft - s[0]) * libm::cos(s[1]);
+        vec![(ft - s[0]) / tau, dphi, eps * (ft - s[0]) * a * libm::sin(s[1] + std::f64::consts::PI / 2.0) / a, gamma * (a * libm::sin(s[1]) - s[3]) + a * libm::cos(s[1]) * dphi]
+    };
+    let r = rk4(&f, &[0.0, 0.0, 1.2, 0.0], 0.05, 1600);
+    assert_close("awo ω", &col(&g, "awo.ω"), &r.iter().map(|s| s[2]).collect::<Vec<_>>(), 1e-9);
+    assert_close("awo l", &col(&g, "awo.l"), &r.iter().map(|s| s[3]).collect::<Vec<_>>(), 1e-9);
+    let t = col(&g, "time");
+    let late: Vec<f64> = col(&g, "awo.ω").into_iter().zip(&t).filter(|(_, &t)| t >= 40.0).map(|(w, _)| w).collect();
+    let mean = late.iter().sum::<f64>() / late.len() as f64;
+    assert!((mean - 2.0).abs() < 0.01, "learned pulsation {mean}, teaching 2 rad/s");
+    let peak = col(&g, "awo.l").into_iter().zip(&t).filter(|(_, &t)| t >= 40.0).map(|(l, _)| l).fold(f64::MIN, f64::max);
+    assert!((peak - 1.0).abs() < 1e-3, "the output follows g(φ) = A sin φ, amplitude A: {peak}");
+}
+
+#[test]
+fn bouncing_ball_follows_the_analytic_flight() {
+    let g_ = golden("bouncing_ball");
+    let (g, e, h): (f64, f64, f64) = (9.81, 0.8, 1.0);
+    // Impact times and take-off velocities of the analytic motion.
+    let mut flights = vec![(0.0, h, 0.0)];
+    let mut t = (2.0 * h / g).sqrt();
+    let mut v = e * g * t;
+    for _ in 0..20 {
+        flights.push((t, 0.0, v));
+        t += 2.0 * v / g;
+        v *= e;
+    }
+    let y_at = |t: f64| {
+        let &(t0, y0, v0) = flights.iter().rev().find(|f| f.0 <= t).expect("a flight");
+        y0 + v0 * (t - t0) - 0.5 * g * (t - t0) * (t - t0)
+    };
+    let times = col(&g_, "time");
+    let ys = col(&g_, "ball.y");
+    for (t, y) in times.iter().zip(&ys) {
+        assert!((y - y_at(*t)).abs() < 1e-6, "y({t}) = {y}, analytic {}", y_at(*t));
+    }
+    let bounces = col(&g_, "ball.bounces");
+    assert_eq!(*bounces.last().unwrap(), 8.0, "the run stops after eight impacts");
+    let apex_after_8 = flights[8].0 + flights[8].2 / g;
+    let last = *times.last().unwrap();
+    assert!(last >= apex_after_8 && last < apex_after_8 + 0.011, "terminated at the apex: {last} vs {apex_after_8}");
+}
+
+#[test]
+fn arm_ik_error_decays_exactly_exponentially() {
+    // With J J⁺ = I (full row rank), tip' = J q' = k (target - tip): the error is e(0) e^{-k t}.
+    let g = golden("arm_ik");
+    let t = col(&g, "time");
+    let err = col(&g, "arm.err");
+    for (ti, ei) in t.iter().zip(&err) {
+        let want = err[0] * (-2.0 * ti).exp();
+        assert!((ei - want).abs() < 1e-7 * want, "err({ti}) = {ei}, analytic {want} (RK4 error at h = 0.01)");
+    }
+    let tip = (col(&g, "arm.tip[0,0]"), col(&g, "arm.tip[1,0]"));
+    let n = t.len() - 1;
+    assert!((tip.0[n] - 0.3).abs() < 1e-4 && (tip.1[n] - 0.7).abs() < 1e-4, "the tip reaches the target");
 }
