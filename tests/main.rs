@@ -2,6 +2,7 @@
 mod cli;
 mod examples;
 mod house;
+mod lang_builtins;
 mod lang_full;
 mod lang_model;
 mod lang_objects;
