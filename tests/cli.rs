@@ -122,8 +122,9 @@ fn golden_test_detects_a_change_and_bless_updates_it() {
 
 #[test]
 fn codyn_annotations_are_checked_and_can_fail() {
-    let ok = tensile(&["test", "cdn/conformance/annotations.cdn"]);
+    let ok = tensile(&["test", "cdn/conformance"]);
     assert!(ok.status.success(), "{}", stderr(&ok));
+    assert!(stderr(&ok).contains("7 passed, 0 failed"), "every Codyn-format conformance network passes: {}", stderr(&ok));
     let dir = scratch("cli_annotations");
     let src = std::fs::read_to_string("cdn/conformance/annotations.cdn").unwrap().replace("## 0.81", "## 0.8");
     let f = dir.join("wrong.cdn");

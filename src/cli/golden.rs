@@ -130,15 +130,17 @@ pub fn annotation_range(net: &Network) -> Option<Range> {
     })
 }
 
-/// Variables whose doc lines are all rows of numbers.
-fn expectations(net: &Network) -> Vec<(VarId, Vec<Vec<f64>>)> {
+/// Variables whose doc lines are all rows of numbers, with the expected value of each row.
+/// A matrix's rows list its elements column-major; each element variable takes its own.
+fn expectations(net: &Network) -> Vec<(VarId, Vec<f64>)> {
     let mut out = Vec::new();
     for (i, v) in net.variables.iter().enumerate() {
         if v.doc.is_empty() {
             continue;
         }
-        let rows: Option<Vec<Vec<f64>>> = v.doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>()).collect();
-        if let Some(rows) = rows.filter(|r| r.iter().all(|row| !row.is_empty())) {
+        let k = v.element.map(|e| (e.col * e.rows + e.row) as usize).unwrap_or(0);
+        let rows: Option<Vec<f64>> = v.doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied())).collect();
+        if let Some(rows) = rows.filter(|r| !r.is_empty()) {
             out.push((VarId(i as u32), rows));
         }
     }
@@ -159,7 +161,7 @@ fn close(actual: f64, expected: f64, a: &TestArgs) -> bool {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn check_annotations(map: &mut SourceMap, f: &Path, net: &Network, method: Method, range: Range, expected: &[(VarId, Vec<Vec<f64>>)], a: &TestArgs, fails: &mut Vec<String>) -> anyhow::Result<()> {
+fn check_annotations(map: &mut SourceMap, f: &Path, net: &Network, method: Method, range: Range, expected: &[(VarId, Vec<f64>)], a: &TestArgs, fails: &mut Vec<String>) -> anyhow::Result<()> {
     let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
     let program = match crate::compile::compile(net) {
         Ok(p) => p,
@@ -181,7 +183,7 @@ fn check_annotations(map: &mut SourceMap, f: &Path, net: &Network, method: Metho
             continue;
         }
         for (k, &r) in pick.iter().enumerate() {
-            let (e, got) = (exp[k][0], rows[r][c + 1]);
+            let (e, got) = (exp[k], rows[r][c + 1]);
             if !close(got, e, a) {
                 fails.push(format!("{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})", f.display(), rows[r][0], (got - e).abs()));
                 break;
