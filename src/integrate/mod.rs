@@ -94,13 +94,16 @@ impl Runner {
             .map(|e| error::malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
         let nd = l.n_discrete.min(l.n_states) as usize;
         let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
+        // Allocation order as before blocks had segments: slots, then the code (the memory
+        // layout measurably affects the interpreter's speed).
+        let slots = vec![0.0; n];
         let code = [Prepared::new(&program.init), Prepared::new(&program.stage), Prepared::new(&program.post), Prepared::new(&program.probe)];
         let ne = program.events.len();
         Runner {
             method,
             seed,
             rng: ChaCha8Rng::seed_from_u64(seed),
-            slots: vec![0.0; n],
+            slots,
             scratch,
             t: 0.0,
             h: 0.0,
