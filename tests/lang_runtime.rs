@@ -361,7 +361,7 @@ fn state_gated_actions_switch_by_located_events() {
         assert!((r.time() - t).abs() < 1e-12, "a regular grid");
         assert!((r.value(x) - triangle(t)).abs() < 1e-9, "x = {} want {} at {t}", r.value(x), triangle(t));
         let (p, down) = (libm::fmod(t, 2.0), libm::fmod(t, 2.0) > 1.0);
-        if (p - 1.0).abs() < 1e-9 || p < 1e-9 || p > 2.0 - 1e-9 {
+        if (p - 1.0).abs() < 1e-9 || !(1e-9..=2.0 - 1e-9).contains(&p) {
             continue; // on a switching instant
         }
         assert_eq!(r.machine_state(0), down as u32, "state at {t}");

@@ -82,6 +82,18 @@ pub struct Runner {
     rings: Vec<history::Ring>,
 }
 
+/// Whether every gate and event names an existing machine (and existing states).
+fn machines_ok(p: &Program) -> bool {
+    let n_states = |m: u32| p.machines.get(m as usize).map(|x| x.states.len());
+    let ok = |m: u32, s: &[u32]| n_states(m).is_some_and(|n| s.iter().all(|&x| (x as usize) < n));
+    let initial = p.machines.iter().all(|m| (m.initial as usize) < m.states.len());
+    let to = |e: &crate::compile::program::EventCode| match e.to {
+        crate::model::network::EventTarget::State(s) => ok(e.machine, &[s]),
+        _ => ok(e.machine, &[]),
+    };
+    initial && p.gates.iter().all(|g| ok(g.machine, &g.states)) && p.events.iter().all(|e| to(e) && ok(e.machine, e.from.as_deref().unwrap_or(&[])))
+}
+
 impl Runner {
     /// A runner for `program` with an explicit method (pass `program.method` for the
     /// network's own choice, or use [`Runner::with_network_method`]) and the seed of its
@@ -112,7 +124,7 @@ impl Runner {
             steps: 0,
             cache: None,
             begun: false,
-            valid: failed.is_none() && l.n_discrete <= l.n_states,
+            valid: failed.is_none() && l.n_discrete <= l.n_states && machines_ok(&program),
             code,
             fire_code: program.events.iter().map(|e| Prepared::new(&e.fire)).collect(),
             mat_scratch: program.mats.iter().map(MatScratch::new).collect(),

@@ -80,7 +80,8 @@ fn lu(a: &mut DMatrix<f64>, piv: &mut [usize]) -> Result<(), MatError> {
             }
         }
         piv[k] = p;
-        if !(a[(p, k)].abs() > tol) {
+        let nonzero = a[(p, k)].abs() > tol;
+        if !nonzero {
             return Err(MatError::Singular);
         }
         if p != k {
@@ -103,8 +104,8 @@ fn lu(a: &mut DMatrix<f64>, piv: &mut [usize]) -> Result<(), MatError> {
 /// Solves `A x = b` in place with the factors of [`lu`].
 fn lu_solve(a: &DMatrix<f64>, piv: &[usize], b: &mut [f64]) {
     let n = a.nrows();
-    for k in 0..n {
-        b.swap(k, piv[k]);
+    for (k, &p) in piv.iter().enumerate().take(n) {
+        b.swap(k, p);
     }
     for j in 0..n {
         let bj = b[j];
