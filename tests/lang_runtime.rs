@@ -507,3 +507,47 @@ fn table_errors() {
     b.net.events[0].machine = 3;
     assert_eq!(compile_err(&b)[0].code, "E307");
 }
+
+#[test]
+fn gated_direct_actions_in_order_with_fallback() {
+    // m in "a" (0) for t < 0.25, then "b" (1). Actions of `d`, in order:
+    //   d += 1 (ungated); d <= 10 (only in b); d += t (only in a); d += 100 (only in b).
+    // In a: 1 + t. In b: 10 + 100 = 110. `e` has only a gated action: 2 in b, else 7 + t.
+    let mut b = B::new();
+    let m = machine(&mut b, &["a", "b"], 0);
+    let d = b.var("d", c(-1.0));
+    b.act(d, ActionKind::Add, c(1.0));
+    gated(&mut b, d, ActionKind::Assign, c(10.0), m, &[1]);
+    gated(&mut b, d, ActionKind::Add, v(T), m, &[0]);
+    gated(&mut b, d, ActionKind::Add, c(100.0), m, &[1]);
+    let e = b.var("e", add(c(7.0), v(T)));
+    gated(&mut b, e, ActionKind::Assign, c(2.0), m, &[1]);
+    event(&mut b, m, Some(vec![0]), EventTarget::State(1), gt(v(T), c(0.25)), None, vec![]);
+    let mut r = b.run(Method::Euler, 0);
+    assert_eq!((r.value(d), r.value(e)), (1.0, 7.0));
+    r.step(0.1).unwrap();
+    r.step(0.1).unwrap();
+    assert!((r.value(d) - 1.2).abs() < 1e-15 && (r.value(e) - 7.2).abs() < 1e-15);
+    r.step(0.1).unwrap();
+    assert_eq!(r.machine_state_name(0), Some("b"));
+    assert_eq!((r.value(d), r.value(e)), (110.0, 2.0));
+}
+
+#[test]
+fn listing_shows_matrix_calls_and_the_probe() {
+    let mut b = B::new();
+    let x = b.state("x", c(1.0));
+    b.deriv(x, neg(v(x)));
+    let (blk, _) = block(&mut b, BlockOp::Inv, vec![(vec![v(x)], 1, 1)], 1, 1);
+    let y = b.var("y", Expr::BlockOut(blk, 0));
+    let m = machine(&mut b, &["s"], 0);
+    event(&mut b, m, None, EventTarget::Stay, lt(v(x), c(0.5)), None, vec![]);
+    let p = tensile::compile::compile(&b.net).unwrap();
+    let text = p.to_string();
+    assert!(text.contains("mat0 = Inv(mat0.arg0[0]..+1 (1x1)) -> 1x1"), "{text}");
+    assert!(text.contains("event0.dist = sub 0.5, x"), "{text}");
+    // 1/x at t = 1 through the block: x = e^-1 after 10 RK4 steps of 0.1.
+    let mut r = b.run(Method::RungeKutta, 0);
+    (0..10).for_each(|_| r.step(0.1).unwrap());
+    assert!((r.value(y) - libm::exp(1.0)).abs() < 1e-5, "y = {}", r.value(y));
+}

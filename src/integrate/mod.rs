@@ -233,6 +233,12 @@ impl Runner {
         self.machine.get(m).copied().unwrap_or(u32::MAX)
     }
 
+    /// The name of the current state of machine `m` (None for a machine that does not exist).
+    pub fn machine_state_name(&self, m: usize) -> Option<&str> {
+        let s = *self.machine.get(m)?;
+        self.program.machines.get(m)?.states.get(s as usize).map(String::as_str)
+    }
+
     /// Current value of any variable (NaN for an id outside the network).
     pub fn value(&self, v: VarId) -> f64 {
         let l = &self.program.layout;
