@@ -82,6 +82,18 @@ pub struct Runner {
     rings: Vec<history::Ring>,
 }
 
+/// Whether every gate and event names an existing machine (and existing states).
+fn machines_ok(p: &Program) -> bool {
+    let n_states = |m: u32| p.machines.get(m as usize).map(|x| x.states.len());
+    let ok = |m: u32, s: &[u32]| n_states(m).is_some_and(|n| s.iter().all(|&x| (x as usize) < n));
+    let initial = p.machines.iter().all(|m| (m.initial as usize) < m.states.len());
+    let to = |e: &crate::compile::program::EventCode| match e.to {
+        crate::model::network::EventTarget::State(s) => ok(e.machine, &[s]),
+        _ => ok(e.machine, &[]),
+    };
+    initial && p.gates.iter().all(|g| ok(g.machine, &g.states)) && p.events.iter().all(|e| to(e) && ok(e.machine, e.from.as_deref().unwrap_or(&[])))
+}
+
 impl Runner {
     /// A runner for `program` with an explicit method (pass `program.method` for the
     /// network's own choice, or use [`Runner::with_network_method`]) and the seed of its
@@ -94,13 +106,16 @@ impl Runner {
             .map(|e| error::malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
         let nd = l.n_discrete.min(l.n_states) as usize;
         let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
+        // Allocation order as before blocks had segments: slots, then the code (the memory
+        // layout measurably affects the interpreter's speed).
+        let slots = vec![0.0; n];
         let code = [Prepared::new(&program.init), Prepared::new(&program.stage), Prepared::new(&program.post), Prepared::new(&program.probe)];
         let ne = program.events.len();
         Runner {
             method,
             seed,
             rng: ChaCha8Rng::seed_from_u64(seed),
-            slots: vec![0.0; n],
+            slots,
             scratch,
             t: 0.0,
             h: 0.0,
@@ -109,7 +124,7 @@ impl Runner {
             steps: 0,
             cache: None,
             begun: false,
-            valid: failed.is_none() && l.n_discrete <= l.n_states,
+            valid: failed.is_none() && l.n_discrete <= l.n_states && machines_ok(&program),
             code,
             fire_code: program.events.iter().map(|e| Prepared::new(&e.fire)).collect(),
             mat_scratch: program.mats.iter().map(MatScratch::new).collect(),
@@ -216,6 +231,12 @@ impl Runner {
     /// `program().machines`) of state machine `m` (u32::MAX for a machine that does not exist).
     pub fn machine_state(&self, m: usize) -> u32 {
         self.machine.get(m).copied().unwrap_or(u32::MAX)
+    }
+
+    /// The name of the current state of machine `m` (None for a machine that does not exist).
+    pub fn machine_state_name(&self, m: usize) -> Option<&str> {
+        let s = *self.machine.get(m)?;
+        self.program.machines.get(m)?.states.get(s as usize).map(String::as_str)
     }
 
     /// Current value of any variable (NaN for an id outside the network).
