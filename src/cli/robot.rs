@@ -1,26 +1,110 @@
 //! cli/robot: the `tensile ports` and `tensile sim` subcommands (owned by the robot work).
+//!
+//! Owns: their arguments, loading the model with its overrides (rendering located
+//! diagnostics on failure), printing the port list, and running the passive plant into
+//! `DIR/trace.csv` with a one-line summary on stderr.
+
+use crate::diagnostic::{render, Diagnostics};
+use crate::physics::{self, layout, ModelFile};
+use crate::source::SourceMap;
+use anyhow::{bail, Context};
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Default model file.
+pub const DEFAULT_MODEL: &str = "models/icosahedron.toml";
 
 /// Arguments of `tensile ports`.
 #[derive(clap::Args, Debug)]
 pub struct PortsArgs {
     /// The model file.
-    #[arg(default_value = "models/icosahedron.toml")]
-    pub model: std::path::PathBuf,
+    #[arg(default_value = DEFAULT_MODEL)]
+    pub model: PathBuf,
+    /// Override a model key, e.g. `-p motors.mode=impedance` (repeatable).
+    #[arg(short = 'p', value_name = "KEY=VALUE")]
+    pub params: Vec<String>,
 }
 
 /// Arguments of `tensile sim`.
 #[derive(clap::Args, Debug)]
 pub struct SimArgs {
     /// A controller network (not supported yet).
-    pub controller: Option<std::path::PathBuf>,
+    pub controller: Option<PathBuf>,
+    /// The robot and world model file.
+    #[arg(long, default_value = DEFAULT_MODEL)]
+    pub model: PathBuf,
+    /// Terrain: flat | slope:DEG | bumps[:H[:WAVELENGTH]] | random:SEED[:AMPLITUDE[:CORRELATION]],
+    /// joined by `+` (e.g. slope:8+random:3). Default: the model file's terrain.
+    #[arg(long, value_name = "SPEC")]
+    pub terrain: Option<String>,
+    /// Simulated duration in seconds.
+    #[arg(long, default_value_t = 10.0)]
+    pub duration: f64,
+    /// Override a model key, e.g. `-p strings.k=800` (repeatable).
+    #[arg(short = 'p', value_name = "KEY=VALUE")]
+    pub params: Vec<String>,
+    /// Seed of the random terrain (overrides terrain.random.seed).
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Output directory (receives trace.csv).
+    #[arg(short = 'o', long = "out", default_value = "out")]
+    pub out: PathBuf,
+}
+
+/// Loads a model, printing located diagnostics on stderr when it is invalid.
+fn load(path: &Path, params: &[String], terrain: Option<&str>) -> anyhow::Result<ModelFile> {
+    let mut map = SourceMap::new();
+    match physics::load_model(&mut map, path, params, terrain) {
+        Ok(m) => Ok(m),
+        Err(Diagnostics(diags)) => {
+            eprint!("{}", render(&map, &diags, std::io::stderr().is_terminal()));
+            bail!("{} error(s) in the model `{}`", diags.len(), path.display())
+        }
+    }
 }
 
 /// `tensile ports`.
-pub fn ports(_args: &PortsArgs) -> anyhow::Result<()> {
-    anyhow::bail!("tensile ports: not implemented yet")
+pub fn ports(args: &PortsArgs) -> anyhow::Result<()> {
+    let model = load(&args.model, &args.params, None)?;
+    print!("{}", ports_text(&model));
+    Ok(())
+}
+
+/// The port listing of a model, one line per port.
+pub fn ports_text(model: &ModelFile) -> String {
+    let (table, _, _) = layout::declare(model);
+    let mut out = format!("{:<6} {:<20} {:>5}  {:<7} meaning\n", "dir", "port", "shape", "unit");
+    for p in table.ports() {
+        out.push_str(&format!("{p}\n"));
+    }
+    out
 }
 
 /// `tensile sim`.
-pub fn sim(_args: &SimArgs) -> anyhow::Result<()> {
-    anyhow::bail!("tensile sim: not implemented yet")
+pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
+    if let Some(c) = &args.controller {
+        bail!("controllers are not supported yet (got `{}`); run `tensile sim` without a controller for the passive robot", c.display());
+    }
+    if !(args.duration.is_finite() && args.duration >= 0.0) {
+        bail!("--duration must be a non-negative number of seconds, got {}", args.duration);
+    }
+    let mut params = args.params.clone();
+    if let Some(seed) = args.seed {
+        params.push(format!("terrain.random.seed={seed}"));
+    }
+    let model = load(&args.model, &params, args.terrain.as_deref())?;
+    let mut plant = physics::Plant::new(&model)?;
+    let (trace, s) = crate::sim::run_passive(&mut plant, args.duration)?;
+    let path = args.out.join("trace.csv");
+    trace.write_to(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    eprintln!(
+        "sim: {} s on {} ({} steps), com moved {:.3} m, final max body speed {:.2e} m/s, wrote {}",
+        s.time,
+        plant.terrain().describe(),
+        s.steps,
+        s.distance(),
+        s.max_speed_end,
+        path.display()
+    );
+    Ok(())
 }

@@ -15,8 +15,9 @@ pub type V3 = [f64; 3];
 pub enum Anchor {
     /// A strut node (0-11).
     Node(usize),
-    /// The payload centre.
-    Payload,
+    /// The payload anchor of inner string i (at the centre when `payload.anchor_radius` is 0,
+    /// else on the payload surface facing node i at the start).
+    Payload(usize),
 }
 
 /// One string: from `a` to `b` (inner strings go from the payload to the node).
@@ -38,7 +39,7 @@ pub const STRINGS: usize = 36;
 /// The 36 strings: string i < 12 joins the payload to node i, string 12 + j is outer pair j.
 pub fn strings(m: &ModelFile) -> Vec<StringDef> {
     let mut out: Vec<StringDef> =
-        (0..INNER).map(|i| StringDef { a: Anchor::Payload, b: Anchor::Node(i), rest: m.strings.inner_rest }).collect();
+        (0..INNER).map(|i| StringDef { a: Anchor::Payload(i), b: Anchor::Node(i), rest: m.strings.inner_rest }).collect();
     out.extend(m.strings.outer.iter().map(|p| StringDef {
         a: Anchor::Node(p[0] as usize),
         b: Anchor::Node(p[1] as usize),

@@ -41,12 +41,16 @@ pub struct Motor {
 
 impl Motor {
     /// Advances by `h` seconds toward `target` (clamped into the bounds): the desired speed
-    /// is the largest that still lets the motor brake in time and reach the target within the
-    /// step, and the speed changes by at most `max_acceleration h`.
+    /// is the largest that still lets the motor brake in time (and no more than reaches the
+    /// target within the step), and the speed changes by at most `max_acceleration h`.
     pub fn step(&mut self, target: f64, lim: &MotorLimits, h: f64) {
         let target = if target.is_finite() { target.clamp(lim.min_rest, lim.max_rest) } else { self.rest };
         let e = target - self.rest;
-        let reach = (2.0 * lim.max_acceleration * e.abs()).sqrt().min(lim.max_velocity).min(e.abs() / h);
+        // Braking speed of the discrete motion: from v = n a h the motor stops after
+        // a h² n (n + 1) / 2, so it never overshoots the target.
+        let ah = lim.max_acceleration * h;
+        let brake = ah * ((0.25 + 2.0 * e.abs() / (ah * h)).sqrt() - 0.5);
+        let reach = brake.min(lim.max_velocity).min(e.abs() / h);
         let desired = reach.copysign(e);
         let dv = (desired - self.velocity).clamp(-lim.max_acceleration * h, lim.max_acceleration * h);
         self.velocity += dv;

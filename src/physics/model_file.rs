@@ -89,6 +89,10 @@ pub struct Struts {
     pub friction: f64,
     /// Restitution coefficient of the strut colliders.
     pub restitution: f64,
+    /// Rapier linear velocity damping of each strut in 1/s (annex: 0).
+    pub linear_damping: f64,
+    /// Rapier angular velocity damping of each strut in 1/s (annex: 0).
+    pub angular_damping: f64,
     /// The six node pairs joined by a strut.
     pub pairs: Vec<[i64; 2]>,
 }
@@ -115,6 +119,12 @@ pub struct Payload {
     pub friction: f64,
     /// Restitution coefficient.
     pub restitution: f64,
+    /// Rapier linear velocity damping in 1/s (annex: 0).
+    pub linear_damping: f64,
+    /// Rapier angular velocity damping in 1/s (annex: 0).
+    pub angular_damping: f64,
+    /// Distance of the inner strings' anchors from the payload centre in m (0: at the centre).
+    pub anchor_radius: f64,
 }
 
 /// Node coordinates relative to the structure centre, in the unrotated frame.

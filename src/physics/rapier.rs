@@ -36,12 +36,18 @@ pub fn build(m: &ModelFile, terrain: &Terrain, nodes: &[V3], centre: V3) -> Buil
         node_of[a] = (si, -half);
         node_of[b] = (si, half);
     }
-    let body = RigidBodyBuilder::dynamic().translation(v32(centre)).can_sleep(false);
+    let body = RigidBodyBuilder::dynamic()
+        .translation(v32(centre))
+        .can_sleep(false)
+        .linear_damping(m.payload.linear_damping as f32)
+        .angular_damping(m.payload.angular_damping as f32);
     let col = ColliderBuilder::ball(m.payload.radius as f32)
         .mass(m.payload.mass as f32)
         .friction(m.payload.friction as f32)
         .restitution(m.payload.restitution as f32);
     let (payload, _) = world.insert(body, col);
+    // The torque input may spin the payload fast; rapier would silently cap its rate.
+    world.bodies[payload].set_allow_fast_rotation(true);
     world.integration_parameters.num_solver_iterations = 1;
     // One zero-dt step fills the query structures so t = 0 rays see the ground (the
     // rapier-notes trap: never `detect_collisions` before the first step).
@@ -66,7 +72,11 @@ fn add_strut(world: &mut PhysicsWorld, m: &ModelFile, a: V3, b: V3) -> RigidBody
     let dir = geometry::scale(d, 1.0 / geometry::norm(d));
     let q = geometry::rotation_between([0.0, 1.0, 0.0], dir);
     let pose = Pose::from_parts(v32(mid), rot32(q));
-    let body = RigidBodyBuilder::dynamic().pose(pose).can_sleep(false);
+    let body = RigidBodyBuilder::dynamic()
+        .pose(pose)
+        .can_sleep(false)
+        .linear_damping(m.struts.linear_damping as f32)
+        .angular_damping(m.struts.angular_damping as f32);
     let (mass, l, r) = (m.struts.mass, m.struts.length, m.struts.radius);
     let inertia = match m.struts.inertia {
         StrutInertia::Thesis => [mass * l * l / 12.0; 3],

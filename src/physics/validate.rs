@@ -99,11 +99,19 @@ fn bodies(c: &mut Checker, m: &ModelFile) {
     c.positive("struts.radius", s.radius, "m");
     c.non_negative("struts.friction", s.friction, "(dimensionless)");
     c.non_negative("struts.restitution", s.restitution, "(dimensionless)");
+    c.non_negative("struts.linear_damping", s.linear_damping, "1/s");
+    c.non_negative("struts.angular_damping", s.angular_damping, "1/s");
     let p = &m.payload;
     c.positive("payload.mass", p.mass, "kg");
     c.positive("payload.radius", p.radius, "m");
     c.non_negative("payload.friction", p.friction, "(dimensionless)");
     c.non_negative("payload.restitution", p.restitution, "(dimensionless)");
+    c.non_negative("payload.linear_damping", p.linear_damping, "1/s");
+    c.non_negative("payload.angular_damping", p.angular_damping, "1/s");
+    c.non_negative("payload.anchor_radius", p.anchor_radius, "m");
+    if p.anchor_radius > p.radius {
+        c.push("E505", "payload.anchor_radius", format!("{} m is outside the payload (radius {} m)", p.anchor_radius, p.radius), "beyond the surface", None);
+    }
     c.count("nodes.positions", m.nodes.positions.len(), NODES, "node coordinates");
     for (i, pos) in m.nodes.positions.iter().enumerate() {
         for (j, v) in pos.iter().enumerate() {

@@ -64,13 +64,16 @@ pub struct Plant {
     out: Vec<f64>,
     inp: Vec<f64>,
     prev_com: Option<V3>,
-    /// Anchor positions and velocities of the current substep: nodes 0-11, payload 12.
-    pts: [[f64; 3]; 13],
-    vels: [[f64; 3]; 13],
+    /// Inner-string anchors in the payload frame.
+    payload_local: Vec<Vector>,
+    /// Anchor positions and velocities of the current substep: nodes 0-11, payload anchors
+    /// of inner strings 12-23, payload centre 24.
+    pts: [[f64; 3]; 25],
+    vels: [[f64; 3]; 25],
 }
 
 /// Index of the payload centre in the anchor arrays.
-const PAYLOAD: usize = 12;
+const PAYLOAD: usize = 24;
 
 impl Plant {
     /// Builds the plant of a valid model (resting pose from `start`, ground from `terrain`).
@@ -115,8 +118,15 @@ impl Plant {
             outs,
             ins,
             prev_com: None,
-            pts: [[0.0; 3]; 13],
-            vels: [[0.0; 3]; 13],
+            payload_local: nodes
+                .iter()
+                .map(|n| {
+                    let d = geometry::sub(*n, centre);
+                    rp::v32(geometry::scale(d, m.payload.anchor_radius / geometry::norm(d)))
+                })
+                .collect(),
+            pts: [[0.0; 3]; 25],
+            vels: [[0.0; 3]; 25],
             strings,
         };
         plant.default_inputs(m);
@@ -269,7 +279,7 @@ impl Plant {
         let i = anchor_index(at);
         let f = rp::v32(force);
         match at {
-            Anchor::Payload => self.world.bodies[self.payload].add_force(f, false),
+            Anchor::Payload(_) => self.world.bodies[self.payload].add_force_at_point(f, rp::v32(self.pts[i]), false),
             Anchor::Node(n) => {
                 let h = self.struts[self.node_of[n].0];
                 self.world.bodies[h].add_force_at_point(f, rp::v32(self.pts[i]), false);
@@ -287,6 +297,11 @@ impl Plant {
             self.vels[n] = v64(b.velocity_at_point(p));
         }
         let b = &self.world.bodies[self.payload];
+        for (i, local) in self.payload_local.iter().enumerate() {
+            let p = b.position().transform_point(*local);
+            self.pts[12 + i] = v64(p);
+            self.vels[12 + i] = v64(b.velocity_at_point(p));
+        }
         self.pts[PAYLOAD] = v64(b.translation());
         self.vels[PAYLOAD] = v64(b.linvel());
     }
@@ -303,7 +318,7 @@ fn check_len(t: &PortTable, id: PortId, got: usize) -> Result<(), PortError> {
 fn anchor_index(a: Anchor) -> usize {
     match a {
         Anchor::Node(n) => n,
-        Anchor::Payload => PAYLOAD,
+        Anchor::Payload(i) => 12 + i,
     }
 }
 

@@ -4,7 +4,8 @@
 //! ground colliders only), the per-string measurements, body states, centre of mass, the
 //! heading velocity of thesis eq. 6.1 and the contact-face estimate.
 
-use super::{anchor_index, v64, Plant, PAYLOAD};
+use super::{v64, Plant, PAYLOAD};
+use crate::physics::geometry::Anchor;
 use crate::physics::geometry::{self, V3};
 use crate::physics::laws;
 use crate::physics::ports::PortId;
@@ -17,14 +18,14 @@ impl Plant {
         let o = self.outs.clone();
         self.set(o.time, &[self.time]);
         let mut heights = [0.0; 13];
-        for i in 0..13 {
-            heights[i] = self.ray_height(self.pts[i]);
+        for (i, h) in heights.iter_mut().enumerate() {
+            *h = self.ray_height(self.pts[if i < 12 { i } else { PAYLOAD }]);
         }
         for n in 0..12 {
             self.set_row(o.node_pos, n, &self.pts[n].clone());
             self.out[o.node_height.offset + n] = heights[n];
         }
-        self.out[o.payload_height.offset] = heights[PAYLOAD];
+        self.out[o.payload_height.offset] = heights[12];
         self.string_outputs(&o, &heights);
         self.body_outputs(&o);
         self.contact_outputs(&o, &heights);
@@ -41,8 +42,11 @@ impl Plant {
             self.out[o.rate.offset + i] = rate;
             self.out[o.rest_rate.offset + i] = self.motors[i].velocity;
             self.set_row(o.dir, i, &u);
-            let (a, b) = (anchor_index(s.a), anchor_index(s.b));
-            self.out[o.height.offset + i] = 0.5 * (heights[a] + heights[b]);
+            let at = |a: Anchor| match a {
+                Anchor::Node(n) => heights[n],
+                Anchor::Payload(_) => heights[12],
+            };
+            self.out[o.height.offset + i] = 0.5 * (at(s.a) + at(s.b));
         }
     }
 
