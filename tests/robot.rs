@@ -337,3 +337,291 @@ fn impedance_mode_holds_the_impedance_tension() {
         assert!((t[i] - want).abs() < 0.02 * want + 0.5, "string {i}: tension {} want {want} (l = {})", t[i], l[i]);
     }
 }
+
+// ---------- ground, terrains, sensors ----------
+
+/// Runs `secs` seconds, calling `f` after every step.
+fn run(p: &mut Plant, secs: f64, mut f: impl FnMut(&Plant)) {
+    for _ in 0..(secs / p.dt()).round() as usize {
+        p.step().unwrap();
+        f(p);
+    }
+}
+
+#[test]
+fn passive_drop_on_flat_ground_settles() {
+    // The annex' damping (c = 1, no body damping) leaves a slow rocking mode (see the model
+    // file); with c = 20 N·s/m and strut angular damping 2 /s the robot must come to rest.
+    let m = model(&["strings.damping=20", "struts.angular_damping=2"], None);
+    let mut p = Plant::new(&m).unwrap();
+    let speed = out(&p, "bodies.max_speed");
+    let mut late: f64 = 0.0;
+    let mut settled_at = None;
+    run(&mut p, 10.0, |p| {
+        let v = p.output(speed)[0];
+        if v >= 1e-3 {
+            settled_at = None;
+        } else if settled_at.is_none() {
+            settled_at = Some(p.time());
+        }
+        if p.time() > 8.0 {
+            late = late.max(v);
+        }
+    });
+    eprintln!("settling: below 1 mm/s from t = {settled_at:?} s, max speed over 8-10 s {late:.2e} m/s");
+    assert!(late < 1e-3, "still moving at {late} m/s");
+    // At rest on closed face 0 with its three nodes touching (ray reads about the cap radius).
+    assert_eq!(p.output(out(&p, "contact.face"))[0], 0.0);
+    assert_eq!(p.output(out(&p, "contact.closed"))[0], 1.0);
+    let h = p.output(out(&p, "nodes.height"));
+    for n in [0, 4, 10] {
+        assert!((h[n] - m.struts.radius).abs() < 2e-3, "node {n} height {}", h[n]);
+    }
+}
+
+#[test]
+fn annex_damping_keeps_the_drop_bounded_and_in_place() {
+    let m = model(&[], None);
+    let mut p = Plant::new(&m).unwrap();
+    let (speed, com) = (out(&p, "bodies.max_speed"), out(&p, "com.pos"));
+    let c0 = p.output(com).to_vec();
+    let mut late: f64 = 0.0;
+    run(&mut p, 10.0, |p| {
+        if p.time() > 8.0 {
+            late = late.max(p.output(speed)[0]);
+        }
+    });
+    let c1 = p.output(com);
+    let moved = ((c1[0] - c0[0]).powi(2) + (c1[2] - c0[2]).powi(2)).sqrt();
+    eprintln!("annex damping: max speed over 8-10 s {late:.2e} m/s, com moved {moved:.4} m");
+    assert!(late < 0.2 && moved < 0.05, "late speed {late}, moved {moved}");
+}
+
+#[test]
+fn robot_at_rest_on_the_8_degree_slope_does_not_creep() {
+    let m = model(&[], Some("slope:8"));
+    let mut p = Plant::new(&m).unwrap();
+    let com = out(&p, "com.pos");
+    let c0 = p.output(com).to_vec();
+    let mut c2 = c0.clone();
+    run(&mut p, 12.0, |p| {
+        if (p.time() - 2.0).abs() < 1e-9 {
+            c2 = p.output(com).to_vec();
+        }
+    });
+    let c12 = p.output(com);
+    let d = |a: &[f64], b: &[f64]| ((a[0] - b[0]).powi(2) + (a[2] - b[2]).powi(2)).sqrt();
+    eprintln!("slope 8°: com moved {:.4} m in 12 s, {:.4} m between 2 s and 12 s", d(&c0, c12), d(&c2, c12));
+    assert!(d(&c0, c12) < 0.06, "moved {} m", d(&c0, c12));
+    assert!(d(&c2, c12) < 0.03, "crept {} m in 10 s", d(&c2, c12));
+    // Rays are vertical: a node touching the incline reads r / cos(8°).
+    let h = p.output(out(&p, "nodes.height"));
+    let lowest = h.iter().cloned().fold(f64::INFINITY, f64::min);
+    let want = m.struts.radius / 8f64.to_radians().cos();
+    assert!((lowest - want).abs() < 2e-3, "lowest node height {lowest}, want {want}");
+}
+
+/// Compares every node's ray height with `y - ground(x, z)` for `secs` of passive motion.
+fn check_rays(m: &ModelFile, ground: impl Fn(f64, f64) -> f64, secs: f64, tol: f64) {
+    let mut p = Plant::new(m).unwrap();
+    let (pos, h) = (out(&p, "nodes.pos"), out(&p, "nodes.height"));
+    let mut worst: f64 = 0.0;
+    let mut spread = (f64::INFINITY, f64::NEG_INFINITY);
+    run(&mut p, secs, |p| {
+        let (x, hh) = (p.output(pos), p.output(h));
+        for n in 0..12 {
+            let g = ground(x[3 * n], x[3 * n + 2]);
+            spread = (spread.0.min(g), spread.1.max(g));
+            worst = worst.max((hh[n] - (x[3 * n + 1] - g)).abs());
+        }
+    });
+    eprintln!("rays: worst |height - (y - ground)| = {worst:.2e} m over ground heights {spread:.3?}");
+    assert!(worst < tol, "ray heights differ from the terrain by {worst} m");
+    assert!(spread.1 - spread.0 > 0.02, "the nodes saw no relief: {spread:?}");
+}
+
+#[test]
+fn ray_heights_match_the_bump_function() {
+    let m = model(&["terrain.cell=0.05", "terrain.size=20", "start.position=[0.6, 0.3]"], Some("bumps:0.1:2.5"));
+    let k = 2.0 * std::f64::consts::PI / 2.5;
+    check_rays(&m, |x, z| 0.1 * (k * x).sin() * (k * z).cos(), 3.0, 2e-3);
+}
+
+#[test]
+fn ray_heights_match_the_random_terrain_and_slope() {
+    let m = model(&["terrain.cell=0.05", "terrain.size=20"], Some("random:7:0.08:1.0+slope:5"));
+    let t = tensile::physics::terrain::Terrain::new(&m.terrain, m.start.position);
+    check_rays(&m, |x, z| t.height(x, z), 3.0, 2e-3);
+    // The random relief itself: bounded by its amplitude, seed-dependent, not constant.
+    let (a, b) = (model(&[], Some("random:7")), model(&[], Some("random:8")));
+    let (ta, tb) = (tensile::physics::terrain::Terrain::new(&a.terrain, [0.0; 2]), tensile::physics::terrain::Terrain::new(&b.terrain, [0.0; 2]));
+    let samples: Vec<(f64, f64)> = (0..400).map(|i| (ta.height(i as f64 * 0.37, i as f64 * 0.11), tb.height(i as f64 * 0.37, i as f64 * 0.11))).collect();
+    assert!(samples.iter().all(|s| s.0.abs() <= 0.05 && s.1.abs() <= 0.05));
+    assert!(samples.iter().any(|s| s.0 != s.1));
+    assert!(samples.iter().map(|s| s.0).fold(f64::NEG_INFINITY, f64::max) > 0.02);
+}
+
+#[test]
+fn box_obstacles_are_seen_by_the_rays() {
+    let mut m = model(&[], None);
+    m.terrain.boxes.push(tensile::physics::model_file::BoxObstacle { center: [0.0, -0.5, 0.0], half_extents: [5.0, 0.6, 5.0], yaw_deg: 30.0 });
+    let p = Plant::new(&m).unwrap();
+    // The robot was placed on the flat ground (y = 0) but the box top is at 0.1 m, so the
+    // lowest node (0.03 m above y = 0) is inside the box: its solid ray reads 0.
+    let h = p.output(out(&p, "nodes.height"));
+    assert!(h.iter().cloned().fold(f64::INFINITY, f64::min) < 1e-6);
+    assert!(p.output(out(&p, "payload.height"))[0] < 0.5);
+}
+
+#[test]
+fn contact_face_and_heading_velocity() {
+    let m = model(&["start.pose=symmetric"], None);
+    let p = Plant::new(&m).unwrap();
+    // The symmetric pose rests on edge 0-2 (y = -0.5): an open face containing nodes 0 and 2.
+    let f = p.output(out(&p, "contact.nodes")).to_vec();
+    assert!(p.output(out(&p, "contact.face"))[0] >= 8.0 && f.contains(&0.0) && f.contains(&2.0), "{f:?}");
+    assert_eq!(p.output(out(&p, "contact.closed"))[0], 0.0);
+    // Eq. 6.1 on a robot rolling down a slope, heading (0.6, 0, 0.8).
+    let m = model(&[], Some("slope:25"));
+    let mut p = Plant::new(&m).unwrap();
+    p.write_input(inp(&p, "heading"), &[3.0, 0.0, 4.0]).unwrap();
+    let (com, hv) = (out(&p, "com.pos"), out(&p, "com.heading_vel"));
+    let mut prev = p.output(com).to_vec();
+    let mut fastest: f64 = 0.0;
+    run(&mut p, 2.0, |p| {
+        let c = p.output(com);
+        let want = (0.6 * (c[0] - prev[0]) + 0.8 * (c[2] - prev[2])) / p.dt();
+        assert!((p.output(hv)[0] - want).abs() < 1e-9);
+        fastest = fastest.max(want.abs());
+        prev = c.to_vec();
+    });
+    assert!(fastest > 0.05, "the robot should roll down a 25° slope");
+}
+
+// ---------- determinism, ports, command line ----------
+
+fn fnv(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| (h ^ b as u64).wrapping_mul(0x0100_0000_01b3))
+}
+
+fn trace_hash(terrain: &str) -> u64 {
+    let mut p = Plant::new(&model(&[], Some(terrain))).unwrap();
+    let (trace, _) = tensile::sim::run_passive(&mut p, 3.0).unwrap();
+    fnv(trace.as_bytes())
+}
+
+#[test]
+fn two_runs_give_bit_identical_traces() {
+    let a = trace_hash("random:3");
+    assert_eq!(a, trace_hash("random:3"));
+    assert_ne!(a, trace_hash("random:4"), "a different seed must change the trace");
+}
+
+#[test]
+fn ports_are_unique_named_and_cover_the_trace() {
+    let m = model(&[], None);
+    let p = Plant::new(&m).unwrap();
+    let ports = p.ports();
+    for (i, a) in ports.iter().enumerate() {
+        assert!(ports[..i].iter().all(|b| b.name != a.name || b.dir != a.dir), "duplicate port {}", a.name);
+        assert!(!a.meaning.is_empty() && !a.unit.is_empty());
+        assert_eq!(a.columns.len(), a.len(), "{}", a.name);
+    }
+    for name in ["time", "nodes.pos", "nodes.height", "strings.length", "strings.rest", "strings.tension", "strings.dir", "strings.height", "payload.pos", "payload.vel", "payload.quat", "payload.angvel", "com.pos", "com.vel", "com.heading_vel", "contact.face", "inner.dir", "outer.height"] {
+        out(&p, name);
+    }
+    for name in ["strings.target", "inner.target", "outer.target", "payload.torque", "heading"] {
+        inp(&p, name);
+    }
+    assert_eq!(p.port_table().info("nodes.pos").map(|i| (i.rows, i.cols)), Some((12, 3)));
+    assert!(p.bind("impedance.t0", Direction::Input).is_err(), "impedance ports only in impedance mode");
+    let cols = tensile::sim::trace_columns(&p);
+    assert_eq!(cols.len(), p.outputs().len());
+    assert_eq!(cols[0], "time");
+    for c in ["com.x", "string12.tension", "node3.height", "string0.dir.x", "payload.qw"] {
+        assert!(cols.iter().any(|x| x == c), "missing column {c}");
+    }
+    // Views alias the same values.
+    let (all, inner) = (p.output(out(&p, "strings.dir")), p.output(out(&p, "inner.dir")));
+    assert_eq!(&all[..36], inner);
+    let e = p.bind("strings.tensoin", Direction::Output).unwrap_err().to_string();
+    assert!(e.contains("strings.tension"), "{e}");
+    let mut p = p;
+    let id = inp(&p, "payload.torque");
+    assert!(p.write_input(id, &[1.0]).is_err());
+    assert!(p.write_input(out(&p, "time"), &[1.0]).is_err());
+}
+
+#[test]
+fn cli_sim_writes_a_trace_and_refuses_controllers() {
+    use tensile::cli::robot::{sim, SimArgs};
+    let dir = std::env::temp_dir().join(format!("tensile-robot-{}", std::process::id()));
+    let args = |controller: Option<&str>| SimArgs {
+        controller: controller.map(Into::into),
+        model: MODEL.into(),
+        terrain: Some("bumps".into()),
+        duration: 0.5,
+        params: vec!["strings.k=900".into()],
+        seed: Some(3),
+        out: dir.clone(),
+    };
+    sim(&args(None)).unwrap();
+    let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with("time,node0.x,"), "{}", &lines[0][..40]);
+    assert_eq!(lines.len(), 1 + 31);
+    let e = sim(&args(Some("ctl.cdn"))).unwrap_err().to_string();
+    assert!(e.contains("controllers are not supported yet"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+    let listing = tensile::cli::robot::ports_text(&model(&["motors.mode=impedance"], None));
+    assert!(listing.contains("impedance.stiffness") && listing.contains("12x3"), "{listing}");
+}
+
+// ---------- golden diagnostics of bad model files ----------
+
+/// Renders the diagnostics of `tests/ui_model/NAME.toml`, or of `NAME.args` (a model path
+/// then `-p`/`--terrain` arguments, one per line).
+fn ui_render(path: &std::path::Path) -> String {
+    let mut map = SourceMap::new();
+    let text = std::fs::read_to_string(path).unwrap();
+    let r = if path.extension().is_some_and(|e| e == "args") {
+        let lines: Vec<&str> = text.lines().collect();
+        let (mut params, mut terrain) = (Vec::new(), None);
+        for pair in lines[1..].chunks(2) {
+            match pair[0] {
+                "-p" => params.push(pair[1].to_string()),
+                "--terrain" => terrain = Some(pair[1]),
+                other => panic!("unknown argument {other}"),
+            }
+        }
+        load_model(&mut map, lines[0].as_ref(), &params, terrain)
+    } else {
+        load_model(&mut map, path, &[], None)
+    };
+    match r {
+        Ok(_) => "(no error)\n".to_string(),
+        Err(d) => render(&map, &d.0, false),
+    }
+}
+
+#[test]
+fn bad_model_files_give_golden_diagnostics() {
+    let bless = std::env::var("TENSILE_BLESS").is_ok_and(|v| v == "1");
+    let mut cases: Vec<_> = std::fs::read_dir("tests/ui_model").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "args")).collect();
+    cases.sort();
+    assert!(cases.len() >= 10);
+    let mut failed = Vec::new();
+    for case in &cases {
+        // Paths relative to the crate root, as the user would type them.
+        let rel = case.strip_prefix(std::env::current_dir().unwrap()).unwrap_or(case);
+        let got = ui_render(rel);
+        assert!(got.contains("error") || got.contains("Error"), "{} gave no error:\n{got}", rel.display());
+        let golden = case.with_extension("stderr");
+        if bless {
+            std::fs::write(&golden, &got).unwrap();
+        } else if std::fs::read_to_string(&golden).ok().as_deref() != Some(got.as_str()) {
+            failed.push(format!("{}:\n{got}", rel.display()));
+        }
+    }
+    assert!(failed.is_empty(), "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}", failed.join("\n"));
+}

@@ -153,13 +153,17 @@ pub fn yaw(deg: f64) -> Quat {
     [libm::cos(half), 0.0, libm::sin(half), 0.0]
 }
 
-/// The initial world positions of the 12 nodes and of the payload centre.
+/// The initial world positions of the 12 nodes and of the payload centre: the chosen pose,
+/// yawed, tilted with the slope, lifted `clearance` above the terrain.
 pub fn initial_pose(m: &ModelFile, terrain: &Terrain) -> (Vec<V3>, V3) {
     let q0 = match m.start.pose {
         StartPose::Symmetric => [1.0, 0.0, 0.0, 0.0],
         StartPose::Face => face_down(m),
     };
-    let q = qmul(yaw(m.start.yaw_deg), q0);
+    // Tilt with the slope so the resting face lies flat on the incline.
+    let th = -terrain.slope() / 2.0;
+    let tilt = [libm::cos(th), 0.0, 0.0, libm::sin(th)];
+    let q = qmul(tilt, qmul(yaw(m.start.yaw_deg), q0));
     let rel: Vec<V3> = m.nodes.positions.iter().map(|p| rotate(q, *p)).collect();
     let (x, z) = (m.start.position[0], m.start.position[1]);
     // Lift so the lowest cap clears the terrain under every node by `clearance`.

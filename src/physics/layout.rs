@@ -79,16 +79,16 @@ fn outputs(t: &mut PortTable) -> Outs {
         rest_rate: t.add("strings.rest_rate", O, 36, 1, "m/s", "motor speeds (rest-length rates)", rows("string", "rest_rate", &[])),
         dir: t.add("strings.dir", O, 36, 3, "1", "unit directions from first to second end (inner: payload to node)", rows("string", "dir", XYZ)),
         height: t.add("strings.height", O, 36, 1, "m", "string heights: mean of its two end heights (inner: node and payload)", rows("string", "height", &[])),
-        payload_pos: t.add("payload.pos", O, 1, 3, "m", "payload centre position", Cols::Comps(XYZ)),
-        payload_vel: t.add("payload.vel", O, 1, 3, "m/s", "payload velocity", Cols::Comps(VXYZ)),
-        payload_quat: t.add("payload.quat", O, 1, 4, "1", "payload orientation quaternion (w, x, y, z)", Cols::Comps(QUAT)),
-        payload_angvel: t.add("payload.angvel", O, 1, 3, "rad/s", "payload angular velocity, world frame", Cols::Comps(WXYZ)),
+        payload_pos: t.add("payload.pos", O, 1, 3, "m", "payload centre position", Cols::Comps("payload", XYZ)),
+        payload_vel: t.add("payload.vel", O, 1, 3, "m/s", "payload velocity", Cols::Comps("payload", VXYZ)),
+        payload_quat: t.add("payload.quat", O, 1, 4, "1", "payload orientation quaternion (w, x, y, z)", Cols::Comps("payload", QUAT)),
+        payload_angvel: t.add("payload.angvel", O, 1, 3, "rad/s", "payload angular velocity, world frame", Cols::Comps("payload", WXYZ)),
         payload_height: t.add("payload.height", O, 1, 1, "m", "downward ray distance from the payload centre to the ground", Cols::Scalar),
-        com_pos: t.add("com.pos", O, 1, 3, "m", "centre of mass of struts and payload", Cols::Comps(XYZ)),
-        com_vel: t.add("com.vel", O, 1, 3, "m/s", "centre-of-mass velocity", Cols::Comps(VXYZ)),
+        com_pos: t.add("com.pos", O, 1, 3, "m", "centre of mass of struts and payload", Cols::Comps("com", XYZ)),
+        com_vel: t.add("com.vel", O, 1, 3, "m/s", "centre-of-mass velocity", Cols::Comps("com", VXYZ)),
         heading_vel: t.add("com.heading_vel", O, 1, 1, "m/s", "thesis eq. 6.1: heading · (com(n) - com(n-1)) / dt (0 at t = 0)", Cols::Scalar),
         face: t.add("contact.face", O, 1, 1, "1", "face on the ground: the one whose nodes have the least summed height (0-7 closed, 8-19 open)", Cols::Scalar),
-        face_nodes: t.add("contact.nodes", O, 1, 3, "1", "the three nodes of contact.face", Cols::Comps(&["a", "b", "c"])),
+        face_nodes: t.add("contact.nodes", O, 1, 3, "1", "the three nodes of contact.face", Cols::Comps("contact.node", &["a", "b", "c"])),
         face_closed: t.add("contact.closed", O, 1, 1, "1", "1 if contact.face is a closed (all-string) triangle, else 0", Cols::Scalar),
         strut_pos: t.add("struts.pos", O, 6, 3, "m", "strut centres (struts.pairs order)", rows("strut", "", XYZ)),
         strut_vel: t.add("struts.vel", O, 6, 3, "m/s", "strut centre velocities", rows("strut", "", VXYZ)),
@@ -113,8 +113,8 @@ fn inputs(t: &mut PortTable, m: &ModelFile) -> Ins {
     let target = t.add("strings.target", I, 36, 1, "m", meaning, rows("string", "target", &[]));
     t.alias("inner.target", "strings.target", 0, 12, "inner string targets (strings 0-11)", Cols::Rows { prefix: "string", first: 0, suffix: "target", comps: &[] });
     t.alias("outer.target", "strings.target", 12, 24, "outer string targets (strings 12-35)", Cols::Rows { prefix: "string", first: 12, suffix: "target", comps: &[] });
-    let torque = t.add("payload.torque", I, 1, 3, "N·m", "torque on the payload, world frame (gyroscopic method, thesis 6.5)", Cols::Comps(XYZ));
-    let heading = t.add("heading", I, 1, 3, "1", "heading vector v of eq. 6.1 (normalised by the plant)", Cols::Comps(XYZ));
+    let torque = t.add("payload.torque", I, 1, 3, "N·m", "torque on the payload, world frame (gyroscopic method, thesis 6.5)", Cols::Comps("payload.torque", XYZ));
+    let heading = t.add("heading", I, 1, 3, "1", "heading vector v of eq. 6.1 (normalised by the plant)", Cols::Comps("heading", XYZ));
     let impedance = imp.then(|| {
         [
             t.add("impedance.t0", I, 36, 1, "N", "offset tension T0", rows("string", "t0", &[])),

@@ -59,7 +59,7 @@ pub fn load_model_str(
             set_path(&mut table, &key, value).map_err(|m| override_error(span, &m))?;
             model = toml::Value::Table(table.clone())
                 .try_into()
-                .map_err(|e: toml::de::Error| override_error(span, e.message()))?;
+                .map_err(|e: toml::de::Error| override_error(span, &friendly(e.message())))?;
             applied.push((key, span));
         }
     }
@@ -77,7 +77,7 @@ fn parse(file: FileId, text: &str) -> Result<ModelFile, Diagnostics> {
 fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
     let r = e.span().unwrap_or(0..0);
     let span = Span::new(file, r.start, r.end);
-    let msg = e.message().trim().to_string();
+    let msg = friendly(e.message());
     if let Some(rest) = msg.strip_prefix("unknown field `") {
         let field = rest.split('`').next().unwrap_or("");
         let expected = backticked(rest.split_once("expected").map(|x| x.1).unwrap_or(""));
@@ -96,10 +96,19 @@ fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
         let expected = backticked(msg.split_once("expected").map(|x| x.1).unwrap_or(""));
         return Diagnostic::error("E503", msg.clone(), span).label("not an allowed value").hint(format!("use one of {}", list(&expected)));
     }
-    if msg.starts_with("invalid") || msg.starts_with("expected") {
+    if ["invalid type", "invalid value", "invalid length"].iter().any(|p| msg.starts_with(p)) {
         return Diagnostic::error("E503", format!("wrong value: {msg}"), span).label("here").hint("check the type and the number of elements");
     }
     Diagnostic::error("E501", format!("TOML syntax error: {msg}"), span).label("here").hint("model files are TOML: `key = value` lines under `[table]` headers")
+}
+
+/// One line, with serde's Rust type names in words.
+fn friendly(msg: &str) -> String {
+    let one = msg.trim().lines().map(str::trim).collect::<Vec<_>>().join("; ");
+    one.replace("expected u32", "expected a whole number")
+        .replace("expected u64", "expected a whole number")
+        .replace("expected i64", "expected a whole number")
+        .replace("expected f64", "expected a number")
 }
 
 fn backticked(s: &str) -> Vec<String> {

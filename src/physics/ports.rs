@@ -124,8 +124,8 @@ pub enum Cols<'a> {
         /// Component names when there are several columns.
         comps: &'a [&'a str],
     },
-    /// `{name}.{comp}` per column (one row).
-    Comps(&'a [&'a str]),
+    /// `{base}.{comp}` per column (one row), e.g. `com` + `x` for `com.pos`.
+    Comps(&'a str, &'a [&'a str]),
 }
 
 impl PortTable {
@@ -213,7 +213,7 @@ impl fmt::Display for PortInfo {
 fn column_names(name: &str, rows: usize, cols: usize, c: Cols) -> Vec<String> {
     match c {
         Cols::Scalar => vec![name.to_string()],
-        Cols::Comps(comps) => comps.iter().take(cols).map(|k| format!("{name}.{k}")).collect(),
+        Cols::Comps(base, comps) => comps.iter().take(cols).map(|k| format!("{base}.{k}")).collect(),
         Cols::Rows { prefix, first, suffix, comps } => {
             let mut out = Vec::with_capacity(rows * cols);
             for r in 0..rows {

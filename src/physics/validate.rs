@@ -189,7 +189,7 @@ fn motors(c: &mut Checker, m: &ModelFile) {
         c.push("E505", "motors.max_rest", format!("must exceed motors.min_rest ({})", mo.min_rest), "not above min_rest", None);
     }
     for (key, v) in [("strings.inner_rest", m.strings.inner_rest), ("strings.outer_rest", m.strings.outer_rest)] {
-        if v < mo.min_rest || v > mo.max_rest {
+        if v > 0.0 && (v < mo.min_rest || v > mo.max_rest) {
             c.push("E505", key, format!("{v} m is outside the motor bounds [{}, {}]", mo.min_rest, mo.max_rest), "out of bounds", Some("widen motors.min_rest / motors.max_rest".into()));
         }
     }
