@@ -615,7 +615,7 @@ fn bad_model_files_give_golden_diagnostics() {
         // Paths relative to the crate root, as the user would type them.
         let rel = case.strip_prefix(std::env::current_dir().unwrap()).unwrap_or(case);
         let got = ui_render(rel);
-        assert!(got.contains("error") || got.contains("Error"), "{} gave no error:\n{got}", rel.display());
+        assert!(got.contains("] Error:"), "{} gave no error:\n{got}", rel.display());
         let golden = case.with_extension("stderr");
         if bless {
             std::fs::write(&golden, &got).unwrap();

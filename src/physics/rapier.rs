@@ -11,7 +11,7 @@ use super::terrain::Terrain;
 use rapier3d::prelude::*;
 
 /// The handles the plant needs after building.
-pub struct Built {
+pub(crate) struct Built {
     /// The world, stepped with dt = substep.
     pub world: PhysicsWorld,
     /// Strut bodies in `struts.pairs` order.

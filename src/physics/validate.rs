@@ -110,7 +110,7 @@ fn bodies(c: &mut Checker, m: &ModelFile) {
     c.non_negative("payload.angular_damping", p.angular_damping, "1/s");
     c.non_negative("payload.anchor_radius", p.anchor_radius, "m");
     if p.anchor_radius > p.radius {
-        c.push("E505", "payload.anchor_radius", format!("{} m is outside the payload (radius {} m)", p.anchor_radius, p.radius), "beyond the surface", None);
+        c.push("E505", "payload.anchor_radius", format!("{} m is outside the payload (radius {} m)", p.anchor_radius, p.radius), "beyond the surface", Some(format!("use a value between 0 (centre) and {} (surface)", p.radius)));
     }
     c.count("nodes.positions", m.nodes.positions.len(), NODES, "node coordinates");
     for (i, pos) in m.nodes.positions.iter().enumerate() {
@@ -146,7 +146,7 @@ fn topology(c: &mut Checker, m: &ModelFile) {
         if pair_ok(c, "strings.outer", i, pair) {
             let dup = s.outer[..i].iter().position(|q| (q[0] == pair[0] && q[1] == pair[1]) || (q[0] == pair[1] && q[1] == pair[0]));
             if let Some(j) = dup {
-                c.push("E504", format!("strings.outer[{i}]"), format!("repeats string {} (strings.outer[{j}])", 12 + j), "duplicate", None);
+                c.push("E504", format!("strings.outer[{i}]"), format!("repeats string {} (strings.outer[{j}])", 12 + j), "duplicate", Some("each node pair carries at most one outer string".into()));
             }
         }
     }
