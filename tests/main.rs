@@ -1,3 +1,8 @@
 //! The one integration-test binary: declares the test modules.
+mod cli;
+mod examples;
+mod house;
+mod lang_model;
 mod lang_vm;
 mod robot;
+mod ui;
