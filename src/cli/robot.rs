@@ -11,6 +11,9 @@ use anyhow::{bail, Context};
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 
+/// Longest `--duration` in s (the trace is kept in memory: ~0.5 MB per simulated second).
+pub const MAX_DURATION: f64 = 3600.0;
+
 /// Default model file.
 pub const DEFAULT_MODEL: &str = "models/icosahedron.toml";
 
@@ -85,8 +88,8 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     if let Some(c) = &args.controller {
         bail!("controllers are not supported yet (got `{}`); run `tensile sim` without a controller for the passive robot", c.display());
     }
-    if !(args.duration.is_finite() && args.duration >= 0.0) {
-        bail!("--duration must be a non-negative number of seconds, got {}", args.duration);
+    if !(args.duration.is_finite() && (0.0..=MAX_DURATION).contains(&args.duration)) {
+        bail!("--duration must be between 0 and {MAX_DURATION} s, got {}", args.duration);
     }
     let mut params = args.params.clone();
     if let Some(seed) = args.seed {
@@ -98,7 +101,7 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     let path = args.out.join("trace.csv");
     trace.write_to(&path).with_context(|| format!("cannot write {}", path.display()))?;
     eprintln!(
-        "sim: {} s on {} ({} steps), com moved {:.3} m, final max body speed {:.2e} m/s, wrote {}",
+        "sim: {:.3} s on {} ({} steps), com moved {:.3} m, final max body speed {:.2e} m/s, wrote {}",
         s.time,
         plant.terrain().describe(),
         s.steps,

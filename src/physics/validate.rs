@@ -72,6 +72,9 @@ pub fn validate(m: &ModelFile) -> Vec<Issue> {
     terrain(&mut c, m);
     if c.issues.is_empty() {
         stability(&mut c, m);
+        if super::geometry::faces(m).iter().take(1).count() == 0 {
+            c.push("E506", "strings.outer", "the outer strings form no closed triangle", "no closed face", Some("list the 24 strings of the icosahedron (8 closed triangles)".into()));
+        }
     }
     c.issues
 }

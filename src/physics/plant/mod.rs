@@ -52,6 +52,7 @@ pub struct Plant {
     h: f64,
     dt: f64,
     time: f64,
+    steps: u64,
     strut_mass: f64,
     payload_mass: f64,
     ray_range: f64,
@@ -106,6 +107,7 @@ impl Plant {
             h: m.world.controller_dt / m.world.substeps as f64,
             dt: m.world.controller_dt,
             time: 0.0,
+            steps: 0,
             strut_mass: m.struts.mass,
             payload_mass: m.payload.mass,
             ray_range: m.world.ray_range,
@@ -122,7 +124,8 @@ impl Plant {
                 .iter()
                 .map(|n| {
                     let d = geometry::sub(*n, centre);
-                    rp::v32(geometry::scale(d, m.payload.anchor_radius / geometry::norm(d)))
+                    let len = geometry::norm(d);
+                    rp::v32(if len > 0.0 { geometry::scale(d, m.payload.anchor_radius / len) } else { [0.0; 3] })
                 })
                 .collect(),
             pts: [[0.0; 3]; 25],
@@ -214,7 +217,8 @@ impl Plant {
         for _ in 0..self.substeps {
             self.substep();
         }
-        self.time += self.dt;
+        self.steps += 1;
+        self.time = self.steps as f64 * self.dt;
         let q = self.world.quarantine();
         if !q.is_empty() {
             return Err(PlantError::NonFinite { time: self.time, bodies: q.bodies().len() });
