@@ -625,3 +625,43 @@ fn bad_model_files_give_golden_diagnostics() {
     }
     assert!(failed.is_empty(), "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}", failed.join("\n"));
 }
+
+// ---------- bad input never panics ----------
+
+mod never_panics {
+    use super::*;
+    use proptest::prelude::*;
+
+    const KEYS: &[&str] = &["strings.k", "strings.damping", "struts.mass", "struts.length", "payload.radius", "payload.anchor_radius", "world.substeps", "world.controller_dt", "motors.min_rest", "motors.max_velocity", "terrain.cell", "terrain.slope_deg", "start.clearance", "nodes.positions[3][1]", "strings.outer[2][0]", "struts.pairs[1]", "world.heading", "start.pose", "nope.key"];
+    const VALUES: &[&str] = &["0", "-1", "1e300", "nan", "inf", "3", "0.7", "[1, 2]", "\"x\"", "true", "[]", "12", "symmetric", "1e-9"];
+
+    proptest! {
+        #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
+        #[test]
+        fn random_overrides_give_a_result_not_a_panic(picks in proptest::collection::vec((0..KEYS.len(), 0..VALUES.len()), 1..4)) {
+            let ov: Vec<String> = picks.iter().map(|&(k, v)| format!("{}={}", KEYS[k], VALUES[v])).collect();
+            let mut map = SourceMap::new();
+            if let Ok(m) = load_model(&mut map, MODEL.as_ref(), &ov, None) {
+                let mut p = Plant::new(&m).unwrap();
+                for _ in 0..3 {
+                    if p.step().is_err() {
+                        break;
+                    }
+                }
+            }
+        }
+
+        #[test]
+        fn mangled_model_lines_give_a_result_not_a_panic(line in 0usize..200, junk in "[a-z_=\\[\\]0-9. \"-]{0,12}") {
+            let text = std::fs::read_to_string(MODEL).unwrap();
+            let mut lines: Vec<&str> = text.lines().collect();
+            let i = line % lines.len();
+            lines[i] = &junk;
+            let mut map = SourceMap::new();
+            let r = tensile::physics::load_model_str(&mut map, "mangled.toml", lines.join("\n"), &[], None);
+            if let Err(d) = r {
+                prop_assert!(!render(&map, &d.0, false).is_empty());
+            }
+        }
+    }
+}

@@ -22,6 +22,11 @@ pub struct Issue {
     pub hint: Option<String>,
 }
 
+/// Largest magnitude accepted for any number (the physics runs in f32).
+pub const LIMIT: f64 = 1e6;
+/// Largest distance from the origin of anything placed in the world, m.
+pub const POSITION_LIMIT: f64 = 1e4;
+
 /// Number of nodes of the icosahedron.
 pub const NODES: usize = 12;
 
@@ -34,19 +39,34 @@ impl Checker {
         self.issues.push(Issue { code, path: path.into(), message: message.into(), label: label.into(), hint });
     }
     fn positive(&mut self, path: &str, v: f64, unit: &str) {
-        if !(v.is_finite() && v > 0.0) {
+        if v.is_finite() && v > LIMIT {
+            self.too_large(path, v);
+        } else if !(v.is_finite() && v > 0.0) {
             self.push("E505", path, format!("must be positive, found {v}"), "not > 0", Some(format!("give a positive value in {unit}")));
         }
     }
     fn non_negative(&mut self, path: &str, v: f64, unit: &str) {
-        if !(v.is_finite() && v >= 0.0) {
+        if v.is_finite() && v > LIMIT {
+            self.too_large(path, v);
+        } else if !(v.is_finite() && v >= 0.0) {
             self.push("E505", path, format!("must be zero or positive, found {v}"), "negative", Some(format!("give a value >= 0 in {unit}")));
         }
     }
     fn finite(&mut self, path: &str, v: f64) {
         if !v.is_finite() {
             self.push("E505", path, format!("must be finite, found {v}"), "not finite", None);
+        } else if v.abs() > LIMIT {
+            self.too_large(path, v);
         }
+    }
+    /// A length or position: finite and within `POSITION_LIMIT` m of the origin.
+    fn place(&mut self, path: &str, v: f64) {
+        if !v.is_finite() || v.abs() > POSITION_LIMIT {
+            self.push("E505", path, format!("must be a finite distance below {POSITION_LIMIT} m, found {v}"), "out of range", Some("the physics runs in f32: keep the world within 10 km".into()));
+        }
+    }
+    fn too_large(&mut self, path: &str, v: f64) {
+        self.push("E505", path, format!("{v} is absurdly large (limit {LIMIT})"), "too large", Some("check the unit (SI: m, kg, s, N)".into()));
     }
     fn count(&mut self, path: &str, n: usize, want: usize, what: &str) {
         if n != want {
@@ -99,6 +119,7 @@ fn bodies(c: &mut Checker, m: &ModelFile) {
     let s = &m.struts;
     c.positive("struts.mass", s.mass, "kg");
     c.positive("struts.length", s.length, "m");
+    c.place("struts.length", s.length);
     c.positive("struts.radius", s.radius, "m");
     c.non_negative("struts.friction", s.friction, "(dimensionless)");
     c.non_negative("struts.restitution", s.restitution, "(dimensionless)");
@@ -118,7 +139,7 @@ fn bodies(c: &mut Checker, m: &ModelFile) {
     c.count("nodes.positions", m.nodes.positions.len(), NODES, "node coordinates");
     for (i, pos) in m.nodes.positions.iter().enumerate() {
         for (j, v) in pos.iter().enumerate() {
-            c.finite(&format!("nodes.positions[{i}][{j}]"), *v);
+            c.place(&format!("nodes.positions[{i}][{j}]"), *v);
         }
     }
 }
@@ -203,9 +224,10 @@ fn motors(c: &mut Checker, m: &ModelFile) {
     c.finite("motors.impedance.v0", im.v0);
     c.positive("motors.impedance.max_tension", im.max_tension, "N");
     c.non_negative("start.clearance", m.start.clearance, "m");
+    c.place("start.clearance", m.start.clearance);
     c.finite("start.yaw_deg", m.start.yaw_deg);
-    c.finite("start.position[0]", m.start.position[0]);
-    c.finite("start.position[1]", m.start.position[1]);
+    c.place("start.position[0]", m.start.position[0]);
+    c.place("start.position[1]", m.start.position[1]);
 }
 
 fn terrain(c: &mut Checker, m: &ModelFile) {
@@ -214,6 +236,9 @@ fn terrain(c: &mut Checker, m: &ModelFile) {
         c.push("E505", "terrain.slope_deg", format!("must be between -60 and 60 degrees, found {}", t.slope_deg), "out of range", None);
     }
     c.positive("terrain.size", t.size, "m");
+    c.place("terrain.size", t.size);
+    c.place("terrain.bumps.height", t.bumps.height);
+    c.place("terrain.random.amplitude", t.random.amplitude);
     c.positive("terrain.cell", t.cell, "m");
     if t.size > 0.0 && t.cell > 0.0 && t.size / t.cell > 2000.0 {
         c.push("E505", "terrain.cell", format!("{} m cells over {} m make more than 2000 cells a side", t.cell, t.size), "too fine", Some("use a larger cell or a smaller size".into()));
@@ -224,8 +249,9 @@ fn terrain(c: &mut Checker, m: &ModelFile) {
     c.positive("terrain.random.correlation", t.random.correlation, "m");
     for (i, b) in t.boxes.iter().enumerate() {
         for j in 0..3 {
-            c.finite(&format!("terrain.boxes[{i}].center[{j}]"), b.center[j]);
+            c.place(&format!("terrain.boxes[{i}].center[{j}]"), b.center[j]);
             c.positive(&format!("terrain.boxes[{i}].half_extents[{j}]"), b.half_extents[j], "m");
+            c.place(&format!("terrain.boxes[{i}].half_extents[{j}]"), b.half_extents[j]);
         }
         c.finite(&format!("terrain.boxes[{i}].yaw_deg"), b.yaw_deg);
     }
