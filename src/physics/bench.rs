@@ -25,8 +25,13 @@ pub fn plant_bench(quick: bool) -> String {
             Ok(m) => m,
             Err(e) => return format!("{out}plant benchmark: {e}\n"),
         };
-        let plant = median(reps, || time_plant(&m, secs));
-        let direct = median(reps, || time_direct(&m, secs));
+        // Interleaved, so a load change on the machine hits both alike.
+        let (mut tp, mut td) = (Vec::new(), Vec::new());
+        for _ in 0..reps {
+            tp.push(time_plant(&m, secs));
+            td.push(time_direct(&m, secs));
+        }
+        let (plant, direct) = (median(tp), median(td));
         let _ = writeln!(
             out,
             "  {label:<7} plant {:>8.1} ms ({:>5.0}x real time, {:>5.1} us/step)   direct {:>8.1} ms ({:>5.0}x)   ratio {:.3}",
@@ -47,8 +52,7 @@ fn bench_model(terrain: &str) -> Result<ModelFile, String> {
     load_model(&mut map, path.as_ref(), &[], Some(terrain)).map_err(|d| d.to_string())
 }
 
-fn median(reps: usize, mut f: impl FnMut() -> f64) -> f64 {
-    let mut t: Vec<f64> = (0..reps).map(|_| f()).collect();
+fn median(mut t: Vec<f64>) -> f64 {
     t.sort_by(|a, b| a.total_cmp(b));
     t[t.len() / 2]
 }
@@ -74,11 +78,15 @@ fn time_direct(m: &ModelFile, secs: f64) -> f64 {
     let terrain = Terrain::new(&m.terrain, m.start.position);
     let (nodes, centre) = geometry::initial_pose(m, &terrain);
     let rp::Built { mut world, struts, payload, node_of } = rp::build(m, &terrain, &nodes, centre);
+    // Anchor points 0-11 are the nodes, 12 the payload centre; each has its body.
+    let mut anchors: Vec<(RigidBodyHandle, Vector)> = node_of.iter().map(|&(si, y)| (struts[si], Vector::new(0.0, y, 0.0))).collect();
+    anchors.push((payload, Vector::ZERO));
     let end = |a: Anchor| match a {
-        Anchor::Node(n) => (struts[node_of[n].0], Vector::new(0.0, node_of[n].1, 0.0)),
-        Anchor::Payload(_) => (payload, Vector::ZERO),
+        Anchor::Node(n) => n,
+        Anchor::Payload(_) => 12,
     };
     let strings: Vec<_> = geometry::strings(m).iter().map(|s| (end(s.a), end(s.b), s.rest as f32)).collect();
+    let (mut pos, mut vel) = (vec![Vector::ZERO; 13], vec![Vector::ZERO; 13]);
     let bodies: Vec<RigidBodyHandle> = struts.iter().copied().chain([payload]).collect();
     let (k, c) = (m.strings.k as f32, m.strings.damping as f32);
     let steps = (secs / m.world.controller_dt).round() as usize;
@@ -91,25 +99,28 @@ fn time_direct(m: &ModelFile, secs: f64) -> f64 {
                 b.reset_forces(false);
                 b.reset_torques(false);
             }
-            for &((ha, la), (hb, lb), rest) in &strings {
-                let (ba, bb) = (&world.bodies[ha], &world.bodies[hb]);
-                let (pa, pb) = (ba.position().transform_point(la), bb.position().transform_point(lb));
-                let d = pb - pa;
+            for (i, &(h, local)) in anchors.iter().enumerate() {
+                let b = &world.bodies[h];
+                pos[i] = b.position().transform_point(local);
+                vel[i] = b.velocity_at_point(pos[i]);
+            }
+            for &(a, b, rest) in &strings {
+                let d = pos[b] - pos[a];
                 let l = d.length();
                 if l <= rest {
                     continue;
                 }
                 let u = d / l;
-                let rate = (bb.velocity_at_point(pb) - ba.velocity_at_point(pa)).dot(u);
+                let rate = (vel[b] - vel[a]).dot(u);
                 let fs = k * (l - rest);
                 let f = u * (fs + (c * rate).clamp(-fs, fs));
-                world.bodies[ha].add_force_at_point(f, pa, false);
-                world.bodies[hb].add_force_at_point(-f, pb, false);
+                world.bodies[anchors[a].0].add_force_at_point(f, pos[a], false);
+                world.bodies[anchors[b].0].add_force_at_point(-f, pos[b], false);
             }
             world.step();
         }
-        for (n, &(si, y)) in node_of.iter().enumerate() {
-            let p = world.bodies[struts[si]].position().transform_point(Vector::new(0.0, y, 0.0));
+        for (n, &(h, local)) in anchors.iter().take(12).enumerate() {
+            let p = world.bodies[h].position().transform_point(local);
             let ray = Ray::new(p, Vector::new(0.0, -1.0, 0.0));
             heights[n] = world.cast_ray(&ray, 10.0, true, QueryFilter::only_fixed()).map(|x| x.1).unwrap_or(10.0);
         }

@@ -46,6 +46,9 @@ impl Motor {
     pub fn step(&mut self, target: f64, lim: &MotorLimits, h: f64) {
         let target = if target.is_finite() { target.clamp(lim.min_rest, lim.max_rest) } else { self.rest };
         let e = target - self.rest;
+        if e == 0.0 && self.velocity == 0.0 {
+            return;
+        }
         // Braking speed of the discrete motion: from v = n a h the motor stops after
         // a h² n (n + 1) / 2, so it never overshoots the target.
         let ah = lim.max_acceleration * h;

@@ -67,6 +67,8 @@ pub struct Plant {
     prev_com: Option<V3>,
     /// Inner-string anchors in the payload frame.
     payload_local: Vec<Vector>,
+    /// Whether every inner string is anchored at the payload centre.
+    payload_centred: bool,
     /// Anchor positions and velocities of the current substep: nodes 0-11, payload anchors
     /// of inner strings 12-23, payload centre 24.
     pts: [[f64; 3]; 25],
@@ -128,6 +130,7 @@ impl Plant {
                     rp::v32(if len > 0.0 { geometry::scale(d, m.payload.anchor_radius / len) } else { [0.0; 3] })
                 })
                 .collect(),
+            payload_centred: m.payload.anchor_radius == 0.0,
             pts: [[0.0; 3]; 25],
             vels: [[0.0; 3]; 25],
             strings,
@@ -301,13 +304,19 @@ impl Plant {
             self.vels[n] = v64(b.velocity_at_point(p));
         }
         let b = &self.world.bodies[self.payload];
+        let (c, v) = (v64(b.translation()), v64(b.linvel()));
+        self.pts[PAYLOAD] = c;
+        self.vels[PAYLOAD] = v;
         for (i, local) in self.payload_local.iter().enumerate() {
-            let p = b.position().transform_point(*local);
-            self.pts[12 + i] = v64(p);
-            self.vels[12 + i] = v64(b.velocity_at_point(p));
+            if self.payload_centred {
+                self.pts[12 + i] = c;
+                self.vels[12 + i] = v;
+            } else {
+                let p = b.position().transform_point(*local);
+                self.pts[12 + i] = v64(p);
+                self.vels[12 + i] = v64(b.velocity_at_point(p));
+            }
         }
-        self.pts[PAYLOAD] = v64(b.translation());
-        self.vels[PAYLOAD] = v64(b.linvel());
     }
 }
 
