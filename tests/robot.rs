@@ -294,7 +294,7 @@ fn plant_motors_respect_velocity_acceleration_and_bounds() {
     let (vmax, amax, dt) = (m.motors.max_velocity, m.motors.max_acceleration, p.dt());
     let mut hist: Vec<Vec<f64>> = vec![p.output(rest).to_vec()];
     for (phase, value) in [0.1, 0.65, 0.5].iter().enumerate() {
-        p.write_input(target, &vec![*value; 24]).unwrap();
+        p.write_input(target, &[*value; 24]).unwrap();
         for _ in 0..180 {
             p.step().unwrap();
             hist.push(p.output(rest).to_vec());
@@ -303,12 +303,12 @@ fn plant_motors_respect_velocity_acceleration_and_bounds() {
         assert!((hist.last().unwrap()[12] - want).abs() < 1e-3, "phase {phase}: {:?}", hist.last().unwrap()[12]);
     }
     for w in hist.windows(3) {
-        for i in 0..36 {
-            let v = (w[2][i] - w[1][i]) / dt;
-            let a = (w[2][i] - 2.0 * w[1][i] + w[0][i]) / (dt * dt);
+        for (i, ((&r0, &r1), &r2)) in w[0].iter().zip(&w[1]).zip(&w[2]).enumerate() {
+            let v = (r2 - r1) / dt;
+            let a = (r2 - 2.0 * r1 + r0) / (dt * dt);
             assert!(v.abs() <= vmax * (1.0 + 1e-6) + 1e-9, "string {i}: speed {v}");
             assert!(a.abs() <= amax * (1.0 + 1e-6) + 1e-6, "string {i}: acceleration {a}");
-            assert!(w[2][i] >= m.motors.min_rest && w[2][i] <= m.motors.max_rest);
+            assert!(r2 >= m.motors.min_rest && r2 <= m.motors.max_rest);
         }
     }
     // Inner strings were not commanded: they kept their rest length.
@@ -575,6 +575,16 @@ fn cli_sim_writes_a_trace_and_refuses_controllers() {
     let _ = std::fs::remove_dir_all(&dir);
     let listing = tensile::cli::robot::ports_text(&model(&["motors.mode=impedance"], None));
     assert!(listing.contains("impedance.stiffness") && listing.contains("12x3"), "{listing}");
+}
+
+#[test]
+fn quick_plant_benchmark_reports_both_terrains() {
+    // A smoke run only: the numbers are not checked (speed is measured by `tensile bench`).
+    let r = tensile::physics::bench::plant_bench(true);
+    for word in ["flat", "random", "ratio", "real time"] {
+        assert!(r.contains(word), "{r}");
+    }
+    assert!(!r.contains("NaN"), "{r}");
 }
 
 // ---------- golden diagnostics of bad model files ----------

@@ -130,6 +130,7 @@ pub enum Cols<'a> {
 
 impl PortTable {
     /// Appends a port with its own storage.
+    #[allow(clippy::too_many_arguments)]
     pub fn add(&mut self, name: &str, dir: Direction, rows: usize, cols: usize, unit: &'static str, meaning: &str, c: Cols) -> PortId {
         let offset = match dir {
             Direction::Output => self.out_len,

@@ -21,9 +21,10 @@ impl Plant {
         for (i, h) in heights.iter_mut().enumerate() {
             *h = self.ray_height(self.pts[if i < 12 { i } else { PAYLOAD }]);
         }
-        for n in 0..12 {
-            self.set_row(o.node_pos, n, &self.pts[n].clone());
-            self.out[o.node_height.offset + n] = heights[n];
+        for (n, h) in heights.iter().take(12).enumerate() {
+            let p = self.pts[n];
+            self.set_row(o.node_pos, n, &p);
+            self.out[o.node_height.offset + n] = *h;
         }
         self.out[o.payload_height.offset] = heights[12];
         self.string_outputs(&o, &heights);
