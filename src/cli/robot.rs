@@ -24,7 +24,7 @@ pub struct PortsArgs {
     #[arg(default_value = DEFAULT_MODEL)]
     pub model: PathBuf,
     /// Override a model key, e.g. `-p motors.mode=impedance` (repeatable).
-    #[arg(short = 'p', value_name = "KEY=VALUE")]
+    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
 }
 
@@ -44,7 +44,7 @@ pub struct SimArgs {
     #[arg(long, default_value_t = 10.0)]
     pub duration: f64,
     /// Override a model key, e.g. `-p strings.k=800` (repeatable).
-    #[arg(short = 'p', value_name = "KEY=VALUE")]
+    #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
     /// Seed of the random terrain (overrides terrain.random.seed).
     #[arg(long)]

@@ -248,7 +248,7 @@ impl Default for Terrain {
     fn default() -> Self {
         Terrain {
             slope_deg: 0.0,
-            size: 100.0,
+            size: 160.0,
             cell: 0.25,
             bumps: Bumps::default(),
             random: RandomRelief::default(),
