@@ -35,26 +35,31 @@ struct Checker {
 }
 
 impl Checker {
+    /// Records an issue; only the first one per key path is kept.
     fn push(&mut self, code: &'static str, path: impl Into<String>, message: impl Into<String>, label: &str, hint: Option<String>) {
-        self.issues.push(Issue { code, path: path.into(), message: message.into(), label: label.into(), hint });
+        let path = path.into();
+        if self.issues.iter().any(|i| i.path == path) {
+            return;
+        }
+        self.issues.push(Issue { code, path, message: message.into(), label: label.into(), hint });
     }
     fn positive(&mut self, path: &str, v: f64, unit: &str) {
         if v.is_finite() && v > LIMIT {
             self.too_large(path, v);
         } else if !(v.is_finite() && v > 0.0) {
-            self.push("E505", path, format!("must be positive, found {v}"), "not > 0", Some(format!("give a positive value in {unit}")));
+            self.push("E505", path, format!("must be positive, found {}", num(v)), "not > 0", Some(format!("give a positive value in {unit}")));
         }
     }
     fn non_negative(&mut self, path: &str, v: f64, unit: &str) {
         if v.is_finite() && v > LIMIT {
             self.too_large(path, v);
         } else if !(v.is_finite() && v >= 0.0) {
-            self.push("E505", path, format!("must be zero or positive, found {v}"), "negative", Some(format!("give a value >= 0 in {unit}")));
+            self.push("E505", path, format!("must be zero or positive, found {}", num(v)), "negative", Some(format!("give a value >= 0 in {unit}")));
         }
     }
     fn finite(&mut self, path: &str, v: f64) {
         if !v.is_finite() {
-            self.push("E505", path, format!("must be finite, found {v}"), "not finite", None);
+            self.push("E505", path, format!("must be finite, found {}", num(v)), "not finite", None);
         } else if v.abs() > LIMIT {
             self.too_large(path, v);
         }
@@ -62,11 +67,11 @@ impl Checker {
     /// A length or position: finite and within `POSITION_LIMIT` m of the origin.
     fn place(&mut self, path: &str, v: f64) {
         if !v.is_finite() || v.abs() > POSITION_LIMIT {
-            self.push("E505", path, format!("must be a finite distance below {POSITION_LIMIT} m, found {v}"), "out of range", Some("the physics runs in f32: keep the world within 10 km".into()));
+            self.push("E505", path, format!("must be a finite distance below {POSITION_LIMIT} m, found {}", num(v)), "out of range", Some("the physics runs in f32: keep the world within 10 km".into()));
         }
     }
     fn too_large(&mut self, path: &str, v: f64) {
-        self.push("E505", path, format!("{v} is absurdly large (limit {LIMIT})"), "too large", Some("check the unit (SI: m, kg, s, N)".into()));
+        self.push("E505", path, format!("{} is absurdly large (limit {LIMIT:e})", num(v)), "too large", Some("check the unit (SI: m, kg, s, N)".into()));
     }
     fn count(&mut self, path: &str, n: usize, want: usize, what: &str) {
         if n != want {
@@ -79,6 +84,15 @@ impl Checker {
             self.push("E504", path, format!("node index {i} out of range"), "no such node", Some(format!("nodes are numbered 0 to {}", NODES - 1)));
         }
         ok
+    }
+}
+
+/// A number for a message: plain when moderate, in exponent form when huge or tiny.
+fn num(v: f64) -> String {
+    if v != 0.0 && v.is_finite() && !(1e-4..1e6).contains(&v.abs()) {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
     }
 }
 
