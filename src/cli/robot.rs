@@ -60,7 +60,8 @@ fn load(path: &Path, params: &[String], terrain: Option<&str>) -> anyhow::Result
     match physics::load_model(&mut map, path, params, terrain) {
         Ok(m) => Ok(m),
         Err(Diagnostics(diags)) => {
-            eprint!("{}", render(&map, &diags, std::io::stderr().is_terminal()));
+            let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+            eprint!("{}", render(&map, &diags, color));
             bail!("{} error(s) in the model `{}`", diags.len(), path.display())
         }
     }

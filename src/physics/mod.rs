@@ -1,13 +1,25 @@
 //! physics: the tensegrity plant on rapier3d. The only module that imports rapier.
 //!
-//! Owns: the robot model file (`model_file`, `load`, `validate`, `spans`, `terrain_arg`), the
-//! robot's topology and pose (`geometry`), terrains (`terrain`), the string / motor laws
-//! (`laws`), the port table (`ports`, `layout`), the rapier world (`rapier`) and the steppable
+//! Owns: the robot model file (`model_file` schema, `load` with `-p`/`--terrain` overrides and
+//! E50x diagnostics, `validate`, `spans`, `terrain_arg`), the robot's topology and initial pose
+//! (`geometry`), terrains (`terrain`), the string / motor / impedance laws (`laws`), the port
+//! table (`ports`, `layout`), the rapier world (`rapier`, private) and the steppable
 //! [`Plant`] (`plant`), plus the plant benchmark (`bench`).
 //!
-//! Use: [`load_model`] a file (with `-p` overrides and a `--terrain` spec) into a validated
-//! [`ModelFile`], build a [`Plant`], bind ports by name, then `write_input` / `step` /
-//! `output` by index each controller step.
+//! Use (a controller binds each port once by name, then exchanges values by index):
+//!
+//! ```text
+//! let mut map = SourceMap::new();
+//! let model = physics::load_model(&mut map, path, &overrides, terrain)?;   // Diagnostics on error
+//! let mut plant = Plant::new(&model)?;
+//! let target = plant.bind("outer.target", Direction::Input)?;             // 24x1, m
+//! let heights = plant.bind("outer.height", Direction::Output)?;           // 24x1, m
+//! loop {
+//!     let h = plant.output(heights);          // &[f64], row-major
+//!     plant.write_input(target, &rest)?;      // takes effect at the next step
+//!     plant.step()?;                          // one controller step (world.controller_dt)
+//! }
+//! ```
 pub mod bench;
 pub mod geometry;
 pub mod laws;
