@@ -123,6 +123,10 @@ pub fn simulate(net: &Network, program: Program, method: Method, seed: u64, rang
             return Err((d, trace));
         }
         record(&runner, &mut row, &mut trace);
+        // An event `to terminate` ends the run after recording the step it fired in.
+        if runner.terminated() {
+            break;
+        }
     }
     Ok(trace)
 }

@@ -6,7 +6,7 @@
 //! block. Templates are registered and replayed by `template.rs`.
 
 use super::expand::{self, Expansion, Scope};
-use super::tree::{find_var, TAction, TEdge, TVar, Target, Tree, ValueText};
+use super::tree::{find_var, TAction, TEdge, TFunc, TVar, Target, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::model::network::{ActionKind, Flags, Method};
 use crate::source::{SourceMap, Span};
@@ -32,16 +32,19 @@ pub struct Builder<'m> {
     pub(super) tree: Tree,
     pub(super) templates: BTreeMap<String, (TemplateDef, Span)>,
     pub(super) template_stack: Vec<String>,
-    frames: Vec<Vec<(String, String)>>,
-    locked: Vec<(String, String)>,
-    groups: Vec<Vec<String>>,
-    multi: Vec<usize>,
-    includes: Vec<PathBuf>,
-    include_names: Vec<String>,
-    required: Vec<PathBuf>,
+    pub(super) frames: Vec<Vec<(String, String)>>,
+    pub(super) locked: Vec<(String, String)>,
+    pub(super) groups: Vec<Vec<String>>,
+    pub(super) multi: Vec<usize>,
+    pub(super) includes: Vec<PathBuf>,
+    pub(super) include_names: Vec<String>,
+    pub(super) required: Vec<PathBuf>,
     pub(super) errors: Vec<Diagnostic>,
     pub(super) method: Option<Method>,
     pub(super) net_doc: Vec<String>,
+    pub(super) inputs: Vec<crate::model::network::FileInput>,
+    /// States given on the headers of the edges being replayed (`edge ... state "s"`).
+    pub(super) edge_states: Vec<Vec<String>>,
 }
 
 impl Scope for Builder<'_> {
@@ -81,6 +84,8 @@ impl<'m> Builder<'m> {
             errors: Vec::new(),
             method: None,
             net_doc: Vec::new(),
+            inputs: Vec::new(),
+            edge_states: Vec::new(),
         }
     }
 
@@ -103,7 +108,7 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn value_text(&mut self, t: &Text) -> Option<ValueText> {
+    pub(super) fn value_text(&mut self, t: &Text) -> Option<ValueText> {
         match expand::expand_one(t, self) {
             Ok(e) => Some(ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span }),
             Err(d) => {
@@ -131,7 +136,7 @@ impl<'m> Builder<'m> {
         self.frames.pop();
     }
 
-    fn item(&mut self, item: &Item, t: Target) {
+    pub(super) fn item(&mut self, item: &Item, t: Target) {
         match (&item.kind, t) {
             (ItemKind::Node(d), Target::Node(n)) => self.node(d, n, &item.doc),
             (ItemKind::Edge(d), Target::Node(n)) => self.edge(d, n, item.span),
@@ -141,6 +146,13 @@ impl<'m> Builder<'m> {
             (ItemKind::Integrator(settings), _) => self.integrator(settings),
             (ItemKind::Var(v), _) => self.var_stmt(v, t, &item.doc, item.span),
             (ItemKind::Doc, Target::Node(n)) => self.tree.nodes[n].doc.extend(item.doc.iter().cloned()),
+            (ItemKind::InitialState(st), Target::Node(n)) => self.initial_state(st, n),
+            (ItemKind::Event(ev), Target::Node(n)) => self.event(ev, n, item.span),
+            (ItemKind::Interface(items), _) => self.interface(items, t),
+            (ItemKind::Import { path, name }, _) => self.import(path, name, t),
+            (ItemKind::Polynomial { name, pieces }, _) => self.polynomial(name, pieces, t, item.span),
+            (ItemKind::Input { name, kind, settings }, _) => self.file_input(name, kind, settings, t, item.span),
+            (ItemKind::Set { selector, value, flags }, _) => self.set_stmt(selector, value.as_ref(), flags, t, item.span),
             (ItemKind::Node(_) | ItemKind::Edge(_), Target::Edge(_)) => self.errors.push(
                 Diagnostic::error("E215", "nodes and edges cannot be declared inside an edge", item.span)
                     .label("inside an edge body")
@@ -150,7 +162,50 @@ impl<'m> Builder<'m> {
         }
     }
 
+    fn initial_state(&mut self, st: &Text, n: usize) {
+        let Some(e) = self.expand(st).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0))) else { return };
+        let node = &mut self.tree.nodes[n];
+        node.states.retain(|s| *s != e.text);
+        node.states.insert(0, e.text);
+        node.has_initial = true;
+    }
+
+    fn event(&mut self, ev: &EventDecl, n: usize, span: Span) {
+        let from = match &ev.from {
+            Some(f) => Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default()),
+            None => None,
+        };
+        let to = match &ev.to {
+            EventTo::Stay => None,
+            EventTo::Terminate => Some(None),
+            EventTo::State(t) => Some(self.expand(t).and_then(|mut v| v.pop()).map(|e| e.text)),
+        };
+        let Some(when) = self.value_text(&ev.when) else { return };
+        let within = ev.within.as_ref().and_then(|w| self.value_text(w));
+        let mut sets = Vec::new();
+        for (name, value) in &ev.sets {
+            let Some(target) = self.expand(name).and_then(|mut v| v.pop()) else { continue };
+            let Some(v) = self.value_text(value.pick(0)) else { continue };
+            sets.push((target.text, v, name.span));
+        }
+        let node = &mut self.tree.nodes[n];
+        for s in from.iter().flatten().chain(to.iter().flatten()) {
+            node.state_id(s);
+        }
+        node.events.push(super::tree::TEvent { from, to, when, within, sets, span });
+    }
+
     fn node(&mut self, d: &NodeDecl, parent: usize, doc: &[String]) {
+        if super::objects::is_regex(&d.name) {
+            // `node /re/ { }` reopens every existing child whose name matches.
+            for (k, (child, groups)) in self.regex_children(&d.name, parent).into_iter().enumerate() {
+                self.with_context(groups, k, |b| {
+                    b.apply_templates(&d.templates, Target::Node(child));
+                    b.items(&d.body, Target::Node(child));
+                });
+            }
+            return;
+        }
         let Some(names) = self.expand(&d.name) else { return };
         for (k, e) in names.into_iter().enumerate() {
             if e.text.is_empty() || e.text.contains(['.', ' ']) {
@@ -168,7 +223,10 @@ impl<'m> Builder<'m> {
 
     /// Nodes a selector names, relative to `scope`, with their expansion groups. A plain name
     /// that matches nothing is an error; a generated one is skipped (chain ends).
-    fn select(&mut self, sel: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+    pub(super) fn select(&mut self, sel: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+        if super::objects::is_regex(sel) {
+            return self.regex_children(sel, scope);
+        }
         let Some(exps) = self.expand(sel) else { return vec![] };
         let mut out = Vec::new();
         for e in exps {
@@ -234,8 +292,14 @@ impl<'m> Builder<'m> {
         }
         let id = self.tree.edges.len();
         self.tree.edges.push(TEdge { name: unique, scope, from, to, vars: vec![], actions: vec![], span });
+        let states = match &d.state {
+            Some(st) => self.expand(st).map(|v| v.into_iter().map(|e| e.text).collect()).unwrap_or_default(),
+            None => Vec::new(),
+        };
+        self.edge_states.push(states);
         self.apply_edge_templates(&d.templates, id);
         self.items(&d.body, Target::Edge(id));
+        self.edge_states.pop();
     }
 
     fn define_item(&mut self, d: &Define) {
@@ -257,78 +321,6 @@ impl<'m> Builder<'m> {
             return;
         }
         self.frames.last_mut().expect("a frame").push((name.text, value));
-    }
-
-    fn include(&mut self, path: &Text, once: bool, t: Target) {
-        let Some(names) = self.expand(path) else { return };
-        for e in names {
-            let Some(resolved) = self.find_include(&e.text, path.span) else { continue };
-            let canon = canonical(&resolved);
-            if self.includes.contains(&canon) {
-                let chain = self.include_names.join(" -> ");
-                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` is already being included", e.text), path.span)
-                    .label("included again here")
-                    .note(format!("include chain: {chain} -> {}", resolved.display())));
-                continue;
-            }
-            if once && self.required.contains(&canon) {
-                continue;
-            }
-            if self.includes.len() >= MAX_INCLUDE_DEPTH {
-                self.errors.push(Diagnostic::error("E242", format!("includes nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
-                return;
-            }
-            self.required.push(canon.clone());
-            self.include_file(&resolved, canon, path.span, t);
-        }
-    }
-
-    fn include_file(&mut self, resolved: &Path, canon: PathBuf, at: Span, t: Target) {
-        let text = match std::fs::read_to_string(resolved) {
-            Ok(s) => s,
-            Err(err) => {
-                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at).label("included here"));
-                return;
-            }
-        };
-        let id = self.map.add(resolved.display().to_string(), resolved, text);
-        match crate::syntax::parse_file(self.map, id) {
-            Ok(file) => {
-                self.includes.push(canon);
-                self.include_names.push(resolved.display().to_string());
-                if let Target::Node(n) = t {
-                    self.tree.nodes[n].doc.extend(file.doc.iter().cloned());
-                }
-                // Included items land in the current scope (same define frame), as Codyn pastes them.
-                for item in &file.items {
-                    self.item(item, t);
-                }
-                self.includes.pop();
-                self.include_names.pop();
-            }
-            Err(mut ds) => self.errors.append(&mut ds),
-        }
-    }
-
-    /// The including file's directory, then `TENSILE_PATH`, then `CODYN_IMPORT_PATH`
-    /// (colon-separated lists of directories).
-    fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
-        let here = self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
-        let mut dirs = vec![here];
-        for var in ["TENSILE_PATH", "CODYN_IMPORT_PATH"] {
-            if let Ok(v) = std::env::var(var) {
-                dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
-            }
-        }
-        let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
-        if found.is_none() {
-            self.errors.push(
-                Diagnostic::error("E240", format!("cannot find include `{name}`"), at)
-                    .label("not found")
-                    .hint("includes are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
-            );
-        }
-        found
     }
 
     fn integrator(&mut self, settings: &[(Text, Value)]) {
@@ -366,11 +358,41 @@ impl<'m> Builder<'m> {
                 },
                 None => None,
             };
-            self.one_var_stmt(s, &e.text, value, t, doc, span);
+            let Some(extra) = self.extra(s) else { continue };
+            if !s.params.is_empty() {
+                self.function(s, &e.text, value, t, span);
+                continue;
+            }
+            self.one_var_stmt(s, &e.text, value, t, doc, span, &extra);
         }
     }
 
-    fn one_var_stmt(&mut self, s: &VarStmt, name: &str, value: Option<ValueText>, t: Target, doc: &[String], span: Span) {
+    /// Index, state tags and constraint of a statement, macro-expanded.
+    fn extra(&mut self, s: &VarStmt) -> Option<Extra> {
+        let index = match &s.index {
+            Some(i) => Some(self.value_text(i)?),
+            None => None,
+        };
+        let states = match &s.state {
+            Some(st) => self.expand(st)?.into_iter().map(|e| e.text).collect(),
+            None => Vec::new(),
+        };
+        let constraint = match &s.constraint {
+            Some(c) => {
+                let a = self.value_text(&c.a)?;
+                let b = match &c.b {
+                    Some(b) => Some(self.value_text(b)?),
+                    None => None,
+                };
+                Some((c.kind, a, b))
+            }
+            None => None,
+        };
+        Some(Extra { index, states, constraint })
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn one_var_stmt(&mut self, s: &VarStmt, name: &str, value: Option<ValueText>, t: Target, doc: &[String], span: Span, x: &Extra) {
         if !valid_name(name) {
             self.errors.push(Diagnostic::error("E216", format!("invalid variable name `{name}`"), s.target.span)
                 .label("not a valid name")
@@ -380,12 +402,12 @@ impl<'m> Builder<'m> {
         let op = s.assign.as_ref().map(|(op, _)| *op);
         match (s.order, op, value) {
             (0, None, _) => self.flags_only(name, s, t),
-            (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc),
-            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, false),
-            (0, Some(AssignOp::Transmit), Some(v)) => self.action(t, name, ActionKind::Assign, v, span, true),
+            (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) if x.index.is_none() => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc, x),
+            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, false, x),
+            (0, Some(AssignOp::Transmit), Some(v)) => self.action(t, name, ActionKind::Assign, v, span, true, x),
             (n, Some(AssignOp::Set | AssignOp::AddAssign), Some(v)) if n > 0 => {
                 let replaceable = matches!(t, Target::Edge(_)) || op == Some(AssignOp::Set);
-                self.equation(name, n, v, t, span, replaceable, doc);
+                self.equation(name, n, v, t, span, replaceable, doc, x);
                 if !s.flags.is_empty() {
                     self.flags_only(name, s, t);
                 }
@@ -393,25 +415,69 @@ impl<'m> Builder<'m> {
             _ => self.errors.push(
                 Diagnostic::error("E214", format!("`{name}{}` cannot take this operator", "'".repeat(s.order as usize)), span)
                     .label("invalid equation")
-                    .hint("a derivative is written `x' = \"...\"` in a node or `x' += \"...\"` in an edge"),
+                    .hint("a derivative is written `x' = \"...\"` in a node or `x' += \"...\"` in an edge; an indexed target takes an action (`x[0] <= ...`)"),
             ),
         }
     }
 
-    fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool) {
-        self.tree.put_action(t, TAction { target: target.to_string(), kind, value, span, replaceable });
+    #[allow(clippy::too_many_arguments)]
+    fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool, x: &Extra) {
+        let mut states = x.states.clone();
+        if states.is_empty() && matches!(t, Target::Edge(_)) {
+            states = self.edge_states.last().cloned().unwrap_or_default();
+        }
+        let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states };
+        self.tree.put_action(t, a);
+    }
+
+    /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
+    fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
+        let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
+            self.errors.push(Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
+                .label("not a function definition")
+                .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"));
+            return;
+        };
+        let mut params = Vec::new();
+        for p in split_params(&s.params[0].raw) {
+            match p.split_once('=') {
+                Some((a, b)) => {
+                    let v = b.trim().trim_matches('"').to_string();
+                    params.push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
+                }
+                None => params.push((p.trim().to_string(), None)),
+            }
+        }
+        let implicit: Vec<String> = s.params.get(1).map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect()).unwrap_or_default();
+        let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
+        if let Some(p) = bad {
+            self.errors.push(Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span).label("not a valid name"));
+            return;
+        }
+        let f = TFunc { name: name.to_string(), params, implicit, body, span };
+        let fs = &mut self.tree.nodes[n].functions;
+        match fs.iter_mut().find(|g| g.name == f.name) {
+            Some(old) => *old = f,
+            None => fs.push(f),
+        }
     }
 
     /// `x' = f` (order 1), `x'' = f` (order 2, with `dx`), ... on the output node of `t`.
     #[allow(clippy::too_many_arguments)]
-    fn equation(&mut self, name: &str, order: u8, value: ValueText, t: Target, span: Span, replaceable: bool, doc: &[String]) {
+    fn equation(&mut self, name: &str, order: u8, value: ValueText, t: Target, span: Span, replaceable: bool, doc: &[String], x: &Extra) {
         let out = self.tree.output_node(t);
         let names: Vec<String> = (0..order).map(|i| format!("{}{name}", "d".repeat(i as usize))).collect();
         for n in &names {
+            if let Some((node, var)) = self.through_interface(out, n) {
+                if let Some(v) = find_var(&mut self.tree.nodes[node].vars, &var) {
+                    v.flags.integrated = true;
+                }
+                continue;
+            }
             let vars = &mut self.tree.nodes[out].vars;
             match find_var(vars, n) {
                 Some(v) => v.flags.integrated = true,
-                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![] }),
+                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![], constraint: None, fixed: None }),
             }
         }
         if let Some(v) = find_var(&mut self.tree.nodes[out].vars, name) {
@@ -419,14 +485,34 @@ impl<'m> Builder<'m> {
                 v.doc = doc.to_vec();
             }
         }
+        let plain = Extra { index: None, states: x.states.clone(), constraint: None };
         for i in 0..names.len() - 1 {
             let chain = ValueText { text: names[i + 1].clone(), base: None, span };
-            self.action(Target::Node(out), &names[i], ActionKind::Derivative, chain, span, true);
+            self.action(Target::Node(out), &names[i], ActionKind::Derivative, chain, span, true, &plain);
         }
-        self.action(t, &names[names.len() - 1], ActionKind::Derivative, value, span, replaceable);
+        self.action(t, &names[names.len() - 1], ActionKind::Derivative, value, span, replaceable, x);
     }
 
-    fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String]) {
+    /// The child variable an interface alias of `node` stands for, when `name` is an alias
+    /// and not a variable of the node itself.
+    fn through_interface(&self, node: usize, name: &str) -> Option<(usize, String)> {
+        if self.tree.nodes[node].vars.iter().any(|v| v.name == name) {
+            return None;
+        }
+        let (mut n, mut v) = (node, name.to_string());
+        for _ in 0..16 {
+            match self.tree.nodes[n].interfaces.iter().find(|i| i.alias == v) {
+                Some(i) => {
+                    n = i.child;
+                    v = i.var.clone();
+                }
+                None => break,
+            }
+        }
+        (n != node).then_some((n, v))
+    }
+
+    fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String], x: &Extra) {
         let vars = self.tree.vars_mut(t);
         match find_var(vars, name) {
             Some(_) if default => {}
@@ -437,14 +523,19 @@ impl<'m> Builder<'m> {
                     var.doc = doc.to_vec();
                 }
             }
-            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec() }),
+            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec(), constraint: None, fixed: None }),
+        }
+        if let Some(c) = &x.constraint {
+            if let Some(var) = find_var(self.tree.vars_mut(t), name) {
+                var.constraint = Some(c.clone());
+            }
         }
         if !s.flags.is_empty() {
             self.flags_only(name, s, t);
         }
     }
 
-    fn flags_only(&mut self, name: &str, s: &VarStmt, t: Target) {
+    pub(super) fn flags_only(&mut self, name: &str, s: &VarStmt, t: Target) {
         let mut errs = Vec::new();
         let vars = self.tree.vars_mut(t);
         let Some(var) = find_var(vars, name) else {
@@ -473,7 +564,34 @@ impl<'m> Builder<'m> {
     }
 }
 
-fn canonical(p: &Path) -> PathBuf {
+/// Index, state tags and constraint of one statement.
+pub(super) struct Extra {
+    index: Option<ValueText>,
+    states: Vec<String>,
+    constraint: Option<(ConstraintKind, ValueText, Option<ValueText>)>,
+}
+
+/// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).
+fn split_params(s: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let (mut depth, mut quoted) = (0i32, false);
+    for c in s.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '(' | '[' if !quoted => depth += 1,
+            ')' | ']' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(String::new());
+                continue;
+            }
+            _ => {}
+        }
+        out.last_mut().expect("non-empty").push(c);
+    }
+    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
+}
+
+pub(super) fn canonical(p: &Path) -> PathBuf {
     std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf())
 }
 

@@ -74,7 +74,7 @@ fn body_items(cx: &mut Cx, body: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
         if let Some(mut item) = item(cx, inner) {
             // Blocks (integrator, defines, templates, include) carry no docs of their own:
             // a doc block before them belongs to the enclosing object (a test range, say).
-            if matches!(item.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Var(_)) {
+            if matches!(item.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Var(_) | ItemKind::Event(_)) {
                 item.doc = std::mem::take(&mut pending);
             } else {
                 enclosing.append(&mut pending);
@@ -129,11 +129,27 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             cx.errors.push(
                 Diagnostic::error("E105", format!("`{kw}` is not supported by this version of tensile yet"), span)
                     .label("not supported yet")
-                    .note("the full Codyn language (interfaces, imports, events, io, selectors) is planned; see docs"),
+                    .note("`apply`, `unapply`, `delete`, `layout`, `object`, `parse`, output io objects and `link-library` are not supported; see README"),
             );
             ItemKind::Unsupported(kw)
         }
         Rule::var_stmt => ItemKind::Var(var_stmt(cx, p)),
+        Rule::initial_state => ItemKind::InitialState(text(cx, p.into_inner().next().expect("state name"))),
+        Rule::interface_block => ItemKind::Interface(p.into_inner().filter(|q| q.as_rule() == Rule::interface_item).map(|q| interface_item(cx, q)).collect()),
+        Rule::import_stmt => {
+            let mut it = p.into_inner();
+            let path = name(cx, it.next().expect("file"));
+            ItemKind::Import { path, name: name(cx, it.next().expect("as name")) }
+        }
+        Rule::polynomial_decl => {
+            let mut it = p.into_inner();
+            let n = name(cx, it.next().expect("name"));
+            let pieces = it.filter(|q| q.as_rule() == Rule::piece).map(|q| piece(cx, q)).collect();
+            ItemKind::Polynomial { name: n, pieces }
+        }
+        Rule::input_decl => input_decl(cx, p),
+        Rule::set_stmt => set_stmt(cx, p),
+        Rule::event_decl => ItemKind::Event(event_decl(cx, p)),
         _ => return None,
     };
     Some(Item { kind, span, doc: Vec::new() })
@@ -165,8 +181,55 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
     NodeDecl { name: name_t.expect("node name"), templates, body }
 }
 
+fn interface_item(cx: &mut Cx, p: Pair<Rule>) -> InterfaceItem {
+    let mut it = p.into_inner();
+    let alias = name(cx, it.next().expect("alias"));
+    let optional = it.next().expect("operator").as_rule() == Rule::default_op;
+    let var = name(cx, it.next().expect("variable"));
+    InterfaceItem { alias, optional, var, child: name(cx, it.next().expect("child")) }
+}
+
+fn piece(cx: &mut Cx, p: Pair<Rule>) -> Piece {
+    let mut values: Vec<Text> = p.into_inner().map(|q| single(cx, q)).collect();
+    let coeffs = values.split_off(2);
+    let to = values.pop().expect("to");
+    Piece { from: values.pop().expect("from"), to, coeffs }
+}
+
+fn input_decl(cx: &mut Cx, p: Pair<Rule>) -> ItemKind {
+    let mut it = p.into_inner();
+    let n = name(cx, it.next().expect("name"));
+    let kind = name(cx, it.next().expect("type"));
+    let mut settings = Vec::new();
+    for block in it.filter(|q| q.as_rule() == Rule::settings_block) {
+        for q in block.into_inner().filter(|q| q.as_rule() == Rule::setting) {
+            let mut kv = q.into_inner();
+            let k = kv.next().expect("key");
+            let key = Text { raw: k.as_str().to_ascii_lowercase(), quoted: false, span: cx.span(&k) };
+            settings.push((key, value(cx, kv.next().expect("value"))));
+        }
+    }
+    ItemKind::Input { name: n, kind, settings }
+}
+
+fn set_stmt(cx: &mut Cx, p: Pair<Rule>) -> ItemKind {
+    let mut selector = None;
+    let mut value_v = None;
+    let mut flags = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::name => selector = Some(name(cx, q)),
+            Rule::value => value_v = Some(value(cx, q)),
+            Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            _ => {}
+        }
+    }
+    ItemKind::Set { selector: selector.expect("selector"), value: value_v, flags }
+}
+
 fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
     let mut attrs = Vec::new();
+    let mut state = None;
     let mut head = EdgeHead::Named(None);
     let mut templates = Vec::new();
     let mut body = Vec::new();
@@ -177,12 +240,13 @@ fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
                 attrs.push((q.into_inner().next().expect("attr").as_str().to_ascii_lowercase(), sp));
             }
             Rule::edge_head => head = edge_head(cx, q),
+            Rule::state_tag => state = Some(text(cx, q.into_inner().next().expect("state"))),
             Rule::template_list => templates = template_list(cx, q),
             Rule::block => body = block_items(cx, q).0,
             _ => {}
         }
     }
-    EdgeDecl { attrs, head, templates, body }
+    EdgeDecl { attrs, head, state, templates, body }
 }
 
 fn edge_head(cx: &mut Cx, p: Pair<Rule>) -> EdgeHead {
@@ -218,12 +282,22 @@ fn define(cx: &mut Cx, p: Pair<Rule>) -> Define {
 fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
     let mut it = p.into_inner().peekable();
     let target = it.next().expect("target");
-    let mut tparts = target.into_inner();
-    let mut target_t = name(cx, tparts.next().expect("name"));
-    let mut order = tparts.filter(|q| q.as_rule() == Rule::prime).count() as u8;
+    let mut target_t = None;
+    let mut order = 0u8;
+    let mut index = None;
+    let mut params = Vec::new();
+    for q in target.into_inner() {
+        match q.as_rule() {
+            Rule::name => target_t = Some(name(cx, q)),
+            Rule::prime => order += 1,
+            Rule::target_index => index = Some(inner_text(cx, &q)),
+            Rule::fn_params => params.push(inner_text(cx, &q)),
+            _ => {}
+        }
+    }
+    let mut target_t = target_t.expect("target name");
     order += strip_dots(&mut target_t);
-    let mut assign = None;
-    let mut flags = Vec::new();
+    let mut stmt = VarStmt { target: target_t, index, params, constraint: None, state: None, order, assign: None, flags: Vec::new() };
     while let Some(q) = it.next() {
         match q.as_rule() {
             Rule::assign_op => {
@@ -234,13 +308,64 @@ fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
                     _ => AssignOp::Set,
                 };
                 let v = value(cx, it.next().expect("value"));
-                assign = Some((op, v));
+                stmt.assign = Some((op, v));
             }
-            Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            Rule::flags => stmt.flags = q.into_inner().map(|f| flag(cx, f)).collect(),
+            Rule::constraint => stmt.constraint = Some(constraint(cx, q)),
+            Rule::state_tag => stmt.state = Some(text(cx, q.into_inner().next().expect("state name"))),
             _ => {}
         }
     }
-    VarStmt { target: target_t, order, assign, flags }
+    stmt
+}
+
+/// The text between the brackets of `[...]` or `(...)`, with its span.
+fn inner_text(cx: &Cx, p: &Pair<Rule>) -> Text {
+    let s = p.as_str();
+    let span = p.as_span();
+    Text { raw: s[1..s.len() - 1].to_string(), quoted: false, span: Span::new(cx.file, span.start() + 1, span.end() - 1) }
+}
+
+fn constraint(cx: &mut Cx, p: Pair<Rule>) -> Constraint {
+    let mut kind = ConstraintKind::Expr;
+    let mut values = Vec::new();
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::constraint_op => kind = if q.as_str() == ":" { ConstraintKind::Cycle } else { ConstraintKind::Clip },
+            _ => values.push(single(cx, q)),
+        }
+    }
+    let mut it = values.into_iter();
+    Constraint { kind, a: it.next().expect("constraint value"), b: it.next() }
+}
+
+fn event_decl(cx: &mut Cx, p: Pair<Rule>) -> EventDecl {
+    let mut ev = EventDecl { from: None, to: EventTo::Stay, when: Text { raw: String::new(), quoted: true, span: cx.span(&p) }, within: None, sets: Vec::new() };
+    let mut seen_when = false;
+    for q in p.into_inner() {
+        match q.as_rule() {
+            Rule::event_from => {
+                let r = q.into_inner().next().expect("from");
+                ev.from = (r.as_rule() == Rule::string).then(|| text(cx, r));
+            }
+            Rule::event_to => {
+                let r = q.into_inner().next().expect("to");
+                ev.to = if r.as_rule() == Rule::string { EventTo::State(text(cx, r)) } else { EventTo::Terminate };
+            }
+            Rule::single_value if !seen_when => {
+                ev.when = single(cx, q);
+                seen_when = true;
+            }
+            Rule::single_value => ev.within = Some(single(cx, q)),
+            Rule::event_set => {
+                let mut it = q.into_inner();
+                let n = name(cx, it.next().expect("set target"));
+                ev.sets.push((n, value(cx, it.next().expect("set value"))));
+            }
+            _ => {}
+        }
+    }
+    ev
 }
 
 /// `ẋ` (combining dot U+0307, or a precomposed dotted letter) and `ẍ` (U+0308) count as primes.
