@@ -113,7 +113,7 @@ fn inputs(t: &mut PortTable, m: &ModelFile) -> Ins {
     let target = t.add("strings.target", I, 36, 1, "m", meaning, rows("string", "target", &[]));
     t.alias("inner.target", "strings.target", 0, 12, "inner string targets (strings 0-11)", Cols::Rows { prefix: "string", first: 0, suffix: "target", comps: &[] });
     t.alias("outer.target", "strings.target", 12, 24, "outer string targets (strings 12-35)", Cols::Rows { prefix: "string", first: 12, suffix: "target", comps: &[] });
-    let torque = t.add("payload.torque", I, 1, 3, "N·m", "torque on the payload, world frame (gyroscopic method, thesis 6.5)", Cols::Comps("payload.torque", XYZ));
+    let torque = t.add("payload.torque", I, 1, 3, "N·m", "torque on the payload, world frame (thesis 6.5; reaches the strings only if payload.anchor_radius > 0)", Cols::Comps("payload.torque", XYZ));
     let heading = t.add("heading", I, 1, 3, "1", "heading vector v of eq. 6.1 (normalised by the plant)", Cols::Comps("heading", XYZ));
     let impedance = imp.then(|| {
         [
