@@ -516,3 +516,18 @@ proptest! {
         prop_assert!(same(r.value(out), eval(&e, &vars)), "post: {} vs {}", r.value(out), eval(&e, &vars));
     }
 }
+
+#[test]
+fn host_writes_to_inputs_reach_dependents_after_refresh() {
+    let mut map = tensile::source::SourceMap::new();
+    let net = tensile::model::load_str(&mut map, "h.cdn", "x = 1 | in\ny = \"2 * x\"\nz = \"y + 1\"\n", &Default::default()).unwrap();
+    let p = tensile::compile::compile(&net).unwrap();
+    let mut r = tensile::integrate::Runner::new(std::sync::Arc::new(p), net.method, 1);
+    r.begin(0.0).unwrap();
+    r.set_value(net.find("x").unwrap(), 5.0);
+    r.refresh();
+    assert_eq!(r.value(net.find("y").unwrap()), 10.0);
+    assert_eq!(r.value(net.find("z").unwrap()), 11.0);
+    r.step(0.1).unwrap();
+    assert_eq!(r.value(net.find("z").unwrap()), 11.0, "the host value persists across steps");
+}

@@ -8,9 +8,10 @@
 pub mod bench;
 pub mod bench_lang;
 mod check;
+pub mod coupled;
 mod golden;
 pub mod robot;
-mod run;
+pub mod run;
 mod select;
 
 use clap::{Parser, Subcommand};
@@ -39,7 +40,7 @@ pub enum Command {
     Test(golden::TestArgs),
     /// List the named input and output ports of a robot model.
     Ports(robot::PortsArgs),
-    /// Simulate the robot (passive for now) and write trace.csv into an output folder.
+    /// Simulate the robot driven by a controller network; write trace.csv and summary.json.
     Sim(robot::SimArgs),
     /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
     Bench(bench::BenchArgs),

@@ -17,6 +17,9 @@ pub const MAX_DURATION: f64 = 3600.0;
 /// Default model file.
 pub const DEFAULT_MODEL: &str = "models/icosahedron.toml";
 
+/// The controller `tensile sim` runs when none is given.
+pub const DEFAULT_CONTROLLER: &str = "cdn/controllers/reactive.cdn";
+
 /// Arguments of `tensile ports`.
 #[derive(clap::Args, Debug)]
 pub struct PortsArgs {
@@ -31,8 +34,17 @@ pub struct PortsArgs {
 /// Arguments of `tensile sim`.
 #[derive(clap::Args, Debug)]
 pub struct SimArgs {
-    /// A controller network (not supported yet).
+    /// The controller network (default: cdn/controllers/reactive.cdn).
     pub controller: Option<PathBuf>,
+    /// Run the passive robot (no controller; the motors hold their rest lengths).
+    #[arg(long, conflicts_with = "controller")]
+    pub passive: bool,
+    /// Override a define of the controller: `-D w=4` (repeatable).
+    #[arg(short = 'D', long = "define", value_name = "NAME=VALUE")]
+    pub defines: Vec<String>,
+    /// Also record these controller variables (repeatable): `cpg.x`, `"osc{0:3}".ω`, `*`.
+    #[arg(short = 'm', long = "monitor", value_name = "SELECTOR")]
+    pub monitor: Vec<String>,
     /// The robot and world model file.
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub model: PathBuf,
@@ -41,12 +53,13 @@ pub struct SimArgs {
     #[arg(long, value_name = "SPEC")]
     pub terrain: Option<String>,
     /// Simulated duration in seconds.
-    #[arg(long, default_value_t = 10.0)]
+    #[arg(long, default_value_t = 60.0)]
     pub duration: f64,
-    /// Override a model key, e.g. `-p strings.k=800` (repeatable).
+    /// Override a model key (`-p strings.k=800`) or a controller variable
+    /// (`-p reactive.w=4`); keys under a table of the model file go to the model (repeatable).
     #[arg(short = 'p', long = "param", value_name = "KEY=VALUE")]
     pub params: Vec<String>,
-    /// Seed of the random terrain (overrides terrain.random.seed).
+    /// Seed of the random terrain (overrides terrain.random.seed) and of the controller's `rand()`.
     #[arg(long)]
     pub seed: Option<u64>,
     /// Output directory (receives trace.csv).
@@ -86,17 +99,22 @@ pub fn ports_text(model: &ModelFile) -> String {
 
 /// `tensile sim`.
 pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
-    if let Some(c) = &args.controller {
-        bail!("controllers are not supported yet (got `{}`); run `tensile sim` without a controller for the passive robot", c.display());
-    }
     if !(args.duration.is_finite() && (0.0..=MAX_DURATION).contains(&args.duration)) {
         bail!("--duration must be between 0 and {MAX_DURATION} s, got {}", args.duration);
     }
-    let mut params = args.params.clone();
+    let (mut params, controller_params) = super::coupled::split_params(&args.model, &args.params);
+    if args.passive && !controller_params.is_empty() {
+        bail!("unknown model key(s) for the passive robot: {}", controller_params.join(", "));
+    }
     if let Some(seed) = args.seed {
         params.push(format!("terrain.random.seed={seed}"));
     }
     let model = load(&args.model, &params, args.terrain.as_deref())?;
+    if !args.passive {
+        let controller = args.controller.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_CONTROLLER));
+        let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
+        return super::coupled::sim_controller(args, &controller, &model, controller_params, color);
+    }
     let mut plant = physics::Plant::new(&model)?;
     let (trace, s) = crate::sim::run_passive(&mut plant, args.duration)?;
     let path = args.out.join("trace.csv");

@@ -4,6 +4,10 @@
 //! holds its initial rest length), the choice of trace columns (every output port that is not
 //! a view of another, `time` first) and the run summary printed by the CLI.
 
+pub mod bind;
+pub mod couple;
+pub mod summary;
+
 use crate::physics::{Direction, Plant, PlantError};
 use crate::trace::CsvTrace;
 

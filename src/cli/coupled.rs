@@ -1,0 +1,132 @@
+//! cli/coupled: `tensile sim CONTROLLER.cdn`: a controller network driving the robot.
+//!
+//! Owns: splitting `-p` overrides between the model file (keys whose first part is a table
+//! of the model, such as `strings.k`) and the controller (`node.var`), the trace columns
+//! (time, centre of mass, payload, per-string rest length and tension, the controller's
+//! commands, then any `-m` selection), writing `trace.csv` and `summary.json` atomically
+//! into the output folder, and the one-line summary on stderr.
+
+use super::robot::SimArgs;
+use crate::diagnostic::render;
+use crate::model::network::VarId;
+use crate::physics::{Direction, ModelFile, Plant};
+use crate::sim::couple::{Coupled, SimError};
+use crate::sim::summary::{Summary, Tracker};
+use crate::source::SourceMap;
+use crate::trace::{write_atomic, CsvTrace};
+use anyhow::Context;
+use std::path::Path;
+
+/// Splits `-p` values into (model, controller) overrides by the model's top-level tables.
+pub fn split_params(model_path: &Path, params: &[String]) -> (Vec<String>, Vec<String>) {
+    let tables: Vec<String> = std::fs::read_to_string(model_path)
+        .ok()
+        .and_then(|t| t.parse::<toml::Table>().ok())
+        .map(|t| t.keys().cloned().collect())
+        .unwrap_or_default();
+    params.iter().cloned().partition(|p| {
+        let key = p.split('=').next().unwrap_or("");
+        tables.iter().any(|t| key == t || key.starts_with(&format!("{t}.")))
+    })
+}
+
+/// The columns recorded from the plant, and their port ids.
+fn plant_columns(plant: &Plant) -> anyhow::Result<(Vec<String>, Vec<crate::physics::PortId>)> {
+    let mut names = Vec::new();
+    let mut ids = Vec::new();
+    for port in ["com.pos", "payload.pos", "strings.rest", "strings.tension"] {
+        let info = plant.ports().iter().find(|p| p.name == port && p.dir == Direction::Output).with_context(|| format!("the plant has no port {port}"))?;
+        names.extend(info.columns.iter().cloned());
+        ids.push(info.id());
+    }
+    Ok((names, ids))
+}
+
+/// Runs a controller on the model and writes the output folder.
+pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, controller_params: Vec<String>, color: bool) -> anyhow::Result<()> {
+    let mut map = SourceMap::new();
+    let opts = super::ModelOpts { defines: args.defines.clone(), params: controller_params }.load_options()?;
+    let net = match crate::model::load_file(&mut map, controller, &opts) {
+        Ok(n) => n,
+        Err(ds) => {
+            eprint!("{}", render(&map, &ds, color));
+            return Err(super::Reported(ds.len()).into());
+        }
+    };
+    let monitored = super::run::columns(&net, &args.monitor)?;
+    let plant = Plant::new(model)?;
+    let mut c = match Coupled::new(net.clone(), plant, args.seed.unwrap_or(super::run::DEFAULT_SEED)) {
+        Ok(c) => c,
+        Err(SimError::Bind(ds) | SimError::Compile(ds)) => {
+            eprint!("{}", render(&map, &ds, color));
+            return Err(super::Reported(ds.len()).into());
+        }
+        Err(SimError::Controller(d)) => {
+            eprint!("{}", render(&map, &[d], color));
+            return Err(super::Reported(1).into());
+        }
+        Err(e) => return Err(e.into()),
+    };
+    let (mut header, port_ids) = plant_columns(&c.plant)?;
+    header.insert(0, "time".into());
+    let commands: Vec<VarId> = c.bindings.writes.iter().flat_map(|b| b.vars.iter().copied()).collect();
+    let extra: Vec<VarId> = monitored.into_iter().filter(|v| !commands.contains(v)).collect();
+    header.extend(commands.iter().chain(&extra).map(|v| net.var(*v).path.clone()));
+    let mut trace = CsvTrace::new(header);
+    let mut tracker = Tracker::new(&c.plant)?;
+    let steps = (args.duration / c.plant.dt()).round() as usize;
+    let mut row = Vec::new();
+    let mut failure = None;
+    for n in 0..=steps {
+        record(&c, &port_ids, &commands, &extra, &mut row);
+        trace.push(&row);
+        tracker.observe(&c.plant);
+        if n == steps {
+            break;
+        }
+        if let Err(e) = c.step() {
+            failure = Some(e);
+            break;
+        }
+    }
+    let summary = tracker.summary(&c.plant);
+    write_outputs(&args.out, &trace, &summary, failure.is_some())?;
+    if let Some(e) = failure {
+        if let SimError::Controller(d) = &e {
+            eprint!("{}", render(&map, std::slice::from_ref(d), color));
+        }
+        eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
+        return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {:.3} s", c.time())));
+    }
+    eprintln!(
+        "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {:.1}°, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
+        controller.display(),
+        c.plant.terrain().describe(),
+        summary.duration,
+        summary.distance,
+        summary.mean_speed,
+        summary.heading_error_deg,
+        summary.path_length,
+        summary.pp_share * 100.0,
+        summary.motor_energy_j,
+        args.out.display()
+    );
+    Ok(())
+}
+
+fn record(c: &Coupled, ports: &[crate::physics::PortId], commands: &[VarId], extra: &[VarId], row: &mut Vec<f64>) {
+    row.clear();
+    row.push(c.time());
+    for id in ports {
+        row.extend_from_slice(c.plant.output(*id));
+    }
+    row.extend(commands.iter().chain(extra).map(|v| c.runner.value(*v)));
+}
+
+fn write_outputs(dir: &Path, trace: &CsvTrace, summary: &Summary, partial: bool) -> anyhow::Result<()> {
+    let (t, s) = if partial { ("trace.partial.csv", "summary.partial.json") } else { ("trace.csv", "summary.json") };
+    let json = serde_json::to_string_pretty(summary)? + "\n";
+    write_atomic(&dir.join(t), trace.as_bytes()).with_context(|| format!("cannot write {}", dir.join(t).display()))?;
+    write_atomic(&dir.join(s), json.as_bytes()).with_context(|| format!("cannot write {}", dir.join(s).display()))?;
+    Ok(())
+}
