@@ -42,20 +42,30 @@ fn plant_columns(plant: &Plant) -> anyhow::Result<(Vec<String>, Vec<crate::physi
     Ok((names, ids))
 }
 
-/// Runs a controller on the model and writes the output folder.
-pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, controller_params: Vec<String>, color: bool) -> anyhow::Result<()> {
+/// A coupled run's result: the trace, the summary, and the failure if it stopped early.
+pub struct Outcome {
+    /// The rows recorded.
+    pub trace: CsvTrace,
+    /// The figures.
+    pub summary: Summary,
+    /// Why it stopped early, with its time.
+    pub failure: Option<(SimError, f64)>,
+}
+
+/// Loads a controller and runs it on the model for `duration` s. Errors before the first
+/// step (the controller does not build, bind or compile) are rendered on stderr.
+pub fn run_controller(controller: &Path, model: &ModelFile, opts: &crate::model::LoadOptions, duration: f64, seed: u64, monitor: &[String], color: bool) -> anyhow::Result<Outcome> {
     let mut map = SourceMap::new();
-    let opts = super::ModelOpts { defines: args.defines.clone(), params: controller_params }.load_options()?;
-    let net = match crate::model::load_file(&mut map, controller, &opts) {
+    let net = match crate::model::load_file(&mut map, controller, opts) {
         Ok(n) => n,
         Err(ds) => {
             eprint!("{}", render(&map, &ds, color));
             return Err(super::Reported(ds.len()).into());
         }
     };
-    let monitored = super::run::columns(&net, &args.monitor)?;
+    let monitored = super::run::columns(&net, monitor)?;
     let plant = Plant::new(model)?;
-    let mut c = match Coupled::new(net.clone(), plant, args.seed.unwrap_or(super::run::DEFAULT_SEED)) {
+    let mut c = match Coupled::new(net.clone(), plant, seed) {
         Ok(c) => c,
         Err(SimError::Bind(ds) | SimError::Compile(ds)) => {
             eprint!("{}", render(&map, &ds, color));
@@ -74,7 +84,7 @@ pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, cont
     header.extend(commands.iter().chain(&extra).map(|v| net.var(*v).path.clone()));
     let mut trace = CsvTrace::new(header);
     let mut tracker = Tracker::new(&c.plant)?;
-    let steps = (args.duration / c.plant.dt()).round() as usize;
+    let steps = (duration / c.plant.dt()).round() as usize;
     let mut row = Vec::new();
     let mut failure = None;
     for n in 0..=steps {
@@ -85,23 +95,31 @@ pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, cont
             break;
         }
         if let Err(e) = c.step() {
-            failure = Some(e);
+            if let SimError::Controller(d) = &e {
+                eprint!("{}", render(&map, std::slice::from_ref(d), color));
+            }
+            failure = Some((e, c.time()));
             break;
         }
     }
-    let summary = tracker.summary(&c.plant);
-    write_outputs(&args.out, &trace, &summary, failure.is_some())?;
-    if let Some(e) = failure {
-        if let SimError::Controller(d) = &e {
-            eprint!("{}", render(&map, std::slice::from_ref(d), color));
-        }
+    Ok(Outcome { trace, summary: tracker.summary(&c.plant), failure })
+}
+
+/// Runs a controller on the model and writes the output folder.
+pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, controller_params: Vec<String>, color: bool) -> anyhow::Result<()> {
+    let opts = super::ModelOpts { defines: args.defines.clone(), params: controller_params }.load_options()?;
+    let seed = args.seed.unwrap_or(super::run::DEFAULT_SEED);
+    let out = run_controller(controller, model, &opts, args.duration, seed, &args.monitor, color)?;
+    let summary = &out.summary;
+    write_outputs(&args.out, &out.trace, summary, out.failure.is_some())?;
+    if let Some((e, t)) = out.failure {
         eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
-        return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {:.3} s", c.time())));
+        return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {t:.3} s")));
     }
     eprintln!(
         "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {:.1}°, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
         controller.display(),
-        c.plant.terrain().describe(),
+        describe_terrain(model),
         summary.duration,
         summary.distance,
         summary.mean_speed,
@@ -112,6 +130,11 @@ pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, cont
         args.out.display()
     );
     Ok(())
+}
+
+/// The terrain's short description.
+pub fn describe_terrain(model: &ModelFile) -> String {
+    Plant::new(model).map(|p| p.terrain().describe()).unwrap_or_else(|_| "?".into())
 }
 
 fn record(c: &Coupled, ports: &[crate::physics::PortId], commands: &[VarId], extra: &[VarId], row: &mut Vec<f64>) {
