@@ -184,19 +184,9 @@ fn undamped_free_floating_energy_stays_bounded_for_60_s() {
     assert!(last < 1.05 * first, "energy drifts up: {first} J -> {last} J");
 }
 
-#[test]
-fn payload_torque_changes_angular_momentum_by_torque_times_time() {
-    let mut m = floating(0.0);
-    m.payload.anchor_radius = m.payload.radius;
-    let mut p = Plant::new(&m).unwrap();
-    let tq = inp(&p, "payload.torque");
-    p.write_input(tq, &[0.0, 2.0, 0.0]).unwrap();
-    let steps = 30;
-    for _ in 0..steps {
-        p.step().unwrap();
-    }
-    // L = Σ m r × v + I ω about the origin, from the outputs.
-    let (sp, sv, sw) = (p.output(out(&p, "struts.pos")), p.output(out(&p, "struts.vel")), p.output(out(&p, "struts.angvel")));
+/// Total angular momentum about the origin, Σ m r × v + I ω, from the outputs.
+fn angular_momentum(p: &Plant, m: &ModelFile) -> Vector3<f64> {
+    let (sp, sv, sw) = (p.output(out(p, "struts.pos")), p.output(out(p, "struts.vel")), p.output(out(p, "struts.angvel")));
     let i_strut = m.struts.mass * m.struts.length.powi(2) / 12.0;
     let mut l = Vector3::zeros();
     for i in 0..6 {
@@ -204,13 +194,40 @@ fn payload_torque_changes_angular_momentum_by_torque_times_time() {
         let v = Vector3::from_column_slice(&sv[3 * i..3 * i + 3]);
         l += r.cross(&v) * m.struts.mass + Vector3::from_column_slice(&sw[3 * i..3 * i + 3]) * i_strut;
     }
-    let r = Vector3::from_column_slice(p.output(out(&p, "payload.pos")));
-    let v = Vector3::from_column_slice(p.output(out(&p, "payload.vel")));
-    let w = Vector3::from_column_slice(p.output(out(&p, "payload.angvel")));
-    l += r.cross(&v) * m.payload.mass + w * (0.4 * m.payload.mass * m.payload.radius.powi(2));
+    let r = Vector3::from_column_slice(p.output(out(p, "payload.pos")));
+    let v = Vector3::from_column_slice(p.output(out(p, "payload.vel")));
+    let w = Vector3::from_column_slice(p.output(out(p, "payload.angvel")));
+    l + r.cross(&v) * m.payload.mass + w * (0.4 * m.payload.mass * m.payload.radius.powi(2))
+}
+
+#[test]
+fn payload_torque_changes_angular_momentum_by_torque_times_time() {
+    // World-frame torque: dL/dt = τ exactly (the strings are internal forces).
+    let mut m = floating(0.0);
+    m.payload.anchor_radius = m.payload.radius;
+    let mut p = Plant::new(&m).unwrap();
+    p.write_input(inp(&p, "payload.torque"), &[0.0, 2.0, 0.0]).unwrap();
+    let steps = 30;
+    for _ in 0..steps {
+        p.step().unwrap();
+    }
+    let l = angular_momentum(&p, &m);
     let expect = 2.0 * steps as f64 * p.dt();
     assert!((l.y - expect).abs() < 0.02 * expect, "L_y = {} expected {expect}", l.y);
     assert!(l.x.abs() < 0.02 * expect && l.z.abs() < 0.02 * expect, "L = {l:?}");
+    // Body-frame torque: dL/dt = R(q) τ_body with the payload's orientation q of each step.
+    let mut p = Plant::new(&m).unwrap();
+    p.write_input(inp(&p, "payload.torque_body"), &[2.0, 0.0, 0.0]).unwrap();
+    let q = out(&p, "payload.quat");
+    let mut expect = Vector3::zeros();
+    for _ in 0..steps {
+        let (w, x, y, z) = { let v = p.output(q); (v[0], v[1], v[2], v[3]) };
+        let axis = Vector3::new(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y));
+        expect += axis * 2.0 * p.dt();
+        p.step().unwrap();
+    }
+    let l = angular_momentum(&p, &m);
+    assert!((l - expect).norm() < 0.03 * expect.norm(), "L = {l:?}, expected {expect:?}");
 }
 
 // ---------- strings and motors ----------
@@ -530,7 +547,7 @@ fn ports_are_unique_named_and_cover_the_trace() {
     for name in ["time", "nodes.pos", "nodes.height", "strings.length", "strings.rest", "strings.tension", "strings.dir", "strings.height", "payload.pos", "payload.vel", "payload.quat", "payload.angvel", "com.pos", "com.vel", "com.heading_vel", "contact.face", "inner.dir", "outer.height"] {
         out(&p, name);
     }
-    for name in ["strings.target", "inner.target", "outer.target", "payload.torque", "heading"] {
+    for name in ["strings.target", "inner.target", "outer.target", "payload.torque", "payload.torque_body", "heading"] {
         inp(&p, name);
     }
     assert_eq!(p.port_table().info("nodes.pos").map(|i| (i.rows, i.cols)), Some((12, 3)));

@@ -48,6 +48,7 @@ pub struct Outs {
 pub struct Ins {
     pub target: PortId,
     pub torque: PortId,
+    pub torque_body: PortId,
     pub heading: PortId,
     /// t0, stiffness, viscosity, v0 (impedance mode only).
     pub impedance: Option<[PortId; 4]>,
@@ -114,6 +115,7 @@ fn inputs(t: &mut PortTable, m: &ModelFile) -> Ins {
     t.alias("inner.target", "strings.target", 0, 12, "inner string targets (strings 0-11)", Cols::Rows { prefix: "string", first: 0, suffix: "target", comps: &[] });
     t.alias("outer.target", "strings.target", 12, 24, "outer string targets (strings 12-35)", Cols::Rows { prefix: "string", first: 12, suffix: "target", comps: &[] });
     let torque = t.add("payload.torque", I, 1, 3, "N·m", "torque on the payload, world frame (thesis 6.5; reaches the strings only if payload.anchor_radius > 0)", Cols::Comps("payload.torque", XYZ));
+    let torque_body = t.add("payload.torque_body", I, 1, 3, "N·m", "torque on the payload in its own frame (turns with it; added to payload.torque)", Cols::Comps("payload.torque_body", XYZ));
     let heading = t.add("heading", I, 1, 3, "1", "heading vector v of eq. 6.1 (normalised by the plant)", Cols::Comps("heading", XYZ));
     let impedance = imp.then(|| {
         [
@@ -123,5 +125,5 @@ fn inputs(t: &mut PortTable, m: &ModelFile) -> Ins {
             t.add("impedance.v0", I, 36, 1, "m/s", "reference length rate v0", rows("string", "v0", &[])),
         ]
     });
-    Ins { target, torque, heading, impedance }
+    Ins { target, torque, torque_body, heading, impedance }
 }

@@ -248,10 +248,21 @@ impl Plant {
                 self.pull(s.b, geometry::scale(u, -f));
             }
         }
-        let t = self.ins.torque.range();
-        let torque = [self.inp[t.start], self.inp[t.start + 1], self.inp[t.start + 2]];
+        let torque = self.payload_torque();
         self.world.bodies[self.payload].add_torque(rp::v32(torque), false);
         self.world.step();
+    }
+
+    /// World torque input plus the body-frame torque input turned into the world frame.
+    fn payload_torque(&self) -> V3 {
+        let read = |id: PortId| [self.inp[id.offset], self.inp[id.offset + 1], self.inp[id.offset + 2]];
+        let (world, body) = (read(self.ins.torque), read(self.ins.torque_body));
+        if body == [0.0; 3] {
+            return world;
+        }
+        let r = self.world.bodies[self.payload].rotation();
+        let q = [r.w as f64, r.x as f64, r.y as f64, r.z as f64];
+        geometry::add(world, geometry::rotate(q, body))
     }
 
     fn motor_target(&self, i: usize, l: f64, rate: f64) -> f64 {
