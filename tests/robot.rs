@@ -368,8 +368,8 @@ fn run(p: &mut Plant, secs: f64, mut f: impl FnMut(&Plant)) {
 #[test]
 fn passive_drop_on_flat_ground_settles() {
     // The annex' damping (c = 1, no body damping) leaves a slow rocking mode (see the model
-    // file); with c = 20 N·s/m and strut angular damping 5 /s the robot must come to rest.
-    let m = model(&["strings.damping=20", "struts.angular_damping=5"], None);
+    // file); with c = 20 N·s/m and strut angular damping 2 /s the robot must come to rest.
+    let m = model(&["strings.damping=20", "struts.angular_damping=2"], None);
     let mut p = Plant::new(&m).unwrap();
     let speed = out(&p, "bodies.max_speed");
     let mut late: f64 = 0.0;

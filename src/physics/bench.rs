@@ -18,8 +18,8 @@ use std::time::Instant;
 
 /// Runs the plant benchmark and returns its printable report.
 pub fn plant_bench(quick: bool) -> String {
-    let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 5) };
-    let mut out = format!("plant benchmark: passive robot, {secs} simulated s, median of {reps} run(s)\n");
+    let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 9) };
+    let mut out = format!("plant benchmark: passive robot, {secs} simulated s, fastest of {reps} interleaved run(s)\n");
     for (label, terrain) in [("flat", "flat"), ("random", "random:1")] {
         let m = match bench_model(terrain) {
             Ok(m) => m,
@@ -31,7 +31,8 @@ pub fn plant_bench(quick: bool) -> String {
             tp.push(time_plant(&m, secs));
             td.push(time_direct(&m, secs));
         }
-        let (plant, direct) = (median(tp), median(td));
+        // The fastest run is the least disturbed by other work on the machine.
+        let (plant, direct) = (fastest(tp), fastest(td));
         let _ = writeln!(
             out,
             "  {label:<7} plant {:>8.1} ms ({:>5.0}x real time, {:>5.1} us/step)   direct {:>8.1} ms ({:>5.0}x)   ratio {:.3}",
@@ -52,9 +53,8 @@ fn bench_model(terrain: &str) -> Result<ModelFile, String> {
     load_model(&mut map, path.as_ref(), &[], Some(terrain)).map_err(|d| d.to_string())
 }
 
-fn median(mut t: Vec<f64>) -> f64 {
-    t.sort_by(|a, b| a.total_cmp(b));
-    t[t.len() / 2]
+fn fastest(t: Vec<f64>) -> f64 {
+    t.into_iter().fold(f64::INFINITY, f64::min)
 }
 
 fn time_plant(m: &ModelFile, secs: f64) -> f64 {

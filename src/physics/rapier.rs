@@ -1,7 +1,7 @@
 //! physics/rapier: building the rapier3d world of a robot model.
 //!
-//! Owns: every rapier object of the plant: the ground colliders (box, sloped box or
-//! heightfield, plus box obstacles) with their material and combine rules, the six capsule
+//! Owns: every rapier object of the plant: the ground colliders (a half-space, flat or
+//! sloped, or a heightfield, plus box obstacles) with their material and combine rules, the six capsule
 //! struts with the chosen inertia, the payload ball, and the integration parameters (one
 //! solver iteration per manual substep). Conversions f64 → f32 happen here.
 
@@ -109,10 +109,6 @@ fn ground_material(b: ColliderBuilder, m: &ModelFile) -> ColliderBuilder {
         .restitution_combine_rule(rule(m.ground.combine))
 }
 
-/// Half extents of the flat/sloped ground box, m.
-const GROUND_HALF: f64 = 500.0;
-const GROUND_DEPTH: f64 = 1.0;
-
 fn add_ground(world: &mut PhysicsWorld, m: &ModelFile, terrain: &Terrain) {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     if let Some(g) = terrain.grid() {
@@ -121,13 +117,12 @@ fn add_ground(world: &mut PhysicsWorld, m: &ModelFile, terrain: &Terrain) {
             .translation(Vector::new(g.centre[0] as f32, 0.0, g.centre[1] as f32));
         world.insert_collider(ground_material(hf, m), Some(ground));
     } else {
-        // A box whose top face is the plane y = -tan(slope) x through the origin.
+        // The plane y = -tan(slope) x through the origin as a half-space: exact and unbounded
+        // (a large box both ends at its edges and, with f32 contacts against 500 m faces,
+        // pumped ~10 mW into the resting struts' spin).
         let th = terrain.slope();
-        let (s, c) = (libm::sin(th), libm::cos(th));
-        let centre = [-GROUND_DEPTH * s, -GROUND_DEPTH * c, 0.0];
-        let q = [libm::cos(-th / 2.0), 0.0, 0.0, libm::sin(-th / 2.0)];
-        let b = ColliderBuilder::cuboid(GROUND_HALF as f32, GROUND_DEPTH as f32, GROUND_HALF as f32)
-            .position(Pose::from_parts(v32(centre), rot32(q)));
+        let normal = v32([libm::sin(th), libm::cos(th), 0.0]);
+        let b = ColliderBuilder::halfspace(nalgebra::Unit::new_unchecked(normal));
         world.insert_collider(ground_material(b, m), Some(ground));
     }
     for bx in terrain.boxes() {
