@@ -570,25 +570,30 @@ fn ports_are_unique_named_and_cover_the_trace() {
 }
 
 #[test]
-fn cli_sim_writes_a_trace_and_refuses_controllers() {
+fn cli_sim_writes_a_passive_trace() {
     use tensile::cli::robot::{sim, SimArgs};
     let dir = std::env::temp_dir().join(format!("tensile-robot-{}", std::process::id()));
-    let args = |controller: Option<&str>| SimArgs {
-        controller: controller.map(Into::into),
+    let args = |terrain: &str| SimArgs {
+        controller: None,
+        passive: true,
+        defines: Vec::new(),
+        monitor: Vec::new(),
         model: MODEL.into(),
-        terrain: Some("bumps".into()),
+        terrain: Some(terrain.into()),
         duration: 0.5,
         params: vec!["strings.k=900".into()],
         seed: Some(3),
         out: dir.clone(),
     };
-    sim(&args(None)).unwrap();
+    sim(&args("bumps")).unwrap();
     let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].starts_with("time,node0.x,"), "{}", &lines[0][..40]);
     assert_eq!(lines.len(), 1 + 31);
-    let e = sim(&args(Some("ctl.cdn"))).unwrap_err().to_string();
-    assert!(e.contains("controllers are not supported yet"), "{e}");
+    // A bad terrain is refused before anything is written.
+    let _ = std::fs::remove_dir_all(&dir);
+    assert!(sim(&args("hills")).is_err());
+    assert!(!dir.join("trace.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
     let listing = tensile::cli::robot::ports_text(&model(&["motors.mode=impedance"], None));
     assert!(listing.contains("impedance.stiffness") && listing.contains("12x3"), "{listing}");
