@@ -9,6 +9,7 @@ pub mod bench;
 pub mod bench_lang;
 mod check;
 pub mod coupled;
+pub mod experiments;
 mod golden;
 pub mod robot;
 pub mod run;
@@ -42,6 +43,8 @@ pub enum Command {
     Ports(robot::PortsArgs),
     /// Simulate the robot driven by a controller network; write trace.csv and summary.json.
     Sim(robot::SimArgs),
+    /// Run the thesis' experiments (every controller, the terrains) and write RESULTS.md.
+    Experiments(experiments::ExperimentsArgs),
     /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
     Bench(bench::BenchArgs),
 }
@@ -111,6 +114,7 @@ pub fn main() -> i32 {
         Command::Ports(a) => robot::ports(a).map(|_| 0),
         Command::Sim(a) => robot::sim(a).map(|_| 0),
         Command::Bench(a) => bench::bench(a),
+        Command::Experiments(a) => experiments::experiments(a),
     };
     match result {
         Ok(code) => code,

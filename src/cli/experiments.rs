@@ -1,0 +1,142 @@
+//! cli/experiments: `tensile experiments`: the thesis' experiments, run and written up.
+//!
+//! Owns: the table of experiments (controller, terrain, duration, overrides, the thesis'
+//! figure to compare with), running each through the same coupled path as `tensile sim`,
+//! and RESULTS.md: one row per experiment with our figures beside the thesis', printed on
+//! stdout as it is written. Every experiment uses the same motor limits (stated in the
+//! output), because the rolling speed is set by them and the thesis does not give them.
+
+use super::coupled::{describe_terrain, run_controller};
+use crate::physics::ModelFile;
+use crate::source::SourceMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// Motor limits of every experiment (the thesis states none; see RESULTS.md).
+pub const MOTORS: &[&str] = &["motors.max_velocity=0.5", "motors.max_acceleration=5"];
+
+/// One experiment.
+pub struct Experiment {
+    /// Short name (also the output folder).
+    pub name: &'static str,
+    /// The controller file.
+    pub controller: &'static str,
+    /// `--terrain` spec.
+    pub terrain: &'static str,
+    /// Simulated seconds.
+    pub duration: f64,
+    /// Extra model or controller overrides.
+    pub params: &'static [&'static str],
+    /// Defines.
+    pub defines: &'static [&'static str],
+    /// The thesis' figure for it.
+    pub thesis: &'static str,
+}
+
+/// The experiments of thesis section 6 and 7.
+pub const EXPERIMENTS: &[Experiment] = &[
+    Experiment { name: "reactive-flat", controller: "cdn/controllers/reactive.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 1 m/s (6.3)" },
+    Experiment { name: "reactive-slope8", controller: "cdn/controllers/reactive.cdn", terrain: "slope:8", duration: 60.0, params: &[], defines: &[], thesis: "handles 8° slopes (6.3)" },
+    Experiment { name: "reactive-bumps", controller: "cdn/controllers/reactive.cdn", terrain: "bumps", duration: 60.0, params: &[], defines: &[], thesis: "handles bumpy terrain (6.3)" },
+    Experiment { name: "reactive-random", controller: "cdn/controllers/reactive.cdn", terrain: "random:1", duration: 60.0, params: &[], defines: &[], thesis: "rough terrain (5.2, Fig. 45)" },
+    Experiment { name: "ik1-flat", controller: "cdn/controllers/ik1.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 0.57 m/s (6.4.1)" },
+    Experiment { name: "ik2-flat", controller: "cdn/controllers/ik2.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "not reported (6.4.2)" },
+    Experiment { name: "gyroscopic-flat", controller: "cdn/controllers/gyroscopic.cdn", terrain: "flat", duration: 60.0, params: &["payload.anchor_radius=0.05"], defines: &[], thesis: "53 m in 60 s, 0.88 m/s (6.5)" },
+    Experiment { name: "awo-cpg-60", controller: "cdn/controllers/awo_cpg.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "much shorter than reactive (6.6.1)" },
+    Experiment { name: "awo-cpg-90", controller: "cdn/controllers/awo_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "50 s learning + 40 s CPG (Fig. 38)" },
+    Experiment { name: "hopf-cpg-60", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "Fig. 44 (6.8)" },
+    Experiment { name: "hopf-cpg-90", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "56.8 m, open loop (Fig. 41)" },
+    Experiment { name: "hopf-height-90", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &["height_feedback=1"], thesis: "74.3 m, height feedback (Fig. 42)" },
+    Experiment { name: "hybrid-90", controller: "cdn/controllers/hybrid.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "the straightest path (Fig. 43)" },
+];
+
+/// Arguments of `tensile experiments`.
+#[derive(clap::Args, Debug)]
+pub struct ExperimentsArgs {
+    /// Only the experiments whose names contain this text.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Where to write the write-up.
+    #[arg(short = 'o', long = "output", default_value = "RESULTS.md")]
+    pub output: PathBuf,
+    /// Folder for each experiment's trace.csv and summary.json.
+    #[arg(long, default_value = "out/experiments")]
+    pub out_dir: PathBuf,
+    /// The model file.
+    #[arg(long, default_value = super::robot::DEFAULT_MODEL)]
+    pub model: PathBuf,
+}
+
+fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
+    let (mut model_params, _) = super::coupled::split_params(path, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    model_params.extend(MOTORS.iter().map(|s| s.to_string()));
+    let mut map = SourceMap::new();
+    crate::physics::load_model(&mut map, path, &model_params, Some(e.terrain)).map_err(|d| {
+        eprint!("{}", crate::diagnostic::render(&map, &d.0, false));
+        anyhow::anyhow!("the model does not load for {}", e.name)
+    })
+}
+
+/// One table row, or the reason there is none.
+fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
+    if !Path::new(e.controller).exists() {
+        return Ok(format!("| {} | `{}` | {} | {} s | not available | | | | {} |", e.name, e.controller, e.terrain, e.duration, e.thesis));
+    }
+    let model = model_for(&a.model, e)?;
+    let (_, ctl_params) = super::coupled::split_params(&a.model, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let opts = super::ModelOpts { defines: e.defines.iter().map(|s| s.to_string()).collect(), params: ctl_params }.load_options()?;
+    let out = run_controller(Path::new(e.controller), &model, &opts, e.duration, super::run::DEFAULT_SEED, &[], false)?;
+    let dir = a.out_dir.join(e.name);
+    let json = serde_json::to_string_pretty(&out.summary)? + "\n";
+    crate::trace::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
+    crate::trace::write_atomic(&dir.join("trace.csv"), out.trace.as_bytes())?;
+    let s = &out.summary;
+    let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
+    Ok(format!(
+        "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {:.2} m/s | {:.1}° | {:.0}% | {} |",
+        e.name,
+        e.controller.trim_start_matches("cdn/controllers/"),
+        describe_terrain(&model),
+        e.duration,
+        s.distance,
+        s.mean_speed,
+        s.heading_error_deg,
+        s.pp_share * 100.0,
+        e.thesis
+    ))
+}
+
+/// Runs `tensile experiments`.
+pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
+    let mut text = String::new();
+    let _ = writeln!(text, "# Results: the thesis' experiments in tensile\n");
+    let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model.display(), super::run::DEFAULT_SEED, MOTORS.join(", "));
+    let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | mean speed | heading error | PP share | thesis |");
+    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|");
+    print!("{text}");
+    for e in EXPERIMENTS.iter().filter(|e| a.only.as_deref().is_none_or(|o| e.name.contains(o))) {
+        let row = run_one(a, e)?;
+        println!("{row}");
+        let _ = writeln!(text, "{row}");
+    }
+    text.push_str(NOTES);
+    print!("{NOTES}");
+    crate::trace::write_atomic(&a.output, text.as_bytes())?;
+    eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display());
+    Ok(0)
+}
+
+const NOTES: &str = "
+## Notes
+
+- Motor limits set the rolling speed (the reactive controller rolls at about 0.43 m/s with the
+  model's SUPERball limits, 0.2 m/s and 2 m/s², and at about 1 m/s with the limits above);
+  the thesis does not state its limits, so every distance here is quoted with them.
+- The gyroscopic controller needs the inner strings anchored on the payload's surface
+  (`payload.anchor_radius = 0.05`); with the reference anchors at the centre a torque only spins
+  the payload. A constant 35 N·m accelerates our robot without bound (about 1270 m in 60 s), so
+  the controller scales the torque by a speed feedback towards the thesis' 0.88 m/s.
+- The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
+  and damping models differ, so figures agree in kind (which controllers roll, how straight)
+  rather than to the metre. Each controller file states the parameters chosen for it.
+";
