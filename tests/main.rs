@@ -1,5 +1,6 @@
 //! The one integration-test binary: declares the test modules.
 mod cli;
+mod controllers;
 mod examples;
 mod house;
 mod lang_builtins;

@@ -36,7 +36,7 @@ pub struct Experiment {
 /// The experiments of thesis section 6 and 7.
 pub const EXPERIMENTS: &[Experiment] = &[
     Experiment { name: "reactive-flat", controller: "cdn/controllers/reactive.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 1 m/s (6.3)" },
-    Experiment { name: "reactive-slope8", controller: "cdn/controllers/reactive.cdn", terrain: "slope:8", duration: 60.0, params: &[], defines: &[], thesis: "handles 8° slopes (6.3)" },
+    Experiment { name: "reactive-uphill8", controller: "cdn/controllers/reactive.cdn", terrain: "slope:8", duration: 60.0, params: &[], defines: &["hx=-1"], thesis: "handles 8° slopes (6.3)" },
     Experiment { name: "reactive-bumps", controller: "cdn/controllers/reactive.cdn", terrain: "bumps", duration: 60.0, params: &[], defines: &[], thesis: "handles bumpy terrain (6.3)" },
     Experiment { name: "reactive-random", controller: "cdn/controllers/reactive.cdn", terrain: "random:1", duration: 60.0, params: &[], defines: &[], thesis: "rough terrain (5.2, Fig. 45)" },
     Experiment { name: "ik1-flat", controller: "cdn/controllers/ik1.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 0.57 m/s (6.4.1)" },
@@ -136,6 +136,7 @@ const NOTES: &str = "
   (`payload.anchor_radius = 0.05`); with the reference anchors at the centre a torque only spins
   the payload. A constant 35 N·m accelerates our robot without bound (about 1270 m in 60 s), so
   the controller scales the torque by a speed feedback towards the thesis' 0.88 m/s.
+- The slope descends toward +x; `reactive-uphill8` heads up it (heading -x).
 - The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
   and damping models differ, so figures agree in kind (which controllers roll, how straight)
   rather than to the metre. Each controller file states the parameters chosen for it.

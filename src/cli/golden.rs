@@ -8,6 +8,9 @@
 //! - A sibling golden CSV `NAME.golden.csv` (a trace with a header row, `time` first): the run
 //!   range comes from its time column, the columns from its header; it runs with the file's
 //!   integrator (RK4 unless declared). `--bless` writes or updates it.
+//! - A robot controller (a network with `robot.*` ports) has a coupled golden: the trace of
+//!   its run on the robot model (`--model`), as `tensile sim` records it; `--bless` on a
+//!   controller without one records 1 s.
 
 use super::check::load_and_compile;
 use super::run::{columns, simulate, Range};
@@ -35,6 +38,45 @@ pub struct TestArgs {
     /// Seed of `rand()` draws.
     #[arg(long, default_value_t = super::run::DEFAULT_SEED)]
     pub seed: u64,
+    /// The robot model coupled controllers run on.
+    #[arg(long, default_value = super::robot::DEFAULT_MODEL)]
+    pub model: PathBuf,
+}
+
+/// Simulated seconds of a new coupled golden (`--bless` on a controller without one).
+pub const COUPLED_GOLDEN_SECONDS: f64 = 1.0;
+
+/// Whether a network is a robot controller (it has `robot.*` ports).
+fn is_controller(net: &Network) -> bool {
+    net.variables.iter().any(|v| v.path.starts_with("robot.") && (v.flags.input || v.flags.output))
+}
+
+/// A controller's golden: its coupled run on the model, as `tensile sim` records it.
+fn coupled_golden(f: &Path, a: &TestArgs, fails: &mut Vec<String>, notes: &mut Vec<String>, color: bool) -> anyhow::Result<()> {
+    let path = golden_path(f);
+    let existing = if path.exists() { Some(parse_csv(&std::fs::read(&path)?)?) } else { None };
+    if existing.is_none() && !a.bless {
+        return Ok(());
+    }
+    let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
+    let mut map = SourceMap::new();
+    let model = crate::physics::load_model(&mut map, &a.model, &[], None).map_err(|d| {
+        eprint!("{}", crate::diagnostic::render(&map, &d.0, color));
+        anyhow::anyhow!("the model `{}` does not load", a.model.display())
+    })?;
+    let out = super::coupled::run_controller(f, &model, &Default::default(), duration, a.seed, &[], color)?;
+    if let Some((e, t)) = &out.failure {
+        fails.push(format!("the coupled run stopped at t = {t:.3} s: {e}"));
+        return Ok(());
+    }
+    let (header, rows) = parse_csv(out.trace.as_bytes())?;
+    if a.bless {
+        return bless(&path, &out.trace, existing.as_ref(), (&header, &rows), a, notes);
+    }
+    let (eh, erows) = existing.expect("checked above");
+    compare(&path, (&eh, &erows), (&header, &rows), a, fails);
+    notes.push(format!("coupled golden {} rows x {} columns on {}", rows.len(), header.len(), a.model.display()));
+    Ok(())
 }
 
 /// Outcome of one network.
@@ -105,6 +147,13 @@ fn one(f: &Path, a: &TestArgs, color: bool) -> anyhow::Result<Outcome> {
     let golden = golden_path(f);
     let mut notes = Vec::new();
     let mut fails = Vec::new();
+    if is_controller(&net) {
+        coupled_golden(f, a, &mut fails, &mut notes, color)?;
+        if notes.is_empty() && fails.is_empty() {
+            return Ok(Outcome::Skip);
+        }
+        return Ok(if fails.is_empty() { Outcome::Pass(notes.join(", ")) } else { Outcome::Fail(fails) });
+    }
     if let Some(range) = annotated {
         let expected = expectations(&net);
         if !expected.is_empty() {
