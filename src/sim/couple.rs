@@ -97,6 +97,19 @@ impl Coupled {
         self.write()
     }
 
+    /// [`Coupled::step`], returning the wall time the plant's step took (for benchmarks).
+    pub fn step_timed(&mut self) -> Result<std::time::Duration, SimError> {
+        let h = self.plant.dt();
+        let t0 = std::time::Instant::now();
+        self.plant.step()?;
+        let plant = t0.elapsed();
+        self.runner.step(h).map_err(SimError::Controller)?;
+        self.read();
+        self.runner.refresh();
+        self.write()?;
+        Ok(plant)
+    }
+
     /// Simulated time.
     pub fn time(&self) -> f64 {
         self.plant.time()
