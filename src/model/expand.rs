@@ -111,7 +111,7 @@ fn substitute(raw: &str, scope: &dyn Scope, span: Span) -> Result<String, Diagno
                 i = next;
             }
             '$' if chars.get(i + 1) == Some(&'(') => {
-                let close = matching(&chars, i + 1).ok_or_else(|| {
+                let close = closing(&chars, i + 1, ('(', ')')).ok_or_else(|| {
                     Diagnostic::error("E202", "unclosed `$(`", span).label("`$(` without `)`")
                 })?;
                 let inner: String = chars[i + 2..close].iter().collect();
@@ -138,18 +138,17 @@ fn protect(c: char) -> char {
     }
 }
 
-fn matching(chars: &[char], open: usize) -> Option<usize> {
+/// The index of the bracket closing the one at `open` (`(`/`)` or `{`/`}`).
+fn closing(chars: &[char], open: usize, pair: (char, char)) -> Option<usize> {
     let mut depth = 0;
     for (j, &c) in chars.iter().enumerate().skip(open) {
-        match c {
-            '(' => depth += 1,
-            ')' => {
-                depth -= 1;
-                if depth == 0 {
-                    return Some(j);
-                }
+        if c == pair.0 {
+            depth += 1;
+        } else if c == pair.1 {
+            depth -= 1;
+            if depth == 0 {
+                return Some(j);
             }
-            _ => {}
         }
     }
     None
@@ -303,7 +302,7 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
             i = lit_end;
             continue;
         }
-        let close = close_brace(&chars, i).ok_or_else(|| {
+        let close = closing(&chars, i, ('{', '}')).ok_or_else(|| {
             Diagnostic::error("E203", "unclosed `{` in a name or value", span).label("`{` without `}`").hint("write `\\{` for a literal brace")
         })?;
         let inner: String = chars[i + 1..close].iter().collect();
@@ -326,23 +325,6 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
         i = close + 1;
     }
     Ok(results)
-}
-
-fn close_brace(chars: &[char], open: usize) -> Option<usize> {
-    let mut depth = 0;
-    for (j, &c) in chars.iter().enumerate().skip(open) {
-        match c {
-            '{' => depth += 1,
-            '}' => {
-                depth -= 1;
-                if depth == 0 {
-                    return Some(j);
-                }
-            }
-            _ => {}
-        }
-    }
-    None
 }
 
 /// The items of one brace: alternatives `a,b{c,d}` or a numeric range.
