@@ -33,6 +33,20 @@ pub struct Experiment {
     pub thesis: &'static str,
 }
 
+/// When the learning controllers hand over to the CPG (their `t_learn` default).
+pub const T_LEARN: f64 = 50.0;
+
+/// Horizontal displacement of the centre of mass from `t0` to the end of a trace.
+fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
+    let mut rd = csv::Reader::from_reader(trace.as_bytes());
+    let header: Vec<String> = rd.headers().ok()?.iter().map(String::from).collect();
+    let (ix, iz) = (header.iter().position(|h| h == "com.x")?, header.iter().position(|h| h == "com.z")?);
+    let rows: Vec<(f64, f64, f64)> = rd.records().filter_map(|r| r.ok()).map(|r| (r[0].parse().unwrap_or(0.0), r[ix].parse().unwrap_or(0.0), r[iz].parse().unwrap_or(0.0))).collect();
+    let start = rows.iter().find(|r| r.0 >= t0)?;
+    let end = rows.last()?;
+    Some(((end.1 - start.1).powi(2) + (end.2 - start.2).powi(2)).sqrt())
+}
+
 /// The experiments of thesis section 6 and 7.
 pub const EXPERIMENTS: &[Experiment] = &[
     Experiment { name: "reactive-flat", controller: "cdn/controllers/reactive.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 1 m/s (6.3)" },
@@ -80,7 +94,7 @@ fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
 /// One table row, or the reason there is none.
 fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
     if !Path::new(e.controller).exists() {
-        return Ok(format!("| {} | `{}` | {} | {} s | not available | | | | {} |", e.name, e.controller, e.terrain, e.duration, e.thesis));
+        return Ok(format!("| {} | `{}` | {} | {} s | not available | | | | | {} |", e.name, e.controller, e.terrain, e.duration, e.thesis));
     }
     let model = model_for(&a.model, e)?;
     let (_, ctl_params) = super::coupled::split_params(&a.model, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
@@ -92,8 +106,10 @@ fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
     crate::trace::write_atomic(&dir.join("trace.csv"), out.trace.as_bytes())?;
     let s = &out.summary;
     let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
+    let learning = e.controller.contains("cpg") || e.controller.contains("hybrid");
+    let cpg = if learning && e.duration > T_LEARN { displacement_after(&out.trace, T_LEARN).map(|d| format!("{d:.1} m")).unwrap_or_default() } else { String::new() };
     Ok(format!(
-        "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {:.2} m/s | {:.1}° | {:.0}% | {} |",
+        "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {:.1}° | {:.0}% | {} |",
         e.name,
         e.controller.trim_start_matches("cdn/controllers/"),
         describe_terrain(&model),
@@ -111,8 +127,8 @@ pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
     let mut text = String::new();
     let _ = writeln!(text, "# Results: the thesis' experiments in tensile\n");
     let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model.display(), super::run::DEFAULT_SEED, MOTORS.join(", "));
-    let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | mean speed | heading error | PP share | thesis |");
-    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | after {T_LEARN} s (CPG alone) | mean speed | heading error | PP share | thesis |");
+    let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|");
     print!("{text}");
     for e in EXPERIMENTS.iter().filter(|e| a.only.as_deref().is_none_or(|o| e.name.contains(o))) {
         let row = run_one(a, e)?;
@@ -126,12 +142,29 @@ pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-const NOTES: &str = "
+const NOTES: &str = r#"
 ## Notes
 
-- Motor limits set the rolling speed (the reactive controller rolls at about 0.43 m/s with the
-  model's SUPERball limits, 0.2 m/s and 2 m/s², and at about 1 m/s with the limits above);
-  the thesis does not state its limits, so every distance here is quoted with them.
+- Motor limits set the rolling speed: the thesis states none; the model's 0.5 m/s and 5 m/s²
+  reach its "up to 1 m/s" with the reactive controller (SUPERball's 0.2 m/s and 2 m/s² give
+  about 0.4 m/s, and the robot stalls for long stretches). Every figure is quoted with them.
+- Reactive: 50 m in 60 s (0.83 m/s, thesis up to 1 m/s); it climbs the 8° slope (12.7 m in
+  60 s uphill) and crosses bumps and random relief.
+- IK (6.4): both roll, at about 0.24 m/s against the thesis' up to 0.57 m/s for IK1. The
+  Jacobian estimated by finite differences (6.7) needs an excitation dither and a least-squares
+  fit to be usable; with the literal one-step 6.7 the robot barely moves (1-3 m). IK2's
+  diagonal second-order term (the thesis gives no Hessian) adds nothing measurable.
+- Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
+  spin-up and the wobble of the torque-driven roll.
+- CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait (mean about 6%
+  low against the commands' spectral peak, worst string about 12% low), but open-loop, the Hopf
+  and AWO CPGs do not keep the robot rolling: about 1-4 m in the 40 s after the switch, where
+  the thesis reports 56.8 m (open loop) and 74.3 m (height feedback) over the 90 s protocol.
+  Our totals (about 42 m) are almost all learning phase. The thesis itself reports that its
+  open-loop CPG soon rolls sideways; on our plant it happens at once. The hybrid (6.22-6.23)
+  keeps rolling along the heading (about 11 m after the switch), the straightest path of the
+  learning controllers, as in the thesis, but its correction is active most of the time, so it
+  is largely the reactive rule passed through the oscillators.
 - The gyroscopic controller needs the inner strings anchored on the payload's surface
   (`payload.anchor_radius = 0.05`); with the reference anchors at the centre a torque only spins
   the payload. A constant 35 N·m accelerates our robot without bound (about 1270 m in 60 s), so
@@ -140,4 +173,4 @@ const NOTES: &str = "
 - The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
   and damping models differ, so figures agree in kind (which controllers roll, how straight)
   rather than to the metre. Each controller file states the parameters chosen for it.
-";
+"#;
