@@ -158,3 +158,14 @@ fn display_shows_resolved_equations_and_values() {
     assert!(text.contains("oscillator.x' +="), "{text}");
     assert!(text.contains("value at t=0: 1"), "{text}");
 }
+
+#[test]
+fn experiments_write_what_they_print() {
+    let dir = scratch("cli_experiments");
+    let results = dir.join("RESULTS.md");
+    let o = tensile(&["experiments", "--only", "gyroscopic", "-o", results.to_str().unwrap(), "--out-dir", dir.join("runs").to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let written = std::fs::read_to_string(&results).unwrap();
+    assert_eq!(written, stdout(&o), "RESULTS.md holds exactly what the command prints");
+    assert!(written.contains("| gyroscopic-flat |") && dir.join("runs/gyroscopic-flat/summary.json").exists());
+}
