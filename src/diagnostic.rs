@@ -103,11 +103,8 @@ impl From<Diagnostic> for Diagnostics {
 
 /// Suggests up to three names from `candidates` close to `name` (Jaro-Winkler), for hints.
 pub fn nearest<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str>) -> Vec<String> {
-    let mut scored: Vec<(f64, &str)> = candidates
-        .into_iter()
-        .map(|c| (strsim::jaro_winkler(name, c), c))
-        .filter(|(s, _)| *s > 0.75)
-        .collect();
+    let mut scored: Vec<(f64, &str)> =
+        candidates.into_iter().map(|c| (strsim::jaro_winkler(name, c), c)).filter(|(s, _)| *s > 0.75).collect();
     scored.sort_by(|a, b| b.0.partial_cmp(&a.0).unwrap_or(std::cmp::Ordering::Equal).then(a.1.cmp(b.1)));
     scored.dedup_by(|a, b| a.1 == b.1);
     scored.into_iter().take(3).map(|(_, c)| c.to_string()).collect()

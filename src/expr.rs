@@ -158,9 +158,9 @@ impl Func {
 
     /// All built-in names, for "did you mean" hints.
     pub const NAMES: &'static [&'static str] = &[
-        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "exp2", "ln",
-        "log10", "sqrt", "invsqrt", "abs", "floor", "ceil", "round", "erf", "sign", "atan2", "pow",
-        "csign", "hypot", "min", "max", "clip", "cycle", "lerp", "rand",
+        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "exp2", "ln", "log10", "sqrt",
+        "invsqrt", "abs", "floor", "ceil", "round", "erf", "sign", "atan2", "pow", "csign", "hypot", "min", "max",
+        "clip", "cycle", "lerp", "rand",
     ];
 }
 
@@ -302,6 +302,10 @@ impl Expr {
             Expr::BlockOut(b, k) => (format!("block#{b}[{k}]"), 10),
             Expr::Input(k, c) => (format!("input#{k}[{c}]"), 10),
         };
-        if prec < outer { format!("({text})") } else { text }
+        if prec < outer {
+            format!("({text})")
+        } else {
+            text
+        }
     }
 }

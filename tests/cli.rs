@@ -56,7 +56,16 @@ fn run_to_file_and_seeds() {
     let dir = scratch("cli_seeds");
     let run = |seed: &str, name: &str| {
         let out = dir.join(name);
-        let o = tensile(&["run", "cdn/examples/phase_chain.cdn", "-t", "0:0.01:1", "--seed", seed, "-o", out.to_str().unwrap()]);
+        let o = tensile(&[
+            "run",
+            "cdn/examples/phase_chain.cdn",
+            "-t",
+            "0:0.01:1",
+            "--seed",
+            seed,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
         assert!(o.status.success(), "{}", stderr(&o));
         assert!(stderr(&o).contains(&format!("seed {seed}")), "the seed is reported: {}", stderr(&o));
         std::fs::read(out).expect("trace written")
@@ -73,7 +82,16 @@ fn defines_and_params_from_the_command_line() {
     let o = tensile(&["run", "cdn/examples/phase_chain.cdn", "-D", "n=3", "-t", "0:0.1:0.1", "-m", "*.x"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(stdout(&o).lines().next().unwrap(), "time,h1.x,h2.x,h3.x");
-    let o = tensile(&["run", "cdn/examples/hopf.cdn", "-p", "oscillator.target_amplitude=2", "-t", "0:0.01:10", "-m", "oscillator.r"]);
+    let o = tensile(&[
+        "run",
+        "cdn/examples/hopf.cdn",
+        "-p",
+        "oscillator.target_amplitude=2",
+        "-t",
+        "0:0.01:10",
+        "-m",
+        "oscillator.r",
+    ]);
     let text = stdout(&o);
     let r: f64 = text.lines().last().unwrap().split(',').nth(1).unwrap().parse().unwrap();
     assert!((r - 2.0).abs() < 1e-4, "radius follows the overridden amplitude: {r}");
@@ -114,7 +132,13 @@ fn golden_test_detects_a_change_and_bless_updates_it() {
     let o = tensile(&["test", net.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1));
     let err = stderr(&o);
-    assert!(err.contains("decay.golden.csv") && err.contains("`x`") && err.contains("t=0.5") && err.contains("expected 0.61"), "{err}");
+    assert!(
+        err.contains("decay.golden.csv")
+            && err.contains("`x`")
+            && err.contains("t=0.5")
+            && err.contains("expected 0.61"),
+        "{err}"
+    );
     let o = tensile(&["test", "--bless", net.to_str().unwrap()]);
     assert!(stderr(&o).contains("updated"), "{}", stderr(&o));
     assert!(tensile(&["test", net.to_str().unwrap()]).status.success());
@@ -124,7 +148,11 @@ fn golden_test_detects_a_change_and_bless_updates_it() {
 fn codyn_annotations_are_checked_and_can_fail() {
     let ok = tensile(&["test", "cdn/conformance"]);
     assert!(ok.status.success(), "{}", stderr(&ok));
-    assert!(stderr(&ok).contains("7 passed, 0 failed"), "every Codyn-format conformance network passes: {}", stderr(&ok));
+    assert!(
+        stderr(&ok).contains("7 passed, 0 failed"),
+        "every Codyn-format conformance network passes: {}",
+        stderr(&ok)
+    );
     let dir = scratch("cli_annotations");
     let src = std::fs::read_to_string("cdn/conformance/annotations.cdn").unwrap().replace("## 0.81", "## 0.8");
     let f = dir.join("wrong.cdn");
@@ -145,7 +173,11 @@ fn includes_use_the_search_path() {
     let o = tensile(&["check", net.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(1), "not found without the search path");
     assert!(stderr(&o).contains("E240"));
-    let o = Command::new(env!("CARGO_BIN_EXE_tensile")).args(["check", net.to_str().unwrap()]).env("TENSILE_PATH", &lib).output().unwrap();
+    let o = Command::new(env!("CARGO_BIN_EXE_tensile"))
+        .args(["check", net.to_str().unwrap()])
+        .env("TENSILE_PATH", &lib)
+        .output()
+        .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -163,7 +195,15 @@ fn display_shows_resolved_equations_and_values() {
 fn experiments_write_what_they_print() {
     let dir = scratch("cli_experiments");
     let results = dir.join("RESULTS.md");
-    let o = tensile(&["experiments", "--only", "gyroscopic", "-o", results.to_str().unwrap(), "--out-dir", dir.join("runs").to_str().unwrap()]);
+    let o = tensile(&[
+        "experiments",
+        "--only",
+        "gyroscopic",
+        "-o",
+        results.to_str().unwrap(),
+        "--out-dir",
+        dir.join("runs").to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let written = std::fs::read_to_string(&results).unwrap();
     assert_eq!(written, stdout(&o), "RESULTS.md holds exactly what the command prints");

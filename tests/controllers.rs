@@ -16,8 +16,10 @@ fn model(params: &[&str], terrain: Option<&str>) -> tensile::physics::ModelFile 
 }
 
 fn run(controller: &str, params: &[&str], terrain: Option<&str>, defines: &[(&str, &str)], seconds: f64) -> Outcome {
-    let opts = LoadOptions { defines: defines.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(), params: vec![] };
-    let out = run_controller(Path::new(controller), &model(params, terrain), &opts, seconds, 1, &[], false).expect("runs");
+    let opts =
+        LoadOptions { defines: defines.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(), params: vec![] };
+    let out =
+        run_controller(Path::new(controller), &model(params, terrain), &opts, seconds, 1, &[], false).expect("runs");
     assert!(out.failure.is_none(), "{controller} stopped early");
     out
 }
@@ -80,7 +82,12 @@ fn binding_errors_name_both_sides() {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ctl_bind");
     std::fs::create_dir_all(&dir).unwrap();
     let cases = [
-        ("unknown", "node \"robot\" { node \"strings\" { tensoin = \"zeros(36, 1)\" | in } }", "E601", "strings.tension"),
+        (
+            "unknown",
+            "node \"robot\" { node \"strings\" { tensoin = \"zeros(36, 1)\" | in } }",
+            "E601",
+            "strings.tension",
+        ),
         ("shape", "node \"robot\" { node \"strings\" { target = \"zeros(12, 1)\" | out } }", "E602", "36x1"),
         ("flag", "node \"robot\" { node \"com\" { pos = \"zeros(1, 3)\" } }", "E603", "| in"),
         ("direction", "node \"robot\" { node \"com\" { pos = \"zeros(1, 3)\" | out } }", "E604", "| in"),
@@ -88,7 +95,11 @@ fn binding_errors_name_both_sides() {
     for (name, src, code, hint) in cases {
         let f = dir.join(format!("{name}.cdn"));
         std::fs::write(&f, src).unwrap();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile")).args(["sim", f.to_str().unwrap(), "--duration", "0.1", "-o"]).arg(dir.join(name)).output().unwrap();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile"))
+            .args(["sim", f.to_str().unwrap(), "--duration", "0.1", "-o"])
+            .arg(dir.join(name))
+            .output()
+            .unwrap();
         let err = String::from_utf8_lossy(&o.stderr);
         assert_eq!(o.status.code(), Some(1), "{name}: {err}");
         assert!(err.contains(code) && err.contains(hint), "{name}: expected {code} mentioning {hint}:\n{err}");
@@ -97,10 +108,14 @@ fn binding_errors_name_both_sides() {
 
 #[test]
 fn every_controller_has_a_matching_coupled_golden() {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile")).args(["test", "cdn/controllers"]).output().unwrap();
+    let o =
+        std::process::Command::new(env!("CARGO_BIN_EXE_tensile")).args(["test", "cdn/controllers"]).output().unwrap();
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(o.status.success(), "{err}");
-    let controllers = std::fs::read_dir("cdn/controllers").unwrap().filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "cdn")).count();
+    let controllers = std::fs::read_dir("cdn/controllers")
+        .unwrap()
+        .filter(|e| e.as_ref().unwrap().path().extension().is_some_and(|x| x == "cdn"))
+        .count();
     assert!(err.contains(&format!("{controllers} passed, 0 failed")), "every controller carries a golden: {err}");
 }
 
@@ -109,7 +124,8 @@ fn columns(out: &Outcome, names: &[String]) -> Vec<Vec<f64>> {
     let text = String::from_utf8(out.trace.as_bytes().to_vec()).unwrap();
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
-    let idx: Vec<usize> = names.iter().map(|n| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}"))).collect();
+    let idx: Vec<usize> =
+        names.iter().map(|n| header.iter().position(|h| h == n).unwrap_or_else(|| panic!("no column {n}"))).collect();
     let mut cols = vec![Vec::new(); names.len()];
     for rec in rd.records() {
         let rec = rec.unwrap();
@@ -151,7 +167,9 @@ fn dominant_pulsation(signals: &[Vec<f64>], dt: f64) -> f64 {
 fn hopf_learning_finds_the_gait_frequency() {
     let opts = LoadOptions::default();
     let monitor = vec!["cpg.ω̄".to_string()];
-    let out = run_controller(Path::new("cdn/controllers/hopf_cpg.cdn"), &model(&[], None), &opts, 50.0, 1, &monitor, false).expect("runs");
+    let out =
+        run_controller(Path::new("cdn/controllers/hopf_cpg.cdn"), &model(&[], None), &opts, 50.0, 1, &monitor, false)
+            .expect("runs");
     assert!(out.failure.is_none());
     let commands: Vec<String> = (0..36).map(|i| format!("robot.strings.target[{i},0]")).collect();
     let cmd = columns(&out, &commands);

@@ -46,7 +46,10 @@ fn assert_close(name: &str, got: &[f64], want: &[f64], tol: f64) {
 }
 
 fn upward_crossings(t: &[f64], x: &[f64], after: f64) -> Vec<f64> {
-    (1..x.len()).filter(|&i| t[i] > after && x[i - 1] < 0.0 && x[i] >= 0.0).map(|i| t[i - 1] + (t[i] - t[i - 1]) * (-x[i - 1]) / (x[i] - x[i - 1])).collect()
+    (1..x.len())
+        .filter(|&i| t[i] > after && x[i - 1] < 0.0 && x[i] >= 0.0)
+        .map(|i| t[i - 1] + (t[i] - t[i - 1]) * (-x[i - 1]) / (x[i] - x[i - 1]))
+        .collect()
 }
 
 #[test]
@@ -62,7 +65,10 @@ fn hopf_golden_matches_reference_and_limit_cycle() {
     assert_close("hopf y", &col(&g, "oscillator.y"), &r.iter().map(|s| s[1]).collect::<Vec<_>>(), 1e-9);
     let t = col(&g, "time");
     let radius = col(&g, "oscillator.r");
-    assert!(radius.iter().zip(&t).filter(|(_, &t)| t > 5.0).all(|(r, _)| (r - mu.sqrt()).abs() < 1e-5), "radius settles on sqrt(mu)");
+    assert!(
+        radius.iter().zip(&t).filter(|(_, &t)| t > 5.0).all(|(r, _)| (r - mu.sqrt()).abs() < 1e-5),
+        "radius settles on sqrt(mu)"
+    );
     let c = upward_crossings(&t, &col(&g, "oscillator.x"), 3.0);
     let period = (c[c.len() - 1] - c[0]) / (c.len() - 1) as f64;
     assert!((period - 1.0).abs() < 1e-4, "period {period} s, target_frequency 1 Hz");
@@ -111,7 +117,11 @@ fn adaptive_hopf_learns_the_teaching_frequency() {
     let f = |t: f64, s: &[f64]| {
         let big_f = libm::sin(2.0 * t);
         let r2 = s[0] * s[0] + s[1] * s[1];
-        vec![gamma * (mu - r2) * s[0] - s[2] * s[1] + eps * big_f, gamma * (mu - r2) * s[1] + s[2] * s[0], -eps * big_f * s[1] / r2]
+        vec![
+            gamma * (mu - r2) * s[0] - s[2] * s[1] + eps * big_f,
+            gamma * (mu - r2) * s[1] + s[2] * s[0],
+            -eps * big_f * s[1] / r2,
+        ]
     };
     let r = rk4(&f, &[1.0, 0.0, 1.0], 0.05, 1200);
     assert_close("omega", &col(&g, "hopf.ω"), &r.iter().map(|s| s[2]).collect::<Vec<_>>(), 1e-9);
@@ -120,7 +130,10 @@ fn adaptive_hopf_learns_the_teaching_frequency() {
     let late: Vec<f64> = omega.iter().zip(&t).filter(|(_, &t)| t >= 30.0).map(|(w, _)| *w).collect();
     let mean = late.iter().sum::<f64>() / late.len() as f64;
     assert!((mean - 2.0).abs() < 0.02, "mean learned pulsation {mean}, teaching 2 rad/s");
-    assert!(omega.iter().zip(&t).filter(|(_, &t)| t >= 20.0).all(|(w, _)| (w - 2.0).abs() < 0.2), "omega stays near 2 after 20 s");
+    assert!(
+        omega.iter().zip(&t).filter(|(_, &t)| t >= 20.0).all(|(w, _)| (w - 2.0).abs() < 0.2),
+        "omega stays near 2 after 20 s"
+    );
     assert!((omega[0] - 1.0).abs() < 1e-12, "starts at 1 rad/s");
 }
 
@@ -160,7 +173,12 @@ fn awo_golden_matches_reference_and_learns() {
     let f = |t: f64, s: &[f64]| {
         let ft = 0.5 + libm::sin(2.0 * t);
         let dphi = s[2] + kappa * (ft - s[0]) * libm::cos(s[1]);
-        vec![(ft - s[0]) / tau, dphi, eps * (ft - s[0]) * a * libm::sin(s[1] + std::f64::consts::PI / 2.0) / a, gamma * (a * libm::sin(s[1]) - s[3]) + a * libm::cos(s[1]) * dphi]
+        vec![
+            (ft - s[0]) / tau,
+            dphi,
+            eps * (ft - s[0]) * a * libm::sin(s[1] + std::f64::consts::PI / 2.0) / a,
+            gamma * (a * libm::sin(s[1]) - s[3]) + a * libm::cos(s[1]) * dphi,
+        ]
     };
     let r = rk4(&f, &[0.0, 0.0, 1.2, 0.0], 0.05, 1600);
     assert_close("awo ω", &col(&g, "awo.ω"), &r.iter().map(|s| s[2]).collect::<Vec<_>>(), 1e-9);
@@ -169,7 +187,8 @@ fn awo_golden_matches_reference_and_learns() {
     let late: Vec<f64> = col(&g, "awo.ω").into_iter().zip(&t).filter(|(_, &t)| t >= 40.0).map(|(w, _)| w).collect();
     let mean = late.iter().sum::<f64>() / late.len() as f64;
     assert!((mean - 2.0).abs() < 0.01, "learned pulsation {mean}, teaching 2 rad/s");
-    let peak = col(&g, "awo.l").into_iter().zip(&t).filter(|(_, &t)| t >= 40.0).map(|(l, _)| l).fold(f64::MIN, f64::max);
+    let peak =
+        col(&g, "awo.l").into_iter().zip(&t).filter(|(_, &t)| t >= 40.0).map(|(l, _)| l).fold(f64::MIN, f64::max);
     assert!((peak - 1.0).abs() < 1e-3, "the output follows g(φ) = A sin φ, amplitude A: {peak}");
 }
 

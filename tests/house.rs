@@ -7,8 +7,13 @@ fn architecture_map_names_only_existing_paths() {
     let text = std::fs::read_to_string("ARCHITECTURE.md").expect("ARCHITECTURE.md");
     let mut checked = 0;
     for piece in text.split('`').skip(1).step_by(2) {
-        let looks_like_path = (piece.starts_with("src/") || piece.starts_with("cdn/") || piece.starts_with("models/")
-            || piece.starts_with("tests/") || piece.starts_with("grammar/")) && !piece.contains(' ') && !piece.contains('*');
+        let looks_like_path = (piece.starts_with("src/")
+            || piece.starts_with("cdn/")
+            || piece.starts_with("models/")
+            || piece.starts_with("tests/")
+            || piece.starts_with("grammar/"))
+            && !piece.contains(' ')
+            && !piece.contains('*');
         if looks_like_path {
             assert!(Path::new(piece).exists(), "ARCHITECTURE.md names `{piece}`, which does not exist");
             checked += 1;

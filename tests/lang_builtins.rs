@@ -9,12 +9,19 @@ use tensile::source::SourceMap;
 /// Evaluates each `name = "expr"` of `src` at t = 0 and returns the elements of `name`.
 fn eval(src: &str, name: &str) -> Vec<f64> {
     let mut map = SourceMap::new();
-    let net = load_str(&mut map, "b.cdn", src, &LoadOptions::default()).unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)));
-    let p = tensile::compile::compile(&net).unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)));
+    let net = load_str(&mut map, "b.cdn", src, &LoadOptions::default())
+        .unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)));
+    let p = tensile::compile::compile(&net)
+        .unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)));
     let mut r = Runner::new(Arc::new(p), net.method, 3);
     r.begin(0.0).expect("begin");
     let prefix = format!("{name}[");
-    net.variables.iter().enumerate().filter(|(_, v)| v.path == name || v.path.starts_with(&prefix)).map(|(i, _)| r.value(tensile::model::network::VarId(i as u32))).collect()
+    net.variables
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.path == name || v.path.starts_with(&prefix))
+        .map(|(i, _)| r.value(tensile::model::network::VarId(i as u32)))
+        .collect()
 }
 
 fn one(expr: &str) -> f64 {
@@ -29,11 +36,31 @@ fn close(a: f64, b: f64) -> bool {
 fn unary_math() {
     let x: f64 = 0.3;
     let cases: &[(&str, f64)] = &[
-        ("sin(0.3)", x.sin()), ("cos(0.3)", x.cos()), ("tan(0.3)", x.tan()), ("asin(0.3)", x.asin()), ("acos(0.3)", x.acos()),
-        ("atan(0.3)", x.atan()), ("sinh(0.3)", x.sinh()), ("cosh(0.3)", x.cosh()), ("tanh(0.3)", x.tanh()), ("exp(0.3)", x.exp()),
-        ("exp2(0.3)", x.exp2()), ("ln(0.3)", x.ln()), ("log10(0.3)", x.log10()), ("sqrt(0.3)", x.sqrt()), ("√(0.3)", x.sqrt()),
-        ("invsqrt(0.3)", 1.0 / x.sqrt()), ("abs(-0.3)", 0.3), ("floor(-0.3)", -1.0), ("ceil(-0.3)", 0.0),
-        ("round(-0.5)", -1.0), ("round(0.5)", 1.0), ("round(2.4)", 2.0), ("sign(0)", 1.0), ("sign(-0.0)", -1.0), ("sign(-2)", -1.0),
+        ("sin(0.3)", x.sin()),
+        ("cos(0.3)", x.cos()),
+        ("tan(0.3)", x.tan()),
+        ("asin(0.3)", x.asin()),
+        ("acos(0.3)", x.acos()),
+        ("atan(0.3)", x.atan()),
+        ("sinh(0.3)", x.sinh()),
+        ("cosh(0.3)", x.cosh()),
+        ("tanh(0.3)", x.tanh()),
+        ("exp(0.3)", x.exp()),
+        ("exp2(0.3)", x.exp2()),
+        ("ln(0.3)", x.ln()),
+        ("log10(0.3)", x.log10()),
+        ("sqrt(0.3)", x.sqrt()),
+        ("√(0.3)", x.sqrt()),
+        ("invsqrt(0.3)", 1.0 / x.sqrt()),
+        ("abs(-0.3)", 0.3),
+        ("floor(-0.3)", -1.0),
+        ("ceil(-0.3)", 0.0),
+        ("round(-0.5)", -1.0),
+        ("round(0.5)", 1.0),
+        ("round(2.4)", 2.0),
+        ("sign(0)", 1.0),
+        ("sign(-0.0)", -1.0),
+        ("sign(-2)", -1.0),
     ];
     for (e, want) in cases {
         let got = one(e);
@@ -46,10 +73,22 @@ fn unary_math() {
 #[test]
 fn binary_and_ranges() {
     let cases: &[(&str, f64)] = &[
-        ("atan2(1, -1)", 1f64.atan2(-1.0)), ("pow(2, 10)", 1024.0), ("csign(3, -0.0)", -3.0), ("hypot(3, 4)", 5.0),
-        ("min(2, -1)", -1.0), ("max(2, -1)", 2.0), ("clip(5, 0, 2)", 2.0), ("clip(-5, 0, 2)", 0.0),
-        ("cycle(7, 0, 5)", 2.0), ("cycle(-1, 0, 5)", 4.0), ("lerp(0.25, 10, 20)", 12.5), ("7 % 3", 1.0), ("-7 % 3", 2.0),
-        ("sum(2, 3)", 5.0), ("product(2, 3)", 6.0), ("sqsum(3, 4)", 25.0),
+        ("atan2(1, -1)", 1f64.atan2(-1.0)),
+        ("pow(2, 10)", 1024.0),
+        ("csign(3, -0.0)", -3.0),
+        ("hypot(3, 4)", 5.0),
+        ("min(2, -1)", -1.0),
+        ("max(2, -1)", 2.0),
+        ("clip(5, 0, 2)", 2.0),
+        ("clip(-5, 0, 2)", 0.0),
+        ("cycle(7, 0, 5)", 2.0),
+        ("cycle(-1, 0, 5)", 4.0),
+        ("lerp(0.25, 10, 20)", 12.5),
+        ("7 % 3", 1.0),
+        ("-7 % 3", 2.0),
+        ("sum(2, 3)", 5.0),
+        ("product(2, 3)", 6.0),
+        ("sqsum(3, 4)", 25.0),
     ];
     for (e, want) in cases {
         let got = one(e);
@@ -76,7 +115,10 @@ fn rand_draws_in_their_ranges() {
     let c = eval(src, "c")[0];
     let d = eval(src, "d");
     assert!((0.0..=1.0).contains(&a) && (0.0..=5.0).contains(&b) && (-2.0..=-1.0).contains(&c));
-    assert!((0.0..=1.0).contains(&d[0]) && (10.0..=11.0).contains(&d[1]) && (d[0] - (d[1] - 10.0)).abs() > 0.0, "one draw per element");
+    assert!(
+        (0.0..=1.0).contains(&d[0]) && (10.0..=11.0).contains(&d[1]) && (d[0] - (d[1] - 10.0)).abs() > 0.0,
+        "one draw per element"
+    );
 }
 
 #[test]

@@ -14,7 +14,8 @@ fn build(src: &str) -> Network {
 }
 
 fn runner(net: &Network) -> Runner {
-    let p = tensile::compile::compile(net).unwrap_or_else(|ds| panic!("{:?}", ds.iter().map(|d| &d.message).collect::<Vec<_>>()));
+    let p = tensile::compile::compile(net)
+        .unwrap_or_else(|ds| panic!("{:?}", ds.iter().map(|d| &d.message).collect::<Vec<_>>()));
     let mut r = Runner::new(Arc::new(p), net.method, 1);
     r.begin(0.0).expect("begin");
     r
@@ -29,7 +30,9 @@ fn elems(src: &str, name: &str) -> Vec<f64> {
 
 fn values_of(net: &Network, r: &Runner, name: &str) -> Vec<f64> {
     let prefix = format!("{name}[");
-    let ids: Vec<usize> = (0..net.variables.len()).filter(|&i| net.variables[i].path == name || net.variables[i].path.starts_with(&prefix)).collect();
+    let ids: Vec<usize> = (0..net.variables.len())
+        .filter(|&i| net.variables[i].path == name || net.variables[i].path.starts_with(&prefix))
+        .collect();
     assert!(!ids.is_empty(), "no variable {name}");
     ids.iter().map(|&i| r.value(tensile::model::network::VarId(i as u32))).collect()
 }
@@ -78,10 +81,13 @@ fn matrix_product_matches_nalgebra() {
     let a = nalgebra::DMatrix::from_fn(3, 4, |r, c| (r as f64 + 1.0) * 0.5 - c as f64 * 0.25);
     let b = nalgebra::DMatrix::from_fn(4, 2, |r, c| (r * 2 + c) as f64 - 1.5);
     let lit = |m: &nalgebra::DMatrix<f64>| {
-        let rows: Vec<String> = (0..m.nrows()).map(|r| (0..m.ncols()).map(|c| m[(r, c)].to_string()).collect::<Vec<_>>().join(", ")).collect();
+        let rows: Vec<String> = (0..m.nrows())
+            .map(|r| (0..m.ncols()).map(|c| m[(r, c)].to_string()).collect::<Vec<_>>().join(", "))
+            .collect();
         format!("[{}]", rows.join("; "))
     };
-    let src = format!(r#"A = "{}"  B = "{}"  C = "A * B"  D = "Aᵀ"  E = "transpose(B) * transpose(A)""#, lit(&a), lit(&b));
+    let src =
+        format!(r#"A = "{}"  B = "{}"  C = "A * B"  D = "Aᵀ"  E = "transpose(B) * transpose(A)""#, lit(&a), lit(&b));
     let c = &a * &b;
     assert_eq!(elems(&src, "C"), c.as_slice());
     assert_eq!(elems(&src, "D"), a.transpose().as_slice());
@@ -150,10 +156,12 @@ fn vector_state_decays_elementwise() {
 #[test]
 fn indexed_derivative_and_direct_actions() {
     // Codyn tests/test_indices: a'[0, 2] = [2, 3] writes derivative elements 0 and 2 only.
-    let net = build(r#"integrator { method = "euler" } a = "[0, 0, 0]"  a'[0, 2] = "[2, 3]"
+    let net = build(
+        r#"integrator { method = "euler" } a = "[0, 0, 0]"  a'[0, 2] = "[2, 3]"
         node "s1" { v = 5 } node "s2" { v = 7 } node "sink" { d = "[9; 9; 9]" }
         edge from "s1" to "sink" { d[0] <= "input.v" }
-        edge from "s2" to "sink" { d[2] <= "input.v" }"#);
+        edge from "s2" to "sink" { d[2] <= "input.v" }"#,
+    );
     let mut r = runner(&net);
     assert_eq!(values_of(&net, &r, "sink.d"), [5.0, 0.0, 7.0], "untouched elements of a direct matrix read 0");
     r.step(0.1).expect("step");
@@ -227,9 +235,17 @@ fn monitor_names_matrix_elements() {
     std::fs::create_dir_all(&dir).unwrap();
     let f = dir.join("m.cdn");
     std::fs::write(&f, "node \"n\" { A = \"[1, 2; 3, 4]\" }\n").unwrap();
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile")).args(["run", f.to_str().unwrap(), "-t", "0:1:1", "-m", "n.A"]).output().unwrap();
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile"))
+        .args(["run", f.to_str().unwrap(), "-t", "0:1:1", "-m", "n.A"])
+        .output()
+        .unwrap();
     let text = String::from_utf8_lossy(&o.stdout);
     // Element names carry a comma, so the CSV header quotes them (pandas reads `n.A[1,0]`).
-    assert_eq!(text.lines().next().unwrap(), r#"time,"n.A[0,0]","n.A[1,0]","n.A[0,1]","n.A[1,1]""#, "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        text.lines().next().unwrap(),
+        r#"time,"n.A[0,0]","n.A[1,0]","n.A[0,1]","n.A[1,1]""#,
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     assert_eq!(text.lines().nth(1).unwrap(), "0,1,3,2,4");
 }

@@ -135,7 +135,8 @@ fn edges_chain_with_groups_and_bidirectional_multivalues() {
         <bidirectional> edge from "h{1:@n}" to "h$(@1 + 1)" : "coupling" { }"#);
     // 2 links, both directions: 4 edges, 4 derivative actions.
     assert_eq!(n.actions.len(), 4);
-    let biases: Vec<String> = n.variables.iter().filter(|v| v.name == "bias").map(|v| v.expr.display(&|_| String::new())).collect();
+    let biases: Vec<String> =
+        n.variables.iter().filter(|v| v.name == "bias").map(|v| v.expr.display(&|_| String::new())).collect();
     assert_eq!(biases, ["1", "-1", "1", "-1"]);
     assert_eq!(actions_on(&n, "h2.p").len(), 2);
     assert_eq!(actions_on(&n, "h1.p").len(), 1);
@@ -228,7 +229,8 @@ fn groups_inside_edges_see_both_ends() {
     // @1 is the `to` side's group inside the body, @@1 the `from` side's.
     let n = net(r#"node "a{1:2}" { x = 0 } node "b{1:2}" { y = 0 }
         edge from "a{1:2}" to "b{@1,9}" { tag = "@@1 * 10 + @1"  y <= "input.x" }"#);
-    let tags: Vec<String> = n.variables.iter().filter(|v| v.name == "tag").map(|v| v.expr.display(&|_| String::new())).collect();
+    let tags: Vec<String> =
+        n.variables.iter().filter(|v| v.name == "tag").map(|v| v.expr.display(&|_| String::new())).collect();
     assert_eq!(tags, ["1 * 10 + 1", "2 * 10 + 2"]);
 }
 
@@ -266,9 +268,52 @@ mod never_panics {
     use tensile::source::SourceMap;
 
     const PIECES: &[&str] = &[
-        "node", "edge", "from", "to", "templates", "defines", "include", "integrator", "\"a\"", "\"b{1:3}\"", "{", "}", "(", ")",
-        "[", "]", "=", "?=", "+=", "<=", "'", "|", "out", "in", "x", "y", "1", "-2.5", "\"x + 1\"", "\"sin(x\"", "@n", "@1",
-        "$(1+", "<bidirectional>", ":", ",", ";", "##", "#", "\n", "\"{1:1000000}\"", "\"@@2\"", "\"\\{\"", "ẋ", "self", "on",
+        "node",
+        "edge",
+        "from",
+        "to",
+        "templates",
+        "defines",
+        "include",
+        "integrator",
+        "\"a\"",
+        "\"b{1:3}\"",
+        "{",
+        "}",
+        "(",
+        ")",
+        "[",
+        "]",
+        "=",
+        "?=",
+        "+=",
+        "<=",
+        "'",
+        "|",
+        "out",
+        "in",
+        "x",
+        "y",
+        "1",
+        "-2.5",
+        "\"x + 1\"",
+        "\"sin(x\"",
+        "@n",
+        "@1",
+        "$(1+",
+        "<bidirectional>",
+        ":",
+        ",",
+        ";",
+        "##",
+        "#",
+        "\n",
+        "\"{1:1000000}\"",
+        "\"@@2\"",
+        "\"\\{\"",
+        "ẋ",
+        "self",
+        "on",
     ];
 
     proptest! {

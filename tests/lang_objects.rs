@@ -10,12 +10,14 @@ use tensile::source::SourceMap;
 
 fn build(src: &str) -> Network {
     let mut map = SourceMap::new();
-    load_str(&mut map, "objects.cdn", src, &LoadOptions::default()).unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)))
+    load_str(&mut map, "objects.cdn", src, &LoadOptions::default())
+        .unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)))
 }
 
 fn build_file(path: &Path) -> Network {
     let mut map = SourceMap::new();
-    load_file(&mut map, path, &LoadOptions::default()).unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)))
+    load_file(&mut map, path, &LoadOptions::default())
+        .unwrap_or_else(|ds| panic!("{}", tensile::diagnostic::render(&map, &ds, false)))
 }
 
 fn fails(src: &str, code: &str) {
@@ -25,7 +27,8 @@ fn fails(src: &str, code: &str) {
 }
 
 fn runner(net: &Network) -> Runner {
-    let p = tensile::compile::compile(net).unwrap_or_else(|ds| panic!("{:?}", ds.iter().map(|d| &d.message).collect::<Vec<_>>()));
+    let p = tensile::compile::compile(net)
+        .unwrap_or_else(|ds| panic!("{:?}", ds.iter().map(|d| &d.message).collect::<Vec<_>>()));
     let mut r = Runner::new(Arc::new(p), net.method, 1);
     r.begin(0.0).expect("begin");
     r
@@ -46,7 +49,8 @@ fn scratch(name: &str) -> PathBuf {
 fn interface_reads_and_actions_reach_the_child() {
     // Codyn tests/test_node_integrate_multiple_euler: one edge on the child, one through the
     // parent's interface, both add to the same state: one Euler step of 0.1 gives 0.2.
-    let net = build(r#"integrator { method = "euler" }
+    let net = build(
+        r#"integrator { method = "euler" }
         node "src" { one = 1 }
         node "node" {
           node "child" { x = 0 | integrated }
@@ -54,7 +58,8 @@ fn interface_reads_and_actions_reach_the_child() {
         }
         edge from "src" to "node.child" { x' += "one" }
         edge from "src" to "node" { x' += "one" }
-        probe = "node.x * 10""#);
+        probe = "node.x * 10""#,
+    );
     let mut r = runner(&net);
     r.step(0.1).unwrap();
     let x = value(&net, &r, "node.child.x");
@@ -81,8 +86,10 @@ fn import_as_node_and_as_templates() {
 #[test]
 fn polynomial_pieces_in_local_coordinates() {
     // piece 1 on [0, 1): 2 (x - 0) + 1; piece 2 on [1, 3): (x - 1)² - 1 written as 1, 0, -1.
-    let net = build(r#"polynomial "p" { piece from 0 to 1 = 2, 1  piece from 1 to 3 = 1, 0, -1 }
-        a = "p(0.5)"  b = "p(2)"  c = "p(-1)"  d = "p(10)""#);
+    let net = build(
+        r#"polynomial "p" { piece from 0 to 1 = 2, 1  piece from 1 to 3 = 1, 0, -1 }
+        a = "p(0.5)"  b = "p(2)"  c = "p(-1)"  d = "p(10)""#,
+    );
     let r = runner(&net);
     assert_eq!(value(&net, &r, "a"), 2.0);
     assert_eq!(value(&net, &r, "b"), 0.0);
@@ -92,8 +99,10 @@ fn polynomial_pieces_in_local_coordinates() {
 
 #[test]
 fn set_with_regex_and_regex_node_selectors() {
-    let net = build(r#"node "leg_left" { k = 1  q = 2 } node "leg_right" { k = 1  q = 2 } node "arm" { k = 1 }
-        set /leg_.*\.k/ = 7 | out"#);
+    let net = build(
+        r#"node "leg_left" { k = 1  q = 2 } node "leg_right" { k = 1  q = 2 } node "arm" { k = 1 }
+        set /leg_.*\.k/ = 7 | out"#,
+    );
     assert_eq!(net.var(net.find("leg_left.k").unwrap()).expr, tensile::expr::Expr::Const(7.0));
     assert!(net.var(net.find("leg_right.k").unwrap()).flags.output);
     assert!(!net.var(net.find("arm.k").unwrap()).flags.output);
@@ -101,10 +110,12 @@ fn set_with_regex_and_regex_node_selectors() {
 
 #[test]
 fn regex_selector_groups_name_things() {
-    let net = build(r#"node "leg_left" { } node "leg_right" { }
+    let net = build(
+        r#"node "leg_left" { } node "leg_right" { }
         node /leg_(.*)/ { "is_@1" = 1 }
         node "hub" { n = 0 }
-        edge from /leg_(l.*)/ to "hub" { n += 1 }"#);
+        edge from /leg_(l.*)/ to "hub" { n += 1 }"#,
+    );
     assert!(net.find("leg_left.is_left").is_some() && net.find("leg_right.is_right").is_some());
     let r = runner(&net);
     assert_eq!(value(&net, &r, "hub.n"), 1.0, "only leg_left matches the edge's regex");
@@ -113,7 +124,8 @@ fn regex_selector_groups_name_things() {
 
 #[test]
 fn events_and_states_are_built() {
-    let net = build(r#"node "ball" {
+    let net = build(
+        r#"node "ball" {
           initial-state "air"
           y = 1  dy = 0
           y' = "dy"
@@ -121,7 +133,8 @@ fn events_and_states_are_built() {
           event "air" to "ground" when "y < 0" within 0.0001 { set dy = "-0.8 * dy" }
           event "ground" to "air" when "dy > 0" { }
           event any to terminate when "t > 5"
-        }"#);
+        }"#,
+    );
     assert_eq!(net.machines.len(), 1);
     assert_eq!(net.machines[0].states, ["air", "ground"]);
     assert_eq!(net.events.len(), 3);
@@ -137,7 +150,11 @@ fn events_and_states_are_built() {
 fn file_input_columns_become_variables() {
     let dir = scratch("objects_input");
     std::fs::write(dir.join("data.txt"), "t,x,y\n0,0,10\n1,2,20\n2,4,0\n").unwrap();
-    std::fs::write(dir.join("in.cdn"), "input \"rec\" type \"file\" { settings { path = \"data.txt\"  interpolate = \"false\" } }\n").unwrap();
+    std::fs::write(
+        dir.join("in.cdn"),
+        "input \"rec\" type \"file\" { settings { path = \"data.txt\"  interpolate = \"false\" } }\n",
+    )
+    .unwrap();
     let net = build_file(&dir.join("in.cdn"));
     assert_eq!(net.inputs.len(), 1);
     assert_eq!(net.inputs[0].times, [0.0, 1.0, 2.0]);

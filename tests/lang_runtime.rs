@@ -6,7 +6,10 @@ use crate::lang_vm::{add, bin, c, compile_err, mul, neg, sub, v, B};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
 use tensile::expr::{BinOp, Expr, Func};
-use tensile::model::network::{ActionKind, Block, BlockArg, BlockOp, Delay, Event, EventTarget, FileInput, Flags, Gate, Method, NodeId, StateMachine, VarId};
+use tensile::model::network::{
+    ActionKind, Block, BlockArg, BlockOp, Delay, Event, EventTarget, FileInput, Flags, Gate, Method, NodeId,
+    StateMachine, VarId,
+};
 use tensile::source::Span;
 
 const T: VarId = VarId(0);
@@ -313,7 +316,8 @@ fn nested_blocks_and_shape_errors() {
     let a = test_matrix(3, 3, 0.1) + DMatrix::identity(3, 3) * 3.0;
     let mut b = B::new();
     let (inner, _) = block(&mut b, BlockOp::Inv, vec![(consts(&a), 3, 3)], 3, 3);
-    let (outer, _) = block(&mut b, BlockOp::Inv, vec![((0..9).map(|k| Expr::BlockOut(inner, k)).collect(), 3, 3)], 3, 3);
+    let (outer, _) =
+        block(&mut b, BlockOp::Inv, vec![((0..9).map(|k| Expr::BlockOut(inner, k)).collect(), 3, 3)], 3, 3);
     let out = outputs(&mut b, outer, 9);
     assert!(close(&values(&b.run(Method::Euler, 0), &out, 3, 3), &a, 1e-13));
     let mut b = B::new();
@@ -324,21 +328,37 @@ fn nested_blocks_and_shape_errors() {
 // ---- state machines, gates, events ----
 
 fn machine(b: &mut B, states: &[&str], initial: u32) -> u32 {
-    b.net.machines.push(StateMachine { node: NodeId(0), states: states.iter().map(|s| s.to_string()).collect(), initial });
+    b.net.machines.push(StateMachine {
+        node: NodeId(0),
+        states: states.iter().map(|s| s.to_string()).collect(),
+        initial,
+    });
     b.net.machines.len() as u32 - 1
 }
 fn gated(b: &mut B, target: VarId, kind: ActionKind, e: Expr, m: u32, states: &[u32]) {
     b.act(target, kind, e);
     b.net.actions.last_mut().unwrap().gate = Some(Gate { machine: m, states: states.to_vec() });
 }
-fn event(b: &mut B, m: u32, from: Option<Vec<u32>>, to: EventTarget, cond: Expr, within: Option<f64>, sets: Vec<(VarId, Expr)>) {
+fn event(
+    b: &mut B,
+    m: u32,
+    from: Option<Vec<u32>>,
+    to: EventTarget,
+    cond: Expr,
+    within: Option<f64>,
+    sets: Vec<(VarId, Expr)>,
+) {
     let span = b.span();
     b.net.events.push(Event { machine: m, from, to, condition: cond, within, sets, span });
 }
 
 fn triangle(t: f64) -> f64 {
     let p = libm::fmod(t, 2.0);
-    if p <= 1.0 { p } else { 2.0 - p }
+    if p <= 1.0 {
+        p
+    } else {
+        2.0 - p
+    }
 }
 
 #[test]
@@ -453,7 +473,13 @@ fn terminate_stops_the_run() {
 
 fn input_net(interpolate: bool, repeat: bool) -> (B, VarId, VarId) {
     let mut b = B::new();
-    b.net.inputs.push(FileInput { times: vec![0.0, 1.0, 2.0], columns: vec![vec![0.0, 10.0, 40.0], vec![1.0, 2.0, 3.0]], interpolate, repeat, span: Span::DUMMY });
+    b.net.inputs.push(FileInput {
+        times: vec![0.0, 1.0, 2.0],
+        columns: vec![vec![0.0, 10.0, 40.0], vec![1.0, 2.0, 3.0]],
+        interpolate,
+        repeat,
+        span: Span::DUMMY,
+    });
     let u = b.var("u", Expr::Input(0, 0));
     let s = b.state("s", c(0.0));
     b.deriv(s, Expr::Input(0, 1));

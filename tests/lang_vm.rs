@@ -19,7 +19,16 @@ pub(crate) struct B {
 impl B {
     pub(crate) fn new() -> B {
         let root = Node { path: String::new(), parent: None, span: Span::DUMMY, doc: vec![] };
-        let net = Network { nodes: vec![root], variables: vec![], actions: vec![], method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: vec![], ..Network::default() };
+        let net = Network {
+            nodes: vec![root],
+            variables: vec![],
+            actions: vec![],
+            method: Method::RungeKutta,
+            method_declared: true,
+            rand_count: 0,
+            doc: vec![],
+            ..Network::default()
+        };
         let mut b = B { net, pos: 0 };
         b.flagged("t", c(0.0), Flags::default());
         b.flagged("dt", c(0.0), Flags::default());
@@ -31,7 +40,17 @@ impl B {
     }
     pub(crate) fn flagged(&mut self, name: &str, expr: Expr, flags: Flags) -> VarId {
         let span = self.span();
-        let v = Variable { name: name.into(), path: name.into(), node: NodeId(0), expr, flags, span, doc: vec![], element: None, constraint: None };
+        let v = Variable {
+            name: name.into(),
+            path: name.into(),
+            node: NodeId(0),
+            expr,
+            flags,
+            span,
+            doc: vec![],
+            element: None,
+            constraint: None,
+        };
         self.net.variables.push(v);
         VarId(self.net.variables.len() as u32 - 1)
     }
@@ -97,7 +116,11 @@ fn decay_error(method: Method, h: f64) -> f64 {
 
 #[test]
 fn rk4_is_fourth_order() {
-    let (e1, e2, e3) = (decay_error(Method::RungeKutta, 0.1), decay_error(Method::RungeKutta, 0.05), decay_error(Method::RungeKutta, 0.025));
+    let (e1, e2, e3) = (
+        decay_error(Method::RungeKutta, 0.1),
+        decay_error(Method::RungeKutta, 0.05),
+        decay_error(Method::RungeKutta, 0.025),
+    );
     assert!(e1 < 1e-5, "{e1}");
     for ratio in [e1 / e2, e2 / e3] {
         assert!((14.0..18.0).contains(&ratio), "ratio {ratio}");
@@ -372,16 +395,55 @@ fn language_benchmark_full() {
 // ---- property test: compiled expressions against a reference evaluator ----
 
 const FUNCS: &[(Func, usize)] = &[
-    (Func::Sin, 1), (Func::Cos, 1), (Func::Tan, 1), (Func::Asin, 1), (Func::Acos, 1), (Func::Atan, 1),
-    (Func::Sinh, 1), (Func::Cosh, 1), (Func::Tanh, 1), (Func::Exp, 1), (Func::Exp2, 1), (Func::Ln, 1),
-    (Func::Log10, 1), (Func::Sqrt, 1), (Func::Invsqrt, 1), (Func::Abs, 1), (Func::Floor, 1), (Func::Ceil, 1),
-    (Func::Round, 1), (Func::Erf, 1), (Func::Sign, 1), (Func::Atan2, 2), (Func::Pow, 2), (Func::Csign, 2),
-    (Func::Hypot, 1), (Func::Hypot, 2), (Func::Min, 1), (Func::Min, 2), (Func::Max, 1), (Func::Max, 2),
-    (Func::Clip, 3), (Func::Cycle, 3), (Func::Lerp, 3),
+    (Func::Sin, 1),
+    (Func::Cos, 1),
+    (Func::Tan, 1),
+    (Func::Asin, 1),
+    (Func::Acos, 1),
+    (Func::Atan, 1),
+    (Func::Sinh, 1),
+    (Func::Cosh, 1),
+    (Func::Tanh, 1),
+    (Func::Exp, 1),
+    (Func::Exp2, 1),
+    (Func::Ln, 1),
+    (Func::Log10, 1),
+    (Func::Sqrt, 1),
+    (Func::Invsqrt, 1),
+    (Func::Abs, 1),
+    (Func::Floor, 1),
+    (Func::Ceil, 1),
+    (Func::Round, 1),
+    (Func::Erf, 1),
+    (Func::Sign, 1),
+    (Func::Atan2, 2),
+    (Func::Pow, 2),
+    (Func::Csign, 2),
+    (Func::Hypot, 1),
+    (Func::Hypot, 2),
+    (Func::Min, 1),
+    (Func::Min, 2),
+    (Func::Max, 1),
+    (Func::Max, 2),
+    (Func::Clip, 3),
+    (Func::Cycle, 3),
+    (Func::Lerp, 3),
 ];
 const BINS: &[BinOp] = &[
-    BinOp::Pow, BinOp::Mul, BinOp::Div, BinOp::Mod, BinOp::Add, BinOp::Sub, BinOp::Lt, BinOp::Gt,
-    BinOp::Le, BinOp::Ge, BinOp::Eq, BinOp::Ne, BinOp::And, BinOp::Or,
+    BinOp::Pow,
+    BinOp::Mul,
+    BinOp::Div,
+    BinOp::Mod,
+    BinOp::Add,
+    BinOp::Sub,
+    BinOp::Lt,
+    BinOp::Gt,
+    BinOp::Le,
+    BinOp::Ge,
+    BinOp::Eq,
+    BinOp::Ne,
+    BinOp::And,
+    BinOp::Or,
 ];
 const VALUES: &[f64] = &[0.0, -0.0, 1.0, -1.0, 0.5, -0.5, 2.5, -2.5, 3.0, 1e-12, 7.25, -13.0, f64::INFINITY];
 
@@ -389,7 +451,11 @@ fn truth(x: f64) -> bool {
     !(x.abs() < 1e-11)
 }
 fn f(b: bool) -> f64 {
-    if b { 1.0 } else { 0.0 }
+    if b {
+        1.0
+    } else {
+        0.0
+    }
 }
 
 /// The reference semantics (reference sections 2.1 and 2.3), straight from the text.
@@ -408,7 +474,11 @@ fn eval(e: &Expr, vars: &[f64]) -> f64 {
                 BinOp::Div => a / b,
                 BinOp::Mod => {
                     let r = libm::fmod(a, b);
-                    if r < 0.0 && b > 0.0 { r + b } else { r }
+                    if r < 0.0 && b > 0.0 {
+                        r + b
+                    } else {
+                        r
+                    }
                 }
                 BinOp::Add => a + b,
                 BinOp::Sub => a - b,
@@ -422,7 +492,13 @@ fn eval(e: &Expr, vars: &[f64]) -> f64 {
                 BinOp::Or => f(truth(a) || truth(b)),
             }
         }
-        Expr::Cond(c, a, b) => if truth(eval(c, vars)) { eval(a, vars) } else { eval(b, vars) },
+        Expr::Cond(c, a, b) => {
+            if truth(eval(c, vars)) {
+                eval(a, vars)
+            } else {
+                eval(b, vars)
+            }
+        }
         Expr::Call(func, args) => call(*func, &args.iter().map(|a| eval(a, vars)).collect::<Vec<_>>()),
         Expr::Deriv(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => unreachable!(),
     }
@@ -451,15 +527,41 @@ fn call(func: Func, a: &[f64]) -> f64 {
         (Ceil, [x]) => libm::ceil(*x),
         (Round, [x]) => libm::round(*x),
         (Erf, [x]) => libm::erf(*x),
-        (Sign, [x]) => if x.is_sign_negative() { -1.0 } else { 1.0 },
+        (Sign, [x]) => {
+            if x.is_sign_negative() {
+                -1.0
+            } else {
+                1.0
+            }
+        }
         (Min, [x]) | (Max, [x]) => *x,
         (Atan2, [y, x]) => libm::atan2(*y, *x),
         (Pow, [x, y]) => libm::pow(*x, *y),
         (Csign, [x, y]) => libm::copysign(*x, *y),
         (Hypot, [x, y]) => libm::hypot(*x, *y),
-        (Min, [x, y]) => if x < y { *x } else { *y },
-        (Max, [x, y]) => if x > y { *x } else { *y },
-        (Clip, [x, lo, hi]) => if x < lo { *lo } else if x > hi { *hi } else { *x },
+        (Min, [x, y]) => {
+            if x < y {
+                *x
+            } else {
+                *y
+            }
+        }
+        (Max, [x, y]) => {
+            if x > y {
+                *x
+            } else {
+                *y
+            }
+        }
+        (Clip, [x, lo, hi]) => {
+            if x < lo {
+                *lo
+            } else if x > hi {
+                *hi
+            } else {
+                *x
+            }
+        }
         (Cycle, [x, lo, hi]) => {
             if x > hi {
                 lo + libm::fmod(x - lo, hi - lo)
@@ -476,15 +578,18 @@ fn call(func: Func, a: &[f64]) -> f64 {
 
 /// Variables 2, 3, 4 are the inputs a, b, c.
 fn arb_expr() -> impl Strategy<Value = Expr> {
-    let leaf = prop_oneof![
-        prop::sample::select(VALUES).prop_map(Expr::Const),
-        (2u32..5).prop_map(|i| Expr::Var(VarId(i))),
-    ];
+    let leaf =
+        prop_oneof![prop::sample::select(VALUES).prop_map(Expr::Const), (2u32..5).prop_map(|i| Expr::Var(VarId(i))),];
     leaf.prop_recursive(5, 40, 3, |inner| {
         prop_oneof![
-            (prop::sample::select(&[UnOp::Neg, UnOp::Plus, UnOp::Not][..]), inner.clone()).prop_map(|(op, a)| Expr::Unary(op, Box::new(a))),
+            (prop::sample::select(&[UnOp::Neg, UnOp::Plus, UnOp::Not][..]), inner.clone())
+                .prop_map(|(op, a)| Expr::Unary(op, Box::new(a))),
             (prop::sample::select(BINS), inner.clone(), inner.clone()).prop_map(|(op, a, b)| bin(op, a, b)),
-            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(c, a, b)| Expr::Cond(Box::new(c), Box::new(a), Box::new(b))),
+            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(c, a, b)| Expr::Cond(
+                Box::new(c),
+                Box::new(a),
+                Box::new(b)
+            )),
             (prop::sample::select(FUNCS), prop::collection::vec(inner, 3)).prop_map(|((func, n), mut args)| {
                 args.truncate(n);
                 Expr::Call(func, args)
@@ -520,7 +625,9 @@ proptest! {
 #[test]
 fn host_writes_to_inputs_reach_dependents_after_refresh() {
     let mut map = tensile::source::SourceMap::new();
-    let net = tensile::model::load_str(&mut map, "h.cdn", "x = 1 | in\ny = \"2 * x\"\nz = \"y + 1\"\n", &Default::default()).unwrap();
+    let net =
+        tensile::model::load_str(&mut map, "h.cdn", "x = 1 | in\ny = \"2 * x\"\nz = \"y + 1\"\n", &Default::default())
+            .unwrap();
     let p = tensile::compile::compile(&net).unwrap();
     let mut r = tensile::integrate::Runner::new(std::sync::Arc::new(p), net.method, 1);
     r.begin(0.0).unwrap();

@@ -31,9 +31,18 @@ fn inp(p: &Plant, name: &str) -> PortId {
 fn family(s: f64) -> Vec<[f64; 3]> {
     let h = 0.5;
     vec![
-        [-s, -h, 0.0], [-s, h, 0.0], [s, -h, 0.0], [s, h, 0.0],
-        [0.0, -s, -h], [0.0, -s, h], [0.0, s, -h], [0.0, s, h],
-        [-h, 0.0, s], [h, 0.0, s], [-h, 0.0, -s], [h, 0.0, -s],
+        [-s, -h, 0.0],
+        [-s, h, 0.0],
+        [s, -h, 0.0],
+        [s, h, 0.0],
+        [0.0, -s, -h],
+        [0.0, -s, h],
+        [0.0, s, -h],
+        [0.0, s, h],
+        [-h, 0.0, s],
+        [h, 0.0, s],
+        [-h, 0.0, -s],
+        [h, 0.0, -s],
     ]
 }
 
@@ -110,10 +119,13 @@ fn static_tensions(m: &ModelFile) -> Vec<f64> {
     }
     let (_, g, _) = energy_grad_hess(&x, &sp);
     assert!(g.norm() < 1e-5, "static solve did not converge: |g| = {}", g.norm());
-    sp.iter().take(36).map(|&(a, b, k, r, _)| {
-        let d = Vector3::new(x[3 * b] - x[3 * a], x[3 * b + 1] - x[3 * a + 1], x[3 * b + 2] - x[3 * a + 2]);
-        (k * (d.norm() - r)).max(0.0)
-    }).collect()
+    sp.iter()
+        .take(36)
+        .map(|&(a, b, k, r, _)| {
+            let d = Vector3::new(x[3 * b] - x[3 * a], x[3 * b + 1] - x[3 * a + 1], x[3 * b + 2] - x[3 * a + 2]);
+            (k * (d.norm() - r)).max(0.0)
+        })
+        .collect()
 }
 
 #[test]
@@ -129,7 +141,14 @@ fn zero_gravity_equilibrium_matches_static_energy_minimum() {
     }
     let t = p.output(out(&p, "strings.tension")).to_vec();
     let worst = (0..36).map(|i| (t[i] - reference[i]).abs() / reference[i]).fold(0.0, f64::max);
-    eprintln!("equilibrium: plant inner {:.3} N outer {:.3} N, static inner {:.3} N outer {:.3} N, worst error {:.4}%", t[0], t[12], reference[0], reference[12], 100.0 * worst);
+    eprintln!(
+        "equilibrium: plant inner {:.3} N outer {:.3} N, static inner {:.3} N outer {:.3} N, worst error {:.4}%",
+        t[0],
+        t[12],
+        reference[0],
+        reference[12],
+        100.0 * worst
+    );
     for i in 0..36 {
         let err = (t[i] - reference[i]).abs() / reference[i];
         assert!(err < 0.02, "string {i}: plant {} N, static {} N", t[i], reference[i]);
@@ -150,7 +169,8 @@ fn total_energy(p: &Plant, m: &ModelFile) -> f64 {
         e += 0.5 * m.struts.mass * sq(&sv[3 * i..3 * i + 3]) + 0.5 * i_strut * sq(&sw[3 * i..3 * i + 3]);
     }
     let i_pay = 0.4 * m.payload.mass * m.payload.radius.powi(2);
-    e += 0.5 * m.payload.mass * sq(p.output(out(p, "payload.vel"))) + 0.5 * i_pay * sq(p.output(out(p, "payload.angvel")));
+    e += 0.5 * m.payload.mass * sq(p.output(out(p, "payload.vel")))
+        + 0.5 * i_pay * sq(p.output(out(p, "payload.angvel")));
     let (l, r) = (p.output(out(p, "strings.length")), p.output(out(p, "strings.rest")));
     for i in 0..36 {
         let x = (l[i] - r[i]).max(0.0);
@@ -186,7 +206,8 @@ fn undamped_free_floating_energy_stays_bounded_for_60_s() {
 
 /// Total angular momentum about the origin, Σ m r × v + I ω, from the outputs.
 fn angular_momentum(p: &Plant, m: &ModelFile) -> Vector3<f64> {
-    let (sp, sv, sw) = (p.output(out(p, "struts.pos")), p.output(out(p, "struts.vel")), p.output(out(p, "struts.angvel")));
+    let (sp, sv, sw) =
+        (p.output(out(p, "struts.pos")), p.output(out(p, "struts.vel")), p.output(out(p, "struts.angvel")));
     let i_strut = m.struts.mass * m.struts.length.powi(2) / 12.0;
     let mut l = Vector3::zeros();
     for i in 0..6 {
@@ -221,7 +242,10 @@ fn payload_torque_changes_angular_momentum_by_torque_times_time() {
     let q = out(&p, "payload.quat");
     let mut expect = Vector3::zeros();
     for _ in 0..steps {
-        let (w, x, y, z) = { let v = p.output(q); (v[0], v[1], v[2], v[3]) };
+        let (w, x, y, z) = {
+            let v = p.output(q);
+            (v[0], v[1], v[2], v[3])
+        };
         let axis = Vector3::new(1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y));
         expect += axis * 2.0 * p.dt();
         p.step().unwrap();
@@ -276,7 +300,11 @@ fn slack_strings_never_push() {
     for _ in 0..300 {
         p.step().unwrap();
     }
-    let (len, rest, ten) = (p.output(out(&p, "strings.length"))[20], p.output(out(&p, "strings.rest"))[20], p.output(out(&p, "strings.tension")));
+    let (len, rest, ten) = (
+        p.output(out(&p, "strings.length"))[20],
+        p.output(out(&p, "strings.rest"))[20],
+        p.output(out(&p, "strings.tension")),
+    );
     assert!(len < rest, "string 20 should be slack: length {len}, rest {rest}");
     assert_eq!(ten[20], 0.0);
     assert!(ten[12] > 10.0);
@@ -471,8 +499,13 @@ fn ray_heights_match_the_random_terrain_and_slope() {
     check_rays(&m, |x, z| t.height(x, z), 3.0, 2e-3);
     // The random relief itself: bounded by its amplitude, seed-dependent, not constant.
     let (a, b) = (model(&[], Some("random:7")), model(&[], Some("random:8")));
-    let (ta, tb) = (tensile::physics::terrain::Terrain::new(&a.terrain, [0.0; 2]), tensile::physics::terrain::Terrain::new(&b.terrain, [0.0; 2]));
-    let samples: Vec<(f64, f64)> = (0..400).map(|i| (ta.height(i as f64 * 0.37, i as f64 * 0.11), tb.height(i as f64 * 0.37, i as f64 * 0.11))).collect();
+    let (ta, tb) = (
+        tensile::physics::terrain::Terrain::new(&a.terrain, [0.0; 2]),
+        tensile::physics::terrain::Terrain::new(&b.terrain, [0.0; 2]),
+    );
+    let samples: Vec<(f64, f64)> = (0..400)
+        .map(|i| (ta.height(i as f64 * 0.37, i as f64 * 0.11), tb.height(i as f64 * 0.37, i as f64 * 0.11)))
+        .collect();
     assert!(samples.iter().all(|s| s.0.abs() <= 0.05 && s.1.abs() <= 0.05));
     assert!(samples.iter().any(|s| s.0 != s.1));
     assert!(samples.iter().map(|s| s.0).fold(f64::NEG_INFINITY, f64::max) > 0.02);
@@ -481,7 +514,11 @@ fn ray_heights_match_the_random_terrain_and_slope() {
 #[test]
 fn box_obstacles_are_seen_by_the_rays() {
     let mut m = model(&[], None);
-    m.terrain.boxes.push(tensile::physics::model_file::BoxObstacle { center: [0.0, -0.5, 0.0], half_extents: [5.0, 0.6, 5.0], yaw_deg: 30.0 });
+    m.terrain.boxes.push(tensile::physics::model_file::BoxObstacle {
+        center: [0.0, -0.5, 0.0],
+        half_extents: [5.0, 0.6, 5.0],
+        yaw_deg: 30.0,
+    });
     let p = Plant::new(&m).unwrap();
     // The robot was placed on the flat ground (y = 0) but the box top is at 0.1 m, so the
     // lowest node (0.03 m above y = 0) is inside the box: its solid ray reads 0.
@@ -544,7 +581,26 @@ fn ports_are_unique_named_and_cover_the_trace() {
         assert!(!a.meaning.is_empty() && !a.unit.is_empty());
         assert_eq!(a.columns.len(), a.len(), "{}", a.name);
     }
-    for name in ["time", "nodes.pos", "nodes.height", "strings.length", "strings.rest", "strings.tension", "strings.dir", "strings.height", "payload.pos", "payload.vel", "payload.quat", "payload.angvel", "com.pos", "com.vel", "com.heading_vel", "contact.face", "inner.dir", "outer.height"] {
+    for name in [
+        "time",
+        "nodes.pos",
+        "nodes.height",
+        "strings.length",
+        "strings.rest",
+        "strings.tension",
+        "strings.dir",
+        "strings.height",
+        "payload.pos",
+        "payload.vel",
+        "payload.quat",
+        "payload.angvel",
+        "com.pos",
+        "com.vel",
+        "com.heading_vel",
+        "contact.face",
+        "inner.dir",
+        "outer.height",
+    ] {
         out(&p, name);
     }
     for name in ["strings.target", "inner.target", "outer.target", "payload.torque", "payload.torque_body", "heading"] {
@@ -639,7 +695,11 @@ fn ui_render(path: &std::path::Path) -> String {
 #[test]
 fn bad_model_files_give_golden_diagnostics() {
     let bless = std::env::var("TENSILE_BLESS").is_ok_and(|v| v == "1");
-    let mut cases: Vec<_> = std::fs::read_dir("tests/ui_model").unwrap().map(|e| e.unwrap().path()).filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "args")).collect();
+    let mut cases: Vec<_> = std::fs::read_dir("tests/ui_model")
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml" || e == "args"))
+        .collect();
     cases.sort();
     assert!(cases.len() >= 10);
     let mut failed = Vec::new();
@@ -655,7 +715,11 @@ fn bad_model_files_give_golden_diagnostics() {
             failed.push(format!("{}:\n{got}", rel.display()));
         }
     }
-    assert!(failed.is_empty(), "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}", failed.join("\n"));
+    assert!(
+        failed.is_empty(),
+        "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}",
+        failed.join("\n")
+    );
 }
 
 // ---------- bad input never panics ----------
@@ -664,8 +728,29 @@ mod never_panics {
     use super::*;
     use proptest::prelude::*;
 
-    const KEYS: &[&str] = &["strings.k", "strings.damping", "struts.mass", "struts.length", "payload.radius", "payload.anchor_radius", "world.substeps", "world.controller_dt", "motors.min_rest", "motors.max_velocity", "terrain.cell", "terrain.slope_deg", "start.clearance", "nodes.positions[3][1]", "strings.outer[2][0]", "struts.pairs[1]", "world.heading", "start.pose", "nope.key"];
-    const VALUES: &[&str] = &["0", "-1", "1e300", "nan", "inf", "3", "0.7", "[1, 2]", "\"x\"", "true", "[]", "12", "symmetric", "1e-9"];
+    const KEYS: &[&str] = &[
+        "strings.k",
+        "strings.damping",
+        "struts.mass",
+        "struts.length",
+        "payload.radius",
+        "payload.anchor_radius",
+        "world.substeps",
+        "world.controller_dt",
+        "motors.min_rest",
+        "motors.max_velocity",
+        "terrain.cell",
+        "terrain.slope_deg",
+        "start.clearance",
+        "nodes.positions[3][1]",
+        "strings.outer[2][0]",
+        "struts.pairs[1]",
+        "world.heading",
+        "start.pose",
+        "nope.key",
+    ];
+    const VALUES: &[&str] =
+        &["0", "-1", "1e300", "nan", "inf", "3", "0.7", "[1, 2]", "\"x\"", "true", "[]", "12", "symmetric", "1e-9"];
 
     proptest! {
         #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]

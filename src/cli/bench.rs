@@ -36,10 +36,12 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
 pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
     let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 7) };
     let mut map = crate::source::SourceMap::new();
-    let model = crate::physics::load_model(&mut map, Path::new(super::robot::DEFAULT_MODEL), &[], None).map_err(|_| anyhow::anyhow!("the model does not load"))?;
+    let model = crate::physics::load_model(&mut map, Path::new(super::robot::DEFAULT_MODEL), &[], None)
+        .map_err(|_| anyhow::anyhow!("the model does not load"))?;
     let text = std::fs::read_to_string(super::robot::DEFAULT_CONTROLLER)?;
     let mut map = crate::source::SourceMap::new();
-    let net = crate::model::load_str(&mut map, super::robot::DEFAULT_CONTROLLER, &text, &Default::default()).map_err(|_| anyhow::anyhow!("the controller does not load"))?;
+    let net = crate::model::load_str(&mut map, super::robot::DEFAULT_CONTROLLER, &text, &Default::default())
+        .map_err(|_| anyhow::anyhow!("the controller does not load"))?;
     let (mut passive, mut coupled, mut in_plant) = (f64::INFINITY, f64::INFINITY, 0.0);
     for _ in 0..reps {
         let mut plant = crate::physics::Plant::new(&model)?;

@@ -42,7 +42,17 @@ fn add_var(net: &mut Network, node: NodeId, name: &str, expr: Expr, integrated: 
     let prefix = &net.nodes[node.0 as usize].path;
     let path = if prefix.is_empty() { name.to_string() } else { format!("{prefix}.{name}") };
     let flags = Flags { integrated, ..Flags::default() };
-    let v = Variable { name: name.into(), path, node, expr, flags, span: Span::DUMMY, doc: Vec::new(), element: None, constraint: None };
+    let v = Variable {
+        name: name.into(),
+        path,
+        node,
+        expr,
+        flags,
+        span: Span::DUMMY,
+        doc: Vec::new(),
+        element: None,
+        constraint: None,
+    };
     net.variables.push(v);
     VarId(net.variables.len() as u32 - 1)
 }
@@ -54,7 +64,16 @@ fn add_action(net: &mut Network, target: VarId, expr: Expr, origin: String) {
 /// The Hopf ring as a network, with the (x, y) ids of every oscillator.
 fn network() -> (Network, Vec<(VarId, VarId)>) {
     let root = Node { path: String::new(), parent: None, span: Span::DUMMY, doc: Vec::new() };
-    let mut net = Network { nodes: vec![root], variables: Vec::new(), actions: Vec::new(), method: Method::RungeKutta, method_declared: true, rand_count: 0, doc: Vec::new(), ..Network::default() };
+    let mut net = Network {
+        nodes: vec![root],
+        variables: Vec::new(),
+        actions: Vec::new(),
+        method: Method::RungeKutta,
+        method_declared: true,
+        rand_count: 0,
+        doc: Vec::new(),
+        ..Network::default()
+    };
     add_var(&mut net, NodeId(0), "t", Expr::Const(0.0), false);
     add_var(&mut net, NodeId(0), "dt", Expr::Const(0.0), false);
     let gamma = add_var(&mut net, NodeId(0), "gamma", Expr::Const(GAMMA), false);
@@ -68,7 +87,13 @@ fn network() -> (Network, Vec<(VarId, VarId)>) {
         let x = add_var(&mut net, node, "x", Expr::Const(x0), true);
         let y = add_var(&mut net, node, "y", Expr::Const(y0), true);
         let w = add_var(&mut net, node, "omega", Expr::Const(omega(i)), false);
-        let r2 = add_var(&mut net, node, "r2", bin(BinOp::Add, bin(BinOp::Mul, var(x), var(x)), bin(BinOp::Mul, var(y), var(y))), false);
+        let r2 = add_var(
+            &mut net,
+            node,
+            "r2",
+            bin(BinOp::Add, bin(BinOp::Mul, var(x), var(x)), bin(BinOp::Mul, var(y), var(y))),
+            false,
+        );
         let a = add_var(&mut net, node, "a", bin(BinOp::Mul, var(gamma), bin(BinOp::Sub, var(mu), var(r2))), false);
         let dx = bin(BinOp::Sub, bin(BinOp::Mul, var(a), var(x)), bin(BinOp::Mul, var(w), var(y)));
         let dy = bin(BinOp::Add, bin(BinOp::Mul, var(a), var(y)), bin(BinOp::Mul, var(w), var(x)));
@@ -104,7 +129,8 @@ fn hand_run(steps: u64) -> Vec<f64> {
     for i in 0..N {
         (y[2 * i], y[2 * i + 1]) = init(i);
     }
-    let (mut y0, mut k1, mut k2, mut k3, mut k4) = (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let (mut y0, mut k1, mut k2, mut k3, mut k4) =
+        (vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]);
     let h = std::hint::black_box(H);
     let (h2, h6) = (0.5 * h, h / 6.0);
     for _ in 0..steps {
@@ -159,7 +185,11 @@ pub fn lang_bench(quick: bool) -> String {
     }
     let diff = compiled.iter().zip(&hand).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
     let ns = |s: f64| s * 1e9 / steps as f64;
-    let _ = writeln!(out, "language benchmark: Hopf ring, {N} oscillators ({} states), RK4, h = {H}, {steps} steps, best of {rounds}", 2 * N);
+    let _ = writeln!(
+        out,
+        "language benchmark: Hopf ring, {N} oscillators ({} states), RK4, h = {H}, {steps} steps, best of {rounds}",
+        2 * N
+    );
     let _ = writeln!(out, "  compiled (register VM): {:8.3} s  {:9.1} ns/step", t_vm, ns(t_vm));
     let _ = writeln!(out, "  hand-written Rust:      {:8.3} s  {:9.1} ns/step", t_hand, ns(t_hand));
     let _ = writeln!(out, "  ratio compiled/hand:    {:8.2}x", t_vm / t_hand);

@@ -24,7 +24,12 @@ pub struct CheckArgs {
 }
 
 /// Loads and compiles a network, printing its diagnostics; None when it has errors.
-pub fn load_and_compile(map: &mut SourceMap, file: &std::path::Path, opts: &ModelOpts, color: bool) -> anyhow::Result<Option<(Network, compile::program::Program)>> {
+pub fn load_and_compile(
+    map: &mut SourceMap,
+    file: &std::path::Path,
+    opts: &ModelOpts,
+    color: bool,
+) -> anyhow::Result<Option<(Network, compile::program::Program)>> {
     let lo = opts.load_options()?;
     let net = match crate::model::load_file(map, file, &lo) {
         Ok(n) => n,
@@ -84,7 +89,9 @@ pub fn summary(net: &Network) -> String {
 pub fn states(net: &Network) -> Vec<VarId> {
     (0..net.variables.len() as u32)
         .map(VarId)
-        .filter(|&v| net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative))
+        .filter(|&v| {
+            net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative)
+        })
         .collect()
 }
 

@@ -35,7 +35,11 @@ fn plant_columns(plant: &Plant) -> anyhow::Result<(Vec<String>, Vec<crate::physi
     let mut names = Vec::new();
     let mut ids = Vec::new();
     for port in ["com.pos", "payload.pos", "strings.rest", "strings.tension"] {
-        let info = plant.ports().iter().find(|p| p.name == port && p.dir == Direction::Output).with_context(|| format!("the plant has no port {port}"))?;
+        let info = plant
+            .ports()
+            .iter()
+            .find(|p| p.name == port && p.dir == Direction::Output)
+            .with_context(|| format!("the plant has no port {port}"))?;
         names.extend(info.columns.iter().cloned());
         ids.push(info.id());
     }
@@ -54,7 +58,15 @@ pub struct Outcome {
 
 /// Loads a controller and runs it on the model for `duration` s. Errors before the first
 /// step (the controller does not build, bind or compile) are rendered on stderr.
-pub fn run_controller(controller: &Path, model: &ModelFile, opts: &crate::model::LoadOptions, duration: f64, seed: u64, monitor: &[String], color: bool) -> anyhow::Result<Outcome> {
+pub fn run_controller(
+    controller: &Path,
+    model: &ModelFile,
+    opts: &crate::model::LoadOptions,
+    duration: f64,
+    seed: u64,
+    monitor: &[String],
+    color: bool,
+) -> anyhow::Result<Outcome> {
     let mut map = SourceMap::new();
     let net = match crate::model::load_file(&mut map, controller, opts) {
         Ok(n) => n,
@@ -106,7 +118,13 @@ pub fn run_controller(controller: &Path, model: &ModelFile, opts: &crate::model:
 }
 
 /// Runs a controller on the model and writes the output folder.
-pub fn sim_controller(args: &SimArgs, controller: &Path, model: &ModelFile, controller_params: Vec<String>, color: bool) -> anyhow::Result<()> {
+pub fn sim_controller(
+    args: &SimArgs,
+    controller: &Path,
+    model: &ModelFile,
+    controller_params: Vec<String>,
+    color: bool,
+) -> anyhow::Result<()> {
     let opts = super::ModelOpts { defines: args.defines.clone(), params: controller_params }.load_options()?;
     let seed = args.seed.unwrap_or(super::run::DEFAULT_SEED);
     let out = run_controller(controller, model, &opts, args.duration, seed, &args.monitor, color)?;

@@ -41,7 +41,11 @@ fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
     let mut rd = csv::Reader::from_reader(trace.as_bytes());
     let header: Vec<String> = rd.headers().ok()?.iter().map(String::from).collect();
     let (ix, iz) = (header.iter().position(|h| h == "com.x")?, header.iter().position(|h| h == "com.z")?);
-    let rows: Vec<(f64, f64, f64)> = rd.records().filter_map(|r| r.ok()).map(|r| (r[0].parse().unwrap_or(0.0), r[ix].parse().unwrap_or(0.0), r[iz].parse().unwrap_or(0.0))).collect();
+    let rows: Vec<(f64, f64, f64)> = rd
+        .records()
+        .filter_map(|r| r.ok())
+        .map(|r| (r[0].parse().unwrap_or(0.0), r[ix].parse().unwrap_or(0.0), r[iz].parse().unwrap_or(0.0)))
+        .collect();
     let start = rows.iter().find(|r| r.0 >= t0)?;
     let end = rows.last()?;
     Some(((end.1 - start.1).powi(2) + (end.2 - start.2).powi(2)).sqrt())
@@ -49,19 +53,123 @@ fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
 
 /// The experiments of thesis section 6 and 7.
 pub const EXPERIMENTS: &[Experiment] = &[
-    Experiment { name: "reactive-flat", controller: "cdn/controllers/reactive.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 1 m/s (6.3)" },
-    Experiment { name: "reactive-uphill8", controller: "cdn/controllers/reactive.cdn", terrain: "slope:8", duration: 60.0, params: &[], defines: &["hx=-1"], thesis: "handles 8° slopes (6.3)" },
-    Experiment { name: "reactive-bumps", controller: "cdn/controllers/reactive.cdn", terrain: "bumps", duration: 60.0, params: &[], defines: &[], thesis: "handles bumpy terrain (6.3)" },
-    Experiment { name: "reactive-random", controller: "cdn/controllers/reactive.cdn", terrain: "random:1", duration: 60.0, params: &[], defines: &[], thesis: "rough terrain (5.2, Fig. 45)" },
-    Experiment { name: "ik1-flat", controller: "cdn/controllers/ik1.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "up to 0.57 m/s (6.4.1)" },
-    Experiment { name: "ik2-flat", controller: "cdn/controllers/ik2.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "not reported (6.4.2)" },
-    Experiment { name: "gyroscopic-flat", controller: "cdn/controllers/gyroscopic.cdn", terrain: "flat", duration: 60.0, params: &["payload.anchor_radius=0.05"], defines: &[], thesis: "53 m in 60 s, 0.88 m/s (6.5)" },
-    Experiment { name: "awo-cpg-60", controller: "cdn/controllers/awo_cpg.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "much shorter than reactive (6.6.1)" },
-    Experiment { name: "awo-cpg-90", controller: "cdn/controllers/awo_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "50 s learning + 40 s CPG (Fig. 38)" },
-    Experiment { name: "hopf-cpg-60", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 60.0, params: &[], defines: &[], thesis: "Fig. 44 (6.8)" },
-    Experiment { name: "hopf-cpg-90", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "56.8 m, open loop (Fig. 41)" },
-    Experiment { name: "hopf-height-90", controller: "cdn/controllers/hopf_cpg.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &["height_feedback=1"], thesis: "74.3 m, height feedback (Fig. 42)" },
-    Experiment { name: "hybrid-90", controller: "cdn/controllers/hybrid.cdn", terrain: "flat", duration: 90.0, params: &[], defines: &[], thesis: "the straightest path (Fig. 43)" },
+    Experiment {
+        name: "reactive-flat",
+        controller: "cdn/controllers/reactive.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "up to 1 m/s (6.3)",
+    },
+    Experiment {
+        name: "reactive-uphill8",
+        controller: "cdn/controllers/reactive.cdn",
+        terrain: "slope:8",
+        duration: 60.0,
+        params: &[],
+        defines: &["hx=-1"],
+        thesis: "handles 8° slopes (6.3)",
+    },
+    Experiment {
+        name: "reactive-bumps",
+        controller: "cdn/controllers/reactive.cdn",
+        terrain: "bumps",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "handles bumpy terrain (6.3)",
+    },
+    Experiment {
+        name: "reactive-random",
+        controller: "cdn/controllers/reactive.cdn",
+        terrain: "random:1",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "rough terrain (5.2, Fig. 45)",
+    },
+    Experiment {
+        name: "ik1-flat",
+        controller: "cdn/controllers/ik1.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "up to 0.57 m/s (6.4.1)",
+    },
+    Experiment {
+        name: "ik2-flat",
+        controller: "cdn/controllers/ik2.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "not reported (6.4.2)",
+    },
+    Experiment {
+        name: "gyroscopic-flat",
+        controller: "cdn/controllers/gyroscopic.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &["payload.anchor_radius=0.05"],
+        defines: &[],
+        thesis: "53 m in 60 s, 0.88 m/s (6.5)",
+    },
+    Experiment {
+        name: "awo-cpg-60",
+        controller: "cdn/controllers/awo_cpg.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "much shorter than reactive (6.6.1)",
+    },
+    Experiment {
+        name: "awo-cpg-90",
+        controller: "cdn/controllers/awo_cpg.cdn",
+        terrain: "flat",
+        duration: 90.0,
+        params: &[],
+        defines: &[],
+        thesis: "50 s learning + 40 s CPG (Fig. 38)",
+    },
+    Experiment {
+        name: "hopf-cpg-60",
+        controller: "cdn/controllers/hopf_cpg.cdn",
+        terrain: "flat",
+        duration: 60.0,
+        params: &[],
+        defines: &[],
+        thesis: "Fig. 44 (6.8)",
+    },
+    Experiment {
+        name: "hopf-cpg-90",
+        controller: "cdn/controllers/hopf_cpg.cdn",
+        terrain: "flat",
+        duration: 90.0,
+        params: &[],
+        defines: &[],
+        thesis: "56.8 m, open loop (Fig. 41)",
+    },
+    Experiment {
+        name: "hopf-height-90",
+        controller: "cdn/controllers/hopf_cpg.cdn",
+        terrain: "flat",
+        duration: 90.0,
+        params: &[],
+        defines: &["height_feedback=1"],
+        thesis: "74.3 m, height feedback (Fig. 42)",
+    },
+    Experiment {
+        name: "hybrid-90",
+        controller: "cdn/controllers/hybrid.cdn",
+        terrain: "flat",
+        duration: 90.0,
+        params: &[],
+        defines: &[],
+        thesis: "the straightest path (Fig. 43)",
+    },
 ];
 
 /// Arguments of `tensile experiments`.
@@ -82,7 +190,8 @@ pub struct ExperimentsArgs {
 }
 
 fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
-    let (mut model_params, _) = super::coupled::split_params(path, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let (mut model_params, _) =
+        super::coupled::split_params(path, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
     model_params.extend(MOTORS.iter().map(|s| s.to_string()));
     let mut map = SourceMap::new();
     crate::physics::load_model(&mut map, path, &model_params, Some(e.terrain)).map_err(|d| {
@@ -94,11 +203,16 @@ fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
 /// One table row, or the reason there is none.
 fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
     if !Path::new(e.controller).exists() {
-        return Ok(format!("| {} | `{}` | {} | {} s | not available | | | | | {} |", e.name, e.controller, e.terrain, e.duration, e.thesis));
+        return Ok(format!(
+            "| {} | `{}` | {} | {} s | not available | | | | | {} |",
+            e.name, e.controller, e.terrain, e.duration, e.thesis
+        ));
     }
     let model = model_for(&a.model, e)?;
-    let (_, ctl_params) = super::coupled::split_params(&a.model, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-    let opts = super::ModelOpts { defines: e.defines.iter().map(|s| s.to_string()).collect(), params: ctl_params }.load_options()?;
+    let (_, ctl_params) =
+        super::coupled::split_params(&a.model, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
+    let opts = super::ModelOpts { defines: e.defines.iter().map(|s| s.to_string()).collect(), params: ctl_params }
+        .load_options()?;
     let out = run_controller(Path::new(e.controller), &model, &opts, e.duration, super::run::DEFAULT_SEED, &[], false)?;
     let dir = a.out_dir.join(e.name);
     let json = serde_json::to_string_pretty(&out.summary)? + "\n";
@@ -107,7 +221,11 @@ fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
     let s = &out.summary;
     let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
     let learning = e.controller.contains("cpg") || e.controller.contains("hybrid");
-    let cpg = if learning && e.duration > T_LEARN { displacement_after(&out.trace, T_LEARN).map(|d| format!("{d:.1} m")).unwrap_or_default() } else { String::new() };
+    let cpg = if learning && e.duration > T_LEARN {
+        displacement_after(&out.trace, T_LEARN).map(|d| format!("{d:.1} m")).unwrap_or_default()
+    } else {
+        String::new()
+    };
     Ok(format!(
         "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {:.1}° | {:.0}% | {} |",
         e.name,

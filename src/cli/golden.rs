@@ -52,7 +52,13 @@ fn is_controller(net: &Network) -> bool {
 }
 
 /// A controller's golden: its coupled run on the model, as `tensile sim` records it.
-fn coupled_golden(f: &Path, a: &TestArgs, fails: &mut Vec<String>, notes: &mut Vec<String>, color: bool) -> anyhow::Result<()> {
+fn coupled_golden(
+    f: &Path,
+    a: &TestArgs,
+    fails: &mut Vec<String>,
+    notes: &mut Vec<String>,
+    color: bool,
+) -> anyhow::Result<()> {
     let path = golden_path(f);
     let existing = if path.exists() { Some(parse_csv(&std::fs::read(&path)?)?) } else { None };
     if existing.is_none() && !a.bless {
@@ -188,7 +194,11 @@ fn expectations(net: &Network) -> Vec<(VarId, Vec<f64>)> {
             continue;
         }
         let k = v.element.map(|e| (e.col * e.rows + e.row) as usize).unwrap_or(0);
-        let rows: Option<Vec<f64>> = v.doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied())).collect();
+        let rows: Option<Vec<f64>> = v
+            .doc
+            .iter()
+            .map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied()))
+            .collect();
         if let Some(rows) = rows.filter(|r| !r.is_empty()) {
             out.push((VarId(i as u32), rows));
         }
@@ -206,11 +216,22 @@ fn parse_num(s: &str) -> Option<f64> {
 }
 
 fn close(actual: f64, expected: f64, a: &TestArgs) -> bool {
-    (actual.is_nan() && expected.is_nan()) || actual == expected || (actual - expected).abs() <= a.atol + a.rtol * expected.abs()
+    (actual.is_nan() && expected.is_nan())
+        || actual == expected
+        || (actual - expected).abs() <= a.atol + a.rtol * expected.abs()
 }
 
 #[allow(clippy::too_many_arguments)]
-fn check_annotations(map: &mut SourceMap, f: &Path, net: &Network, method: Method, range: Range, expected: &[(VarId, Vec<f64>)], a: &TestArgs, fails: &mut Vec<String>) -> anyhow::Result<()> {
+fn check_annotations(
+    map: &mut SourceMap,
+    f: &Path,
+    net: &Network,
+    method: Method,
+    range: Range,
+    expected: &[(VarId, Vec<f64>)],
+    a: &TestArgs,
+    fails: &mut Vec<String>,
+) -> anyhow::Result<()> {
     let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
     let program = match crate::compile::compile(net) {
         Ok(p) => p,
@@ -228,13 +249,26 @@ fn check_annotations(map: &mut SourceMap, f: &Path, net: &Network, method: Metho
         let name = &net.var(*v).path;
         let pick: Vec<usize> = if exp.len() == 1 { vec![rows.len() - 1] } else { (0..rows.len()).collect() };
         if exp.len() != 1 && exp.len() != rows.len() {
-            fails.push(format!("{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}", f.display(), exp.len(), range.from, range.step, range.from + range.step * range.steps as f64, rows.len()));
+            fails.push(format!(
+                "{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}",
+                f.display(),
+                exp.len(),
+                range.from,
+                range.step,
+                range.from + range.step * range.steps as f64,
+                rows.len()
+            ));
             continue;
         }
         for (k, &r) in pick.iter().enumerate() {
             let (e, got) = (exp[k], rows[r][c + 1]);
             if !close(got, e, a) {
-                fails.push(format!("{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})", f.display(), rows[r][0], (got - e).abs()));
+                fails.push(format!(
+                    "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
+                    f.display(),
+                    rows[r][0],
+                    (got - e).abs()
+                ));
                 break;
             }
         }
@@ -257,14 +291,30 @@ fn parse_csv(bytes: &[u8]) -> anyhow::Result<Table> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn golden_csv(map: &mut SourceMap, f: &Path, net: &Network, annotated: Option<Range>, a: &TestArgs, fails: &mut Vec<String>, notes: &mut Vec<String>, color: bool) -> anyhow::Result<()> {
+fn golden_csv(
+    map: &mut SourceMap,
+    f: &Path,
+    net: &Network,
+    annotated: Option<Range>,
+    a: &TestArgs,
+    fails: &mut Vec<String>,
+    notes: &mut Vec<String>,
+    color: bool,
+) -> anyhow::Result<()> {
     let path = golden_path(f);
-    let existing = if path.exists() { Some(parse_csv(&std::fs::read(&path)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?) } else { None };
+    let existing = if path.exists() {
+        Some(parse_csv(&std::fs::read(&path)?).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?)
+    } else {
+        None
+    };
     let (range, sels) = match &existing {
         Some((header, rows)) if rows.len() >= 2 => {
             let step = rows[1][0] - rows[0][0];
             let to = rows[rows.len() - 1][0];
-            (Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(super::UsageError)?, header[1..].to_vec())
+            (
+                Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(super::UsageError)?,
+                header[1..].to_vec(),
+            )
         }
         _ => (annotated.ok_or_else(|| anyhow::anyhow!("{}: golden needs at least two rows", path.display()))?, vec![]),
     };
@@ -288,24 +338,46 @@ fn golden_csv(map: &mut SourceMap, f: &Path, net: &Network, annotated: Option<Ra
     Ok(())
 }
 
-fn compare(path: &Path, (eh, erows): (&[String], &[Vec<f64>]), (header, rows): (&[String], &[Vec<f64>]), a: &TestArgs, fails: &mut Vec<String>) {
+fn compare(
+    path: &Path,
+    (eh, erows): (&[String], &[Vec<f64>]),
+    (header, rows): (&[String], &[Vec<f64>]),
+    a: &TestArgs,
+    fails: &mut Vec<String>,
+) {
     if erows.len() != rows.len() {
         fails.push(format!("{}: {} rows expected, {} produced", path.display(), erows.len(), rows.len()));
         return;
     }
     for (c, name) in eh.iter().enumerate() {
         if header.get(c) != Some(name) {
-            fails.push(format!("{}: column {c} is `{name}` in the golden but `{}` now", path.display(), header.get(c).map(|s| s.as_str()).unwrap_or("missing")));
+            fails.push(format!(
+                "{}: column {c} is `{name}` in the golden but `{}` now",
+                path.display(),
+                header.get(c).map(|s| s.as_str()).unwrap_or("missing")
+            ));
             return;
         }
         if let Some(r) = (0..rows.len()).find(|&r| !close(rows[r][c], erows[r][c], a)) {
             let (e, got) = (erows[r][c], rows[r][c]);
-            fails.push(format!("{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})", path.display(), rows[r][0], (got - e).abs()));
+            fails.push(format!(
+                "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
+                path.display(),
+                rows[r][0],
+                (got - e).abs()
+            ));
         }
     }
 }
 
-fn bless(path: &Path, trace: &CsvTrace, existing: Option<&Table>, (header, rows): (&[String], &[Vec<f64>]), a: &TestArgs, notes: &mut Vec<String>) -> anyhow::Result<()> {
+fn bless(
+    path: &Path,
+    trace: &CsvTrace,
+    existing: Option<&Table>,
+    (header, rows): (&[String], &[Vec<f64>]),
+    a: &TestArgs,
+    notes: &mut Vec<String>,
+) -> anyhow::Result<()> {
     let msg = match existing {
         None => format!("created {} ({} rows x {} columns)", path.display(), rows.len(), header.len()),
         Some((eh, erows)) => {

@@ -80,7 +80,11 @@ impl Range {
 /// The variables recorded when no `-m` is given.
 pub fn default_columns(net: &Network) -> Vec<VarId> {
     let outs: Vec<VarId> = (0..net.variables.len() as u32).map(VarId).filter(|&v| net.var(v).flags.output).collect();
-    if outs.is_empty() { states(net) } else { outs }
+    if outs.is_empty() {
+        states(net)
+    } else {
+        outs
+    }
 }
 
 /// Resolves `-m` selectors (or the default set).
@@ -101,7 +105,14 @@ pub fn columns(net: &Network, sels: &[String]) -> Result<Vec<VarId>, UsageError>
 
 /// Runs a compiled network over a range, recording `cols`; on a runtime error returns it with
 /// the rows recorded so far.
-pub fn simulate(net: &Network, program: Program, method: Method, seed: u64, range: Range, cols: &[VarId]) -> Result<CsvTrace, (Diagnostic, CsvTrace)> {
+pub fn simulate(
+    net: &Network,
+    program: Program,
+    method: Method,
+    seed: u64,
+    range: Range,
+    cols: &[VarId],
+) -> Result<CsvTrace, (Diagnostic, CsvTrace)> {
     let mut header = vec!["time".to_string()];
     header.extend(cols.iter().map(|&v| net.var(v).path.clone()));
     let mut trace = CsvTrace::new(header);

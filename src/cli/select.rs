@@ -19,7 +19,9 @@ pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
         for (i, v) in net.variables.iter().enumerate() {
             let id = VarId(i as u32);
             // A matrix is selected by its name: `n.A` records every `n.A[r,c]`, column-major.
-            let whole = glob(p, &v.path) || (v.element.is_some() && (v.path.starts_with(&matrix_prefix) || glob(p, v.path.split('[').next().unwrap_or(""))));
+            let whole = glob(p, &v.path)
+                || (v.element.is_some()
+                    && (v.path.starts_with(&matrix_prefix) || glob(p, v.path.split('[').next().unwrap_or(""))));
             if whole && !out.contains(&id) {
                 out.push(id);
             }

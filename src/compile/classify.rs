@@ -73,7 +73,19 @@ pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
         .collect();
     let n_discrete = states.iter().filter(|v| discrete(v.0 as usize)).count() as u32;
     let mut errs = Vec::new();
-    let mut kind: Vec<Kind> = net.variables.iter().map(|v| if v.flags.once { Kind::Once } else if v.flags.input { Kind::Input } else { Kind::Algebraic }).collect();
+    let mut kind: Vec<Kind> = net
+        .variables
+        .iter()
+        .map(|v| {
+            if v.flags.once {
+                Kind::Once
+            } else if v.flags.input {
+                Kind::Input
+            } else {
+                Kind::Algebraic
+            }
+        })
+        .collect();
     (kind[0], kind[1]) = (Kind::Time, Kind::Step);
     for (i, v) in states.iter().enumerate() {
         let var = net.var(*v);

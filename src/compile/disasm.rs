@@ -10,7 +10,16 @@ use std::fmt::{self, Display, Formatter};
 impl Display for Program {
     fn fmt(&self, f: &mut Formatter<'_>) -> fmt::Result {
         let l = &self.layout;
-        writeln!(f, "program: {} slots, {} states, {} draws, {} temps, {} constants, method {:?}", l.n_slots, l.n_states, l.n_rands, l.n_temps, l.const_values.len(), self.method)?;
+        writeln!(
+            f,
+            "program: {} slots, {} states, {} draws, {} temps, {} constants, method {:?}",
+            l.n_slots,
+            l.n_states,
+            l.n_rands,
+            l.n_temps,
+            l.const_values.len(),
+            self.method
+        )?;
         writeln!(f, "slots:")?;
         for (i, n) in l.slot_names.iter().enumerate() {
             writeln!(f, "  s{i:<4} {n}")?;
@@ -20,7 +29,14 @@ impl Display for Program {
             write_block(f, self, b)?;
         }
         for (k, e) in self.events.iter().enumerate() {
-            writeln!(f, "event{k} (machine {}, to {:?}, within {:?}): {} instructions", e.machine, e.to, e.within, e.fire.code.len())?;
+            writeln!(
+                f,
+                "event{k} (machine {}, to {:?}, within {:?}): {} instructions",
+                e.machine,
+                e.to,
+                e.within,
+                e.fire.code.len()
+            )?;
             write_block(f, self, &e.fire)?;
         }
         Ok(())
@@ -49,7 +65,8 @@ fn write_block(f: &mut Formatter<'_>, p: &Program, b: &Block) -> fmt::Result {
 
 fn write_call(f: &mut Formatter<'_>, p: &Program, m: u32) -> fmt::Result {
     let mc = &p.mats[m as usize];
-    let args: Vec<String> = mc.args.iter().map(|&(s, r, c)| format!("{}..+{} ({r}x{c})", p.layout.slot_names[s as usize], r * c)).collect();
+    let args: Vec<String> =
+        mc.args.iter().map(|&(s, r, c)| format!("{}..+{} ({r}x{c})", p.layout.slot_names[s as usize], r * c)).collect();
     writeln!(f, "        mat{m} = {:?}({}) -> {}x{}", mc.op, args.join(", "), mc.rows, mc.cols)
 }
 

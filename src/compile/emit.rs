@@ -22,7 +22,13 @@ pub const INDEX_MASK: u32 = 0x3fff_ffff;
 /// Folds constant subtrees; drops unary `+`.
 pub fn fold(e: &Expr) -> Expr {
     match e {
-        Expr::Const(_) | Expr::Var(_) | Expr::Deriv(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => e.clone(),
+        Expr::Const(_)
+        | Expr::Var(_)
+        | Expr::Deriv(_)
+        | Expr::Rand(_)
+        | Expr::Delayed(_)
+        | Expr::BlockOut(..)
+        | Expr::Input(..) => e.clone(),
         Expr::Unary(UnOp::Plus, a) => fold(a),
         Expr::Unary(op, a) => match fold(a) {
             Expr::Const(x) => Expr::Const(ops::unop(*op, x)),
@@ -39,7 +45,8 @@ pub fn fold(e: &Expr) -> Expr {
         },
         Expr::Call(f, args) => {
             let args: Vec<Expr> = args.iter().map(fold).collect();
-            let consts: Option<Vec<f64>> = args.iter().map(|a| if let Expr::Const(x) = a { Some(*x) } else { None }).collect();
+            let consts: Option<Vec<f64>> =
+                args.iter().map(|a| if let Expr::Const(x) = a { Some(*x) } else { None }).collect();
             match consts {
                 Some(xs) => Expr::Const(ops::call(*f, &xs)),
                 None => Expr::Call(*f, args),
@@ -75,7 +82,19 @@ pub struct Emitter<'a> {
 impl<'a> Emitter<'a> {
     /// An emitter for a fixed variable layout.
     pub fn new(var_slot: &'a [Slot], state_of: &'a [u32], deriv_base: Slot, rand_base: Slot) -> Self {
-        Emitter { var_slot, deriv_base, rand_base, state_of, delay_slot: Vec::new(), mat_out: Vec::new(), input_base: Vec::new(), consts: BTreeMap::new(), const_values: Vec::new(), next_temp: 0, max_temps: 0 }
+        Emitter {
+            var_slot,
+            deriv_base,
+            rand_base,
+            state_of,
+            delay_slot: Vec::new(),
+            mat_out: Vec::new(),
+            input_base: Vec::new(),
+            consts: BTreeMap::new(),
+            const_values: Vec::new(),
+            next_temp: 0,
+            max_temps: 0,
+        }
     }
 
     /// The (tagged) slot holding constant `x`, by bit pattern.

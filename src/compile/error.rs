@@ -61,7 +61,12 @@ pub fn algebraic_loop(members: &[Member]) -> Diagnostic {
 
 /// E302.
 pub fn init_cycle(members: &[Member]) -> Diagnostic {
-    cycle("E302", "cycle among initial values", members, "give one of these initial values a value that does not depend on the others")
+    cycle(
+        "E302",
+        "cycle among initial values",
+        members,
+        "give one of these initial values a value that does not depend on the others",
+    )
 }
 
 /// E303.
@@ -107,7 +112,8 @@ pub fn non_finite(path: &str, value: f64, t: f64, span: Span) -> Diagnostic {
 
 /// E309.
 pub fn block_shape(what: &str, span: Span) -> Diagnostic {
-    Diagnostic::error("E309", format!("matrix operation with the wrong shape: {what}"), span).label("this matrix operation")
+    Diagnostic::error("E309", format!("matrix operation with the wrong shape: {what}"), span)
+        .label("this matrix operation")
 }
 
 /// E310.
@@ -124,7 +130,8 @@ pub fn bad_input(what: &str, span: Span) -> Diagnostic {
 
 /// E312.
 pub fn bad_within(eps: f64, span: Span) -> Diagnostic {
-    Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span).label("this event")
+    Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span)
+        .label("this event")
 }
 
 /// E402.

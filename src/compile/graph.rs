@@ -203,7 +203,8 @@ pub fn build(net: &Network, c: &Classes, init: bool) -> Graph {
 /// after all nodes it reads, except within its own component).
 pub fn sccs(g: &Graph) -> Vec<Vec<u32>> {
     let n = g.deps.len();
-    let mut t = Tarjan { index: vec![u32::MAX; n], low: vec![0; n], on_stack: vec![false; n], stack: Vec::new(), counter: 0 };
+    let mut t =
+        Tarjan { index: vec![u32::MAX; n], low: vec![0; n], on_stack: vec![false; n], stack: Vec::new(), counter: 0 };
     let mut out = Vec::new();
     for root in 0..n as u32 {
         if g.present[root as usize] && t.index[root as usize] == u32::MAX {

@@ -36,7 +36,14 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
     em.delay_slot = tabs.delays.iter().map(|d| d.value).collect();
     em.mat_out = tabs.mats.iter().map(|m| m.out).collect();
     em.input_base = tabs.inputs.iter().map(|i| i.base).collect();
-    let cx = Ctx { net, c, gate: tabs.gate_of_action.clone(), mat_args: tabs.mat_args.clone(), delay_slot: em.delay_slot.clone(), derivs: 2 + ns };
+    let cx = Ctx {
+        net,
+        c,
+        gate: tabs.gate_of_action.clone(),
+        mat_args: tabs.mat_args.clone(),
+        delay_slot: em.delay_slot.clone(),
+        derivs: 2 + ns,
+    };
     let varying = varying(net, c, g, &orders.stage);
     let needed = needed(g);
     let (mut init, mut stage, mut post) = (Block::default(), Block::default(), Block::default());
@@ -56,7 +63,9 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
     tables::fire_blocks(&mut em, net, &mut tabs);
     let temps = rands + net.rand_count;
     let consts = temps + em.max_temps;
-    for b in [&mut init, &mut stage, &mut post, &mut probe].into_iter().chain(tabs.events.iter_mut().map(|e| &mut e.fire)) {
+    for b in
+        [&mut init, &mut stage, &mut post, &mut probe].into_iter().chain(tabs.events.iter_mut().map(|e| &mut e.fire))
+    {
         relocate(b, temps, consts);
     }
     let const_values = em.const_values.clone();

@@ -79,14 +79,22 @@ fn members(net: &Network, c: &Classes, g: &Graph, comp: &[u32]) -> Vec<error::Me
         .map(|&id| {
             let n = g.node(id);
             let dep = g.deps[id as usize].iter().copied().find(|d| comp.contains(d)).unwrap_or(id);
-            error::Member { name: node_name(net, c, n), span: lower::node_span(net, c, n), needs: node_name(net, c, g.node(dep)) }
+            error::Member {
+                name: node_name(net, c, n),
+                span: lower::node_span(net, c, n),
+                needs: node_name(net, c, g.node(dep)),
+            }
         })
         .collect()
 }
 
 /// Slots the tables beside the variables take (an upper bound, for the size check).
 fn table_slots(net: &Network) -> usize {
-    let mats: usize = net.blocks.iter().map(|b| (b.rows as usize) * (b.cols as usize) + b.args.iter().map(|a| a.elems.len()).sum::<usize>()).sum();
+    let mats: usize = net
+        .blocks
+        .iter()
+        .map(|b| (b.rows as usize) * (b.cols as usize) + b.args.iter().map(|a| a.elems.len()).sum::<usize>())
+        .sum();
     let inputs: usize = net.inputs.iter().map(|i| i.columns.len()).sum();
     let events: usize = net.events.iter().map(|e| 2 + e.sets.len()).sum();
     mats + inputs + events + 2 * net.delays.len() + net.actions.len()

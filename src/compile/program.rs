@@ -20,22 +20,48 @@ pub type Slot = u32;
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Fn1 {
-    Sin, Cos, Tan, Asin, Acos, Atan, Sinh, Cosh, Tanh, Exp, Exp2, Ln, Log10, Sqrt, Invsqrt,
-    Abs, Floor, Ceil, Round, Erf, Sign,
+    Sin,
+    Cos,
+    Tan,
+    Asin,
+    Acos,
+    Atan,
+    Sinh,
+    Cosh,
+    Tanh,
+    Exp,
+    Exp2,
+    Ln,
+    Log10,
+    Sqrt,
+    Invsqrt,
+    Abs,
+    Floor,
+    Ceil,
+    Round,
+    Erf,
+    Sign,
 }
 
 /// Two-argument built-ins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Fn2 {
-    Atan2, Pow, Csign, Hypot, Min, Max,
+    Atan2,
+    Pow,
+    Csign,
+    Hypot,
+    Min,
+    Max,
 }
 
 /// Three-argument built-ins.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 #[allow(missing_docs)]
 pub enum Fn3 {
-    Clip, Cycle, Lerp,
+    Clip,
+    Cycle,
+    Lerp,
 }
 
 /// One register-machine instruction: reads slots, writes slot `dst`. Operands are read
@@ -44,42 +70,142 @@ pub enum Fn3 {
 #[allow(missing_docs)]
 pub enum Instr {
     /// `dst = a`
-    Copy { dst: Slot, a: Slot },
+    Copy {
+        dst: Slot,
+        a: Slot,
+    },
     /// `dst = -a`
-    Neg { dst: Slot, a: Slot },
+    Neg {
+        dst: Slot,
+        a: Slot,
+    },
     /// `dst = !a` (1 when a is tolerantly 0, else 0)
-    Not { dst: Slot, a: Slot },
-    Add { dst: Slot, a: Slot, b: Slot },
-    Sub { dst: Slot, a: Slot, b: Slot },
-    Mul { dst: Slot, a: Slot, b: Slot },
-    Div { dst: Slot, a: Slot, b: Slot },
+    Not {
+        dst: Slot,
+        a: Slot,
+    },
+    Add {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Sub {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Mul {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Div {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
     /// floored modulo
-    Mod { dst: Slot, a: Slot, b: Slot },
-    Pow { dst: Slot, a: Slot, b: Slot },
-    Lt { dst: Slot, a: Slot, b: Slot },
-    Gt { dst: Slot, a: Slot, b: Slot },
-    Le { dst: Slot, a: Slot, b: Slot },
-    Ge { dst: Slot, a: Slot, b: Slot },
+    Mod {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Pow {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Lt {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Gt {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Le {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Ge {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
     /// tolerant `==`
-    Eq { dst: Slot, a: Slot, b: Slot },
+    Eq {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
     /// tolerant `!=`
-    Ne { dst: Slot, a: Slot, b: Slot },
-    And { dst: Slot, a: Slot, b: Slot },
-    Or { dst: Slot, a: Slot, b: Slot },
+    Ne {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    And {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
+    Or {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+    },
     /// `dst = a * b + c`, two roundings (exactly a `Mul` then an `Add`, fused for dispatch)
-    MulAdd { dst: Slot, a: Slot, b: Slot, c: Slot },
+    MulAdd {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+        c: Slot,
+    },
     /// `dst = a * b - c`, two roundings
-    MulSub { dst: Slot, a: Slot, b: Slot, c: Slot },
+    MulSub {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+        c: Slot,
+    },
     /// `dst = c - a * b`, two roundings
-    SubMul { dst: Slot, a: Slot, b: Slot, c: Slot },
+    SubMul {
+        dst: Slot,
+        a: Slot,
+        b: Slot,
+        c: Slot,
+    },
     /// `dst = f(a)`
-    Call1 { dst: Slot, f: Fn1, a: Slot },
+    Call1 {
+        dst: Slot,
+        f: Fn1,
+        a: Slot,
+    },
     /// `dst = f(a, b)`
-    Call2 { dst: Slot, f: Fn2, a: Slot, b: Slot },
+    Call2 {
+        dst: Slot,
+        f: Fn2,
+        a: Slot,
+        b: Slot,
+    },
     /// `dst = f(a, b, c)`
-    Call3 { dst: Slot, f: Fn3, a: Slot, b: Slot, c: Slot },
+    Call3 {
+        dst: Slot,
+        f: Fn3,
+        a: Slot,
+        b: Slot,
+        c: Slot,
+    },
     /// `dst = truth(c) ? a : b` (both branches already evaluated; they have no effects)
-    Select { dst: Slot, c: Slot, a: Slot, b: Slot },
+    Select {
+        dst: Slot,
+        c: Slot,
+        a: Slot,
+        b: Slot,
+    },
 }
 
 impl Instr {
@@ -87,11 +213,29 @@ impl Instr {
     pub fn dst(&self) -> Slot {
         use Instr::*;
         match *self {
-            Copy { dst, .. } | Neg { dst, .. } | Not { dst, .. } | Add { dst, .. } | Sub { dst, .. }
-            | Mul { dst, .. } | Div { dst, .. } | Mod { dst, .. } | Pow { dst, .. } | Lt { dst, .. }
-            | Gt { dst, .. } | Le { dst, .. } | Ge { dst, .. } | Eq { dst, .. } | Ne { dst, .. }
-            | And { dst, .. } | Or { dst, .. } | MulAdd { dst, .. } | MulSub { dst, .. }
-            | SubMul { dst, .. } | Call1 { dst, .. } | Call2 { dst, .. } | Call3 { dst, .. }
+            Copy { dst, .. }
+            | Neg { dst, .. }
+            | Not { dst, .. }
+            | Add { dst, .. }
+            | Sub { dst, .. }
+            | Mul { dst, .. }
+            | Div { dst, .. }
+            | Mod { dst, .. }
+            | Pow { dst, .. }
+            | Lt { dst, .. }
+            | Gt { dst, .. }
+            | Le { dst, .. }
+            | Ge { dst, .. }
+            | Eq { dst, .. }
+            | Ne { dst, .. }
+            | And { dst, .. }
+            | Or { dst, .. }
+            | MulAdd { dst, .. }
+            | MulSub { dst, .. }
+            | SubMul { dst, .. }
+            | Call1 { dst, .. }
+            | Call2 { dst, .. }
+            | Call3 { dst, .. }
             | Select { dst, .. } => dst,
         }
     }
@@ -110,11 +254,29 @@ impl Instr {
         self.map_operands(f);
         use Instr::*;
         match self {
-            Copy { dst, .. } | Neg { dst, .. } | Not { dst, .. } | Add { dst, .. } | Sub { dst, .. }
-            | Mul { dst, .. } | Div { dst, .. } | Mod { dst, .. } | Pow { dst, .. } | Lt { dst, .. }
-            | Gt { dst, .. } | Le { dst, .. } | Ge { dst, .. } | Eq { dst, .. } | Ne { dst, .. }
-            | And { dst, .. } | Or { dst, .. } | MulAdd { dst, .. } | MulSub { dst, .. }
-            | SubMul { dst, .. } | Call1 { dst, .. } | Call2 { dst, .. } | Call3 { dst, .. }
+            Copy { dst, .. }
+            | Neg { dst, .. }
+            | Not { dst, .. }
+            | Add { dst, .. }
+            | Sub { dst, .. }
+            | Mul { dst, .. }
+            | Div { dst, .. }
+            | Mod { dst, .. }
+            | Pow { dst, .. }
+            | Lt { dst, .. }
+            | Gt { dst, .. }
+            | Le { dst, .. }
+            | Ge { dst, .. }
+            | Eq { dst, .. }
+            | Ne { dst, .. }
+            | And { dst, .. }
+            | Or { dst, .. }
+            | MulAdd { dst, .. }
+            | MulSub { dst, .. }
+            | SubMul { dst, .. }
+            | Call1 { dst, .. }
+            | Call2 { dst, .. }
+            | Call3 { dst, .. }
             | Select { dst, .. } => *dst = f(*dst),
         }
     }
@@ -124,15 +286,25 @@ impl Instr {
         use Instr::*;
         match self {
             Copy { a, .. } | Neg { a, .. } | Not { a, .. } | Call1 { a, .. } => *a = f(*a),
-            Add { a, b, .. } | Sub { a, b, .. } | Mul { a, b, .. } | Div { a, b, .. } | Mod { a, b, .. }
-            | Pow { a, b, .. } | Lt { a, b, .. } | Gt { a, b, .. } | Le { a, b, .. } | Ge { a, b, .. }
-            | Eq { a, b, .. } | Ne { a, b, .. } | And { a, b, .. } | Or { a, b, .. }
+            Add { a, b, .. }
+            | Sub { a, b, .. }
+            | Mul { a, b, .. }
+            | Div { a, b, .. }
+            | Mod { a, b, .. }
+            | Pow { a, b, .. }
+            | Lt { a, b, .. }
+            | Gt { a, b, .. }
+            | Le { a, b, .. }
+            | Ge { a, b, .. }
+            | Eq { a, b, .. }
+            | Ne { a, b, .. }
+            | And { a, b, .. }
+            | Or { a, b, .. }
             | Call2 { a, b, .. } => {
                 *a = f(*a);
                 *b = f(*b);
             }
-            MulAdd { a, b, c, .. } | MulSub { a, b, c, .. } | SubMul { a, b, c, .. }
-            | Call3 { a, b, c, .. } => {
+            MulAdd { a, b, c, .. } | MulSub { a, b, c, .. } | SubMul { a, b, c, .. } | Call3 { a, b, c, .. } => {
                 *a = f(*a);
                 *b = f(*b);
                 *c = f(*c);

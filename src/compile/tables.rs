@@ -40,16 +40,27 @@ pub fn layout(net: &Network, var_slot: &[Slot], next: &mut Slot) -> Tables {
     for a in &net.actions {
         gate_of_action.push(a.gate.as_ref().map(|g| gate_slot(&mut gates, g, next)));
     }
-    let delays = net.delays.iter().map(|d| DelayCode { delay: d.delay, value: take(next, 1), record: take(next, 1), span: d.span }).collect();
+    let delays = net
+        .delays
+        .iter()
+        .map(|d| DelayCode { delay: d.delay, value: take(next, 1), record: take(next, 1), span: d.span })
+        .collect();
     let inputs = net
         .inputs
         .iter()
-        .map(|i| InputCode { times: i.times.clone(), columns: i.columns.clone(), interpolate: i.interpolate, repeat: i.repeat, base: take(next, i.columns.len() as u32) })
+        .map(|i| InputCode {
+            times: i.times.clone(),
+            columns: i.columns.clone(),
+            interpolate: i.interpolate,
+            repeat: i.repeat,
+            base: take(next, i.columns.len() as u32),
+        })
         .collect();
     let mut mats = Vec::new();
     let mut mat_args = Vec::new();
     for b in &net.blocks {
-        let args: Vec<(Slot, u32, u32)> = b.args.iter().map(|a| (take(next, a.rows * a.cols), a.rows, a.cols)).collect();
+        let args: Vec<(Slot, u32, u32)> =
+            b.args.iter().map(|a| (take(next, a.rows * a.cols), a.rows, a.cols)).collect();
         mat_args.push(args.iter().map(|a| a.0).collect());
         let out = take(next, b.rows * b.cols);
         mats.push(MatCode { op: b.op, args, out, rows: b.rows, cols: b.cols, span: b.span });
@@ -123,7 +134,9 @@ pub fn distance(e: &Expr) -> Expr {
     match e {
         Expr::Binary(BinOp::Lt | BinOp::Le, a, b) => bin(BinOp::Sub, (**b).clone(), (**a).clone()),
         Expr::Binary(BinOp::Gt | BinOp::Ge, a, b) => bin(BinOp::Sub, (**a).clone(), (**b).clone()),
-        Expr::Binary(BinOp::Eq, a, b) => Expr::Unary(UnOp::Neg, Box::new(abs(bin(BinOp::Sub, (**a).clone(), (**b).clone())))),
+        Expr::Binary(BinOp::Eq, a, b) => {
+            Expr::Unary(UnOp::Neg, Box::new(abs(bin(BinOp::Sub, (**a).clone(), (**b).clone()))))
+        }
         Expr::Binary(BinOp::Ne, a, b) => abs(bin(BinOp::Sub, (**a).clone(), (**b).clone())),
         Expr::Binary(BinOp::And, a, b) => Expr::Call(Func::Min, vec![distance(a), distance(b)]),
         Expr::Binary(BinOp::Or, a, b) => Expr::Call(Func::Max, vec![distance(a), distance(b)]),

@@ -81,7 +81,10 @@ fn check_machines(net: &Network, errs: &mut Vec<Diagnostic>) {
     for (i, m) in net.machines.iter().enumerate() {
         if m.initial as usize >= m.states.len() {
             let span = net.nodes.get(m.node.0 as usize).map(|n| n.span).unwrap_or(Span::DUMMY);
-            errs.push(error::malformed(format!("initial state {} out of range for state machine {i}", m.initial), span));
+            errs.push(error::malformed(
+                format!("initial state {} out of range for state machine {i}", m.initial),
+                span,
+            ));
         }
     }
 }
@@ -131,7 +134,9 @@ fn block_shape(b: &crate::model::network::Block) -> Result<(u32, u32), String> {
         (BlockOp::Pinv, [(r, c)]) => Ok((*c, *r)),
         (BlockOp::Qr, [(r, c)]) => Ok((*r, r + c)),
         (BlockOp::Linsolve, [(r, c), (br, bc)]) if r == c && r == br => Ok((*r, *bc)),
-        (BlockOp::Linsolve, [(r, c), (br, bc)]) => Err(format!("`linsolve(A, B)` needs A square and B with as many rows, not {r}x{c} and {br}x{bc}")),
+        (BlockOp::Linsolve, [(r, c), (br, bc)]) => {
+            Err(format!("`linsolve(A, B)` needs A square and B with as many rows, not {r}x{c} and {br}x{bc}"))
+        }
         (op, s) => Err(format!("`{op:?}` called with {} matrix arguments", s.len())),
     }
 }
@@ -140,7 +145,10 @@ fn check_blocks(net: &Network, errs: &mut Vec<Diagnostic>) {
     for b in &net.blocks {
         match block_shape(b) {
             Ok(s) if s == (b.rows, b.cols) => {}
-            Ok((r, c)) => errs.push(error::block_shape(&format!("the result is declared {}x{} but is {r}x{c}", b.rows, b.cols), b.span)),
+            Ok((r, c)) => errs.push(error::block_shape(
+                &format!("the result is declared {}x{} but is {r}x{c}", b.rows, b.cols),
+                b.span,
+            )),
             Err(what) => errs.push(error::block_shape(&what, b.span)),
         }
     }
@@ -154,7 +162,10 @@ fn check_inputs(net: &Network, errs: &mut Vec<Diagnostic>) {
         } else if inp.times.iter().any(|t| !t.is_finite()) || inp.times.windows(2).any(|w| w[1] <= w[0]) {
             Some("its times are not finite and strictly increasing".to_string())
         } else {
-            inp.columns.iter().position(|c| c.len() != n).map(|i| format!("column {i} has {} values for {n} times", inp.columns[i].len()))
+            inp.columns
+                .iter()
+                .position(|c| c.len() != n)
+                .map(|i| format!("column {i} has {} values for {n} times", inp.columns[i].len()))
         };
         if let Some(w) = what {
             errs.push(error::bad_input(&w, inp.span));

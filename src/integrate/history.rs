@@ -56,7 +56,9 @@ impl Ring {
 
     /// The value at time `tau` (see the module doc); `tol` absorbs rounding of grid times.
     pub fn at(&self, tau: f64, tol: f64) -> f64 {
-        let (Some(&(t0, x0)), Some(&(t1, x1))) = (self.samples.front(), self.samples.back()) else { return self.initial };
+        let (Some(&(t0, x0)), Some(&(t1, x1))) = (self.samples.front(), self.samples.back()) else {
+            return self.initial;
+        };
         if tau < t0 - tol {
             return self.initial;
         }

@@ -91,7 +91,9 @@ fn machines_ok(p: &Program) -> bool {
         crate::model::network::EventTarget::State(s) => ok(e.machine, &[s]),
         _ => ok(e.machine, &[]),
     };
-    initial && p.gates.iter().all(|g| ok(g.machine, &g.states)) && p.events.iter().all(|e| to(e) && ok(e.machine, e.from.as_deref().unwrap_or(&[])))
+    initial
+        && p.gates.iter().all(|g| ok(g.machine, &g.states))
+        && p.events.iter().all(|e| to(e) && ok(e.machine, e.from.as_deref().unwrap_or(&[])))
 }
 
 impl Runner {
@@ -109,7 +111,12 @@ impl Runner {
         // Allocation order as before blocks had segments: slots, then the code (the memory
         // layout measurably affects the interpreter's speed).
         let slots = vec![0.0; n];
-        let code = [Prepared::new(&program.init), Prepared::new(&program.stage), Prepared::new(&program.post), Prepared::new(&program.probe)];
+        let code = [
+            Prepared::new(&program.init),
+            Prepared::new(&program.stage),
+            Prepared::new(&program.post),
+            Prepared::new(&program.probe),
+        ];
         let ne = program.events.len();
         Runner {
             method,
@@ -150,7 +157,10 @@ impl Runner {
     /// `dt = 0`.
     pub fn begin(&mut self, t0: f64) -> Result<(), Diagnostic> {
         if !self.valid {
-            return Err(self.failed.clone().unwrap_or_else(|| error::malformed("invalid program".into(), crate::source::Span::DUMMY)));
+            return Err(self
+                .failed
+                .clone()
+                .unwrap_or_else(|| error::malformed("invalid program".into(), crate::source::Span::DUMMY)));
         }
         (self.failed, self.terminated) = (None, false);
         self.slots.iter_mut().for_each(|s| *s = 0.0);

@@ -121,13 +121,24 @@ impl Resolver<'_> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn action(&mut self, a: &TAction, out_node: usize, scope: Scope, origin: String, owner: usize, machines: &mut Vec<(usize, StateMachine)>, pending: &mut Vec<Pending>) {
+    fn action(
+        &mut self,
+        a: &TAction,
+        out_node: usize,
+        scope: Scope,
+        origin: String,
+        owner: usize,
+        machines: &mut Vec<(usize, StateMachine)>,
+        pending: &mut Vec<Pending>,
+    ) {
         let Some(slot) = self.var_in(out_node, &a.target) else {
             let names: Vec<&str> = self.node_vars[out_node].iter().map(|(n, _)| n.as_str()).collect();
             let node = self.tree.path(out_node);
             let node = if node.is_empty() { "the network".to_string() } else { format!("node `{node}`") };
-            let mut d = Diagnostic::error("E224", format!("`{}` is not a variable of {node}", a.target), a.span).label("unknown action target");
-            d.hint = did_you_mean(&a.target, names).or(Some(format!("define `{} = 0` in the output node first", a.target)));
+            let mut d = Diagnostic::error("E224", format!("`{}` is not a variable of {node}", a.target), a.span)
+                .label("unknown action target");
+            d.hint =
+                did_you_mean(&a.target, names).or(Some(format!("define `{} = 0` in the output node first", a.target)));
             self.errors.push(d);
             return;
         };
@@ -148,12 +159,24 @@ impl Resolver<'_> {
             if a.index.is_none() {
                 d_target = Mat { rows: target.rows, cols: target.cols, e: target.e.clone() };
             }
-            self.mismatch(&format!("the value of an action on `{}` must match its target (or be a scalar)", a.target), (&value, a.value.span), (&d_target, tspan));
+            self.mismatch(
+                &format!("the value of an action on `{}` must match its target (or be a scalar)", a.target),
+                (&value, a.value.span),
+                (&d_target, tspan),
+            );
             return;
         }
         for (i, &k) in elems.iter().enumerate() {
             let expr = if value.is_scalar() { value.e[0].clone() } else { value.e[i].clone() };
-            pending.push(Pending { slot, elem: k, kind: a.kind, expr, span: a.span, origin: origin.clone(), gate: gate.clone() });
+            pending.push(Pending {
+                slot,
+                elem: k,
+                kind: a.kind,
+                expr,
+                span: a.span,
+                origin: origin.clone(),
+                gate: gate.clone(),
+            });
         }
     }
 
@@ -166,9 +189,15 @@ impl Resolver<'_> {
             match self.constant_of(x) {
                 Some(v) if v >= 0.0 && v.fract() == 0.0 && (v as usize) < n => out.push(v as usize),
                 _ => {
-                    self.errors.push(Diagnostic::error("E270", format!("target index out of range or not constant (the target has {n} elements)"), ix.span)
+                    self.errors.push(
+                        Diagnostic::error(
+                            "E270",
+                            format!("target index out of range or not constant (the target has {n} elements)"),
+                            ix.span,
+                        )
                         .label("bad index")
-                        .hint("target indices are constant linear (column-major) element numbers, from 0"));
+                        .hint("target indices are constant linear (column-major) element numbers, from 0"),
+                    );
                     return None;
                 }
             }
@@ -178,7 +207,8 @@ impl Resolver<'_> {
 
     /// A direct matrix whose actions cover only some elements reads 0 in the others.
     fn fill_direct_zeros(&mut self, pending: &mut Vec<Pending>) {
-        let mut covered: Vec<(usize, usize)> = pending.iter().filter(|p| p.kind != ActionKind::Derivative).map(|p| (p.slot, p.elem)).collect();
+        let mut covered: Vec<(usize, usize)> =
+            pending.iter().filter(|p| p.kind != ActionKind::Derivative).map(|p| (p.slot, p.elem)).collect();
         covered.sort();
         covered.dedup();
         let mut slots: Vec<usize> = covered.iter().map(|c| c.0).collect();
@@ -187,7 +217,15 @@ impl Resolver<'_> {
             let n = self.slots[s].shape().0 * self.slots[s].shape().1;
             for k in 0..n {
                 if covered.binary_search(&(s, k)).is_err() {
-                    pending.push(Pending { slot: s, elem: k, kind: ActionKind::Add, expr: Expr::Const(0.0), span: self.slots[s].var.map(|v| v.span).unwrap_or_default(), origin: self.slots[s].path.clone(), gate: None });
+                    pending.push(Pending {
+                        slot: s,
+                        elem: k,
+                        kind: ActionKind::Add,
+                        expr: Expr::Const(0.0),
+                        span: self.slots[s].var.map(|v| v.span).unwrap_or_default(),
+                        origin: self.slots[s].path.clone(),
+                        gate: None,
+                    });
                 }
             }
         }
@@ -209,8 +247,12 @@ impl Resolver<'_> {
             };
             let m = match (kind, lowered_a, lowered_b) {
                 (ConstraintKind::Expr, Some(m), _) => self.same_shape(m, &raw, &a),
-                (ConstraintKind::Clip, Some(lo), Some(hi)) => matrix::zip(&[&raw, &lo, &hi], |v| Expr::Call(Func::Clip, v)),
-                (ConstraintKind::Cycle, Some(lo), Some(hi)) => matrix::zip(&[&raw, &lo, &hi], |v| Expr::Call(Func::Cycle, v)),
+                (ConstraintKind::Clip, Some(lo), Some(hi)) => {
+                    matrix::zip(&[&raw, &lo, &hi], |v| Expr::Call(Func::Clip, v))
+                }
+                (ConstraintKind::Cycle, Some(lo), Some(hi)) => {
+                    matrix::zip(&[&raw, &lo, &hi], |v| Expr::Call(Func::Cycle, v))
+                }
                 _ => None,
             };
             out.push(m.filter(|m| m.rows == raw.rows && m.cols == raw.cols));
@@ -247,7 +289,14 @@ impl Resolver<'_> {
         let scope = Scope::Node(n);
         let cond = self.lower_text(&ev.when, scope)?;
         if !cond.is_scalar() {
-            self.errors.push(Diagnostic::error("E227", format!("an event condition must be a scalar, not {}", cond.shape()), ev.when.span).label("not a scalar"));
+            self.errors.push(
+                Diagnostic::error(
+                    "E227",
+                    format!("an event condition must be a scalar, not {}", cond.shape()),
+                    ev.when.span,
+                )
+                .label("not a scalar"),
+            );
             return None;
         }
         let within = match &ev.within {
@@ -256,7 +305,10 @@ impl Resolver<'_> {
                 match self.constant_of(&v.e[0]).filter(|x| *x > 0.0) {
                     Some(x) => Some(x),
                     None => {
-                        self.errors.push(Diagnostic::error("E227", "`within` needs a positive constant", w.span).label("not a positive constant"));
+                        self.errors.push(
+                            Diagnostic::error("E227", "`within` needs a positive constant", w.span)
+                                .label("not a positive constant"),
+                        );
                         return None;
                     }
                 }
@@ -333,7 +385,12 @@ impl Resolver<'_> {
                 let (r, c) = (k % value.rows, k / value.rows);
                 let single = value.is_scalar();
                 let path = if single { slot.path.clone() } else { format!("{}[{r},{c}]", slot.path) };
-                let element = (!single).then_some(Element { row: r as u32, col: c as u32, rows: value.rows as u32, cols: value.cols as u32 });
+                let element = (!single).then_some(Element {
+                    row: r as u32,
+                    col: c as u32,
+                    rows: value.rows as u32,
+                    cols: value.cols as u32,
+                });
                 let mut expr = expr.clone();
                 self.remap(&mut expr, base);
                 let mut constraint = constraints[s].as_ref().map(|m| m.e[k].clone());
@@ -345,7 +402,17 @@ impl Resolver<'_> {
                     None => (slot.path.clone(), Flags::default(), crate::source::Span::DUMMY, vec![]),
                 };
                 flags.integrated |= has_deriv && !flags.discrete;
-                net.variables.push(Variable { name, path, node: slot.node, expr, flags, span, doc, element, constraint });
+                net.variables.push(Variable {
+                    name,
+                    path,
+                    node: slot.node,
+                    expr,
+                    flags,
+                    span,
+                    doc,
+                    element,
+                    constraint,
+                });
             }
         }
     }
@@ -362,5 +429,9 @@ fn state_id(m: &mut StateMachine, name: &str) -> u32 {
 }
 
 fn join(a: &str, b: &str) -> String {
-    if a.is_empty() { b.to_string() } else { format!("{a}.{b}") }
+    if a.is_empty() {
+        b.to_string()
+    } else {
+        format!("{a}.{b}")
+    }
 }

@@ -152,7 +152,9 @@ impl<'m> Builder<'m> {
             (ItemKind::Import { path, name }, _) => self.import(path, name, t),
             (ItemKind::Polynomial { name, pieces }, _) => self.polynomial(name, pieces, t, item.span),
             (ItemKind::Input { name, kind, settings }, _) => self.file_input(name, kind, settings, t, item.span),
-            (ItemKind::Set { selector, value, flags }, _) => self.set_stmt(selector, value.as_ref(), flags, t, item.span),
+            (ItemKind::Set { selector, value, flags }, _) => {
+                self.set_stmt(selector, value.as_ref(), flags, t, item.span)
+            }
             (ItemKind::Node(_) | ItemKind::Edge(_), Target::Edge(_)) => self.errors.push(
                 Diagnostic::error("E215", "nodes and edges cannot be declared inside an edge", item.span)
                     .label("inside an edge body")
@@ -172,7 +174,9 @@ impl<'m> Builder<'m> {
 
     fn event(&mut self, ev: &EventDecl, n: usize, span: Span) {
         let from = match &ev.from {
-            Some(f) => Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default()),
+            Some(f) => {
+                Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default())
+            }
             None => None,
         };
         let to = match &ev.to {
@@ -209,7 +213,10 @@ impl<'m> Builder<'m> {
         let Some(names) = self.expand(&d.name) else { return };
         for (k, e) in names.into_iter().enumerate() {
             if e.text.is_empty() || e.text.contains(['.', ' ']) {
-                self.errors.push(Diagnostic::error("E216", format!("invalid node name `{}`", e.text), d.name.span).label("not a valid name"));
+                self.errors.push(
+                    Diagnostic::error("E216", format!("invalid node name `{}`", e.text), d.name.span)
+                        .label("not a valid name"),
+                );
                 continue;
             }
             let child = self.tree.child_or_new(parent, &e.text, d.name.span);
@@ -233,8 +240,10 @@ impl<'m> Builder<'m> {
             match self.tree.find_node(scope, &e.text) {
                 Some(n) => out.push((n, e.groups)),
                 None if e.verbatim => {
-                    let names: Vec<String> = self.tree.nodes[scope].children.iter().map(|&c| self.tree.nodes[c].name.clone()).collect();
-                    let mut d = Diagnostic::error("E210", format!("no node `{}` here", e.text), sel.span).label("unknown node");
+                    let names: Vec<String> =
+                        self.tree.nodes[scope].children.iter().map(|&c| self.tree.nodes[c].name.clone()).collect();
+                    let mut d =
+                        Diagnostic::error("E210", format!("no node `{}` here", e.text), sel.span).label("unknown node");
                     d.hint = did_you_mean(&e.text, names.iter().map(|s| s.as_str()));
                     self.errors.push(d);
                 }
@@ -279,7 +288,15 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn make_edge(&mut self, d: &EdgeDecl, name: Option<&Text>, scope: usize, (from, to): (usize, usize), _dir: usize, span: Span) {
+    fn make_edge(
+        &mut self,
+        d: &EdgeDecl,
+        name: Option<&Text>,
+        scope: usize,
+        (from, to): (usize, usize),
+        _dir: usize,
+        span: Span,
+    ) {
         let base = match name.and_then(|n| self.expand(n)).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0).text)) {
             Some(n) => n,
             None => format!("{}_to_{}", self.tree.nodes[from].name, self.tree.nodes[to].name),
@@ -338,7 +355,8 @@ impl<'m> Builder<'m> {
                 },
                 "default-timestep" | "minimum-timestep" | "real-time" => {}
                 other => {
-                    let mut d = Diagnostic::error("E251", format!("unknown integrator setting `{other}`"), key.span).label("unknown setting");
+                    let mut d = Diagnostic::error("E251", format!("unknown integrator setting `{other}`"), key.span)
+                        .label("unknown setting");
                     d.hint = did_you_mean(other, ["method", "default-timestep", "minimum-timestep", "real-time"]);
                     self.errors.push(d);
                 }
@@ -392,11 +410,22 @@ impl<'m> Builder<'m> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn one_var_stmt(&mut self, s: &VarStmt, name: &str, value: Option<ValueText>, t: Target, doc: &[String], span: Span, x: &Extra) {
+    fn one_var_stmt(
+        &mut self,
+        s: &VarStmt,
+        name: &str,
+        value: Option<ValueText>,
+        t: Target,
+        doc: &[String],
+        span: Span,
+        x: &Extra,
+    ) {
         if !valid_name(name) {
-            self.errors.push(Diagnostic::error("E216", format!("invalid variable name `{name}`"), s.target.span)
-                .label("not a valid name")
-                .hint("names start with a letter or `_` and hold letters, digits and `_`"));
+            self.errors.push(
+                Diagnostic::error("E216", format!("invalid variable name `{name}`"), s.target.span)
+                    .label("not a valid name")
+                    .hint("names start with a letter or `_` and hold letters, digits and `_`"),
+            );
             return;
         }
         let op = s.assign.as_ref().map(|(op, _)| *op);
@@ -421,7 +450,16 @@ impl<'m> Builder<'m> {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn action(&mut self, t: Target, target: &str, kind: ActionKind, value: ValueText, span: Span, replaceable: bool, x: &Extra) {
+    fn action(
+        &mut self,
+        t: Target,
+        target: &str,
+        kind: ActionKind,
+        value: ValueText,
+        span: Span,
+        replaceable: bool,
+        x: &Extra,
+    ) {
         let mut states = x.states.clone();
         if states.is_empty() && matches!(t, Target::Edge(_)) {
             states = self.edge_states.last().cloned().unwrap_or_default();
@@ -433,9 +471,11 @@ impl<'m> Builder<'m> {
     /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
     fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
         let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
-            self.errors.push(Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
-                .label("not a function definition")
-                .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"));
+            self.errors.push(
+                Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
+                    .label("not a function definition")
+                    .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"),
+            );
             return;
         };
         let mut params = Vec::new();
@@ -443,15 +483,23 @@ impl<'m> Builder<'m> {
             match p.split_once('=') {
                 Some((a, b)) => {
                     let v = b.trim().trim_matches('"').to_string();
-                    params.push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
+                    params
+                        .push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
                 }
                 None => params.push((p.trim().to_string(), None)),
             }
         }
-        let implicit: Vec<String> = s.params.get(1).map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect()).unwrap_or_default();
+        let implicit: Vec<String> = s
+            .params
+            .get(1)
+            .map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect())
+            .unwrap_or_default();
         let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
         if let Some(p) = bad {
-            self.errors.push(Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span).label("not a valid name"));
+            self.errors.push(
+                Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span)
+                    .label("not a valid name"),
+            );
             return;
         }
         let f = TFunc { name: name.to_string(), params, implicit, body, span };
@@ -464,7 +512,17 @@ impl<'m> Builder<'m> {
 
     /// `x' = f` (order 1), `x'' = f` (order 2, with `dx`), ... on the output node of `t`.
     #[allow(clippy::too_many_arguments)]
-    fn equation(&mut self, name: &str, order: u8, value: ValueText, t: Target, span: Span, replaceable: bool, doc: &[String], x: &Extra) {
+    fn equation(
+        &mut self,
+        name: &str,
+        order: u8,
+        value: ValueText,
+        t: Target,
+        span: Span,
+        replaceable: bool,
+        doc: &[String],
+        x: &Extra,
+    ) {
         let out = self.tree.output_node(t);
         let names: Vec<String> = (0..order).map(|i| format!("{}{name}", "d".repeat(i as usize))).collect();
         for n in &names {
@@ -477,7 +535,15 @@ impl<'m> Builder<'m> {
             let vars = &mut self.tree.nodes[out].vars;
             match find_var(vars, n) {
                 Some(v) => v.flags.integrated = true,
-                None => vars.push(TVar { name: n.clone(), value: None, flags: Flags { integrated: true, ..Flags::default() }, span, doc: vec![], constraint: None, fixed: None }),
+                None => vars.push(TVar {
+                    name: n.clone(),
+                    value: None,
+                    flags: Flags { integrated: true, ..Flags::default() },
+                    span,
+                    doc: vec![],
+                    constraint: None,
+                    fixed: None,
+                }),
             }
         }
         if let Some(v) = find_var(&mut self.tree.nodes[out].vars, name) {
@@ -523,7 +589,15 @@ impl<'m> Builder<'m> {
                     var.doc = doc.to_vec();
                 }
             }
-            None => vars.push(TVar { name: name.to_string(), span: v.span, value: Some(v), flags: Flags::default(), doc: doc.to_vec(), constraint: None, fixed: None }),
+            None => vars.push(TVar {
+                name: name.to_string(),
+                span: v.span,
+                value: Some(v),
+                flags: Flags::default(),
+                doc: doc.to_vec(),
+                constraint: None,
+                fixed: None,
+            }),
         }
         if let Some(c) = &x.constraint {
             if let Some(var) = find_var(self.tree.vars_mut(t), name) {
@@ -539,9 +613,11 @@ impl<'m> Builder<'m> {
         let mut errs = Vec::new();
         let vars = self.tree.vars_mut(t);
         let Some(var) = find_var(vars, name) else {
-            self.errors.push(Diagnostic::error("E212", format!("no variable `{name}` to set flags on"), s.target.span)
-                .label("not defined here")
-                .hint(format!("define it first, e.g. `{name} = 0 | ...`")));
+            self.errors.push(
+                Diagnostic::error("E212", format!("no variable `{name}` to set flags on"), s.target.span)
+                    .label("not defined here")
+                    .hint(format!("define it first, e.g. `{name} = 0 | ...`")),
+            );
             return;
         };
         for f in &s.flags {
@@ -552,8 +628,10 @@ impl<'m> Builder<'m> {
                 "integrated" => &mut var.flags.integrated,
                 "discrete" => &mut var.flags.discrete,
                 other => {
-                    let mut d = Diagnostic::error("E213", format!("unknown flag `{other}`"), f.span).label("unknown flag");
-                    d.hint = did_you_mean(other, ["in", "out", "once", "integrated", "discrete"]).or(Some("flags are in, out, once, integrated, discrete".into()));
+                    let mut d =
+                        Diagnostic::error("E213", format!("unknown flag `{other}`"), f.span).label("unknown flag");
+                    d.hint = did_you_mean(other, ["in", "out", "once", "integrated", "discrete"])
+                        .or(Some("flags are in, out, once, integrated, discrete".into()));
                     errs.push(d);
                     continue;
                 }

@@ -21,8 +21,24 @@ pub const MAX_CALL_DEPTH: usize = 32;
 
 /// Built-ins that work on whole matrices (reference 2.3).
 pub const MATRIX_NAMES: &[&str] = &[
-    "zeros", "eye", "diag", "tril", "triu", "transpose", "vcat", "length", "size", "sum", "product", "sqsum", "csum", "rsum",
-    "inv", "pinv", "linsolve", "qr",
+    "zeros",
+    "eye",
+    "diag",
+    "tril",
+    "triu",
+    "transpose",
+    "vcat",
+    "length",
+    "size",
+    "sum",
+    "product",
+    "sqsum",
+    "csum",
+    "rsum",
+    "inv",
+    "pinv",
+    "linsolve",
+    "qr",
 ];
 
 impl Resolver<'_> {
@@ -55,9 +71,11 @@ impl Resolver<'_> {
 
     fn inline(&mut self, func: &TFunc, def_node: usize, args: &[ExprAst], span: Span, scope: Scope) -> Option<Mat> {
         if self.locals.len() >= MAX_CALL_DEPTH {
-            self.errors.push(Diagnostic::error("E225", format!("calls of `{}` nest deeper than {MAX_CALL_DEPTH}", func.name), span)
-                .label("too deep")
-                .hint("user functions are inlined, so a function cannot call itself"));
+            self.errors.push(
+                Diagnostic::error("E225", format!("calls of `{}` nest deeper than {MAX_CALL_DEPTH}", func.name), span)
+                    .label("too deep")
+                    .hint("user functions are inlined, so a function cannot call itself"),
+            );
             return None;
         }
         let required = func.params.iter().filter(|(_, d)| d.is_none()).count();
@@ -76,9 +94,15 @@ impl Resolver<'_> {
         }
         for name in &func.implicit {
             let Some(s) = self.lookup(std::slice::from_ref(name), scope) else {
-                self.errors.push(Diagnostic::error("E220", format!("implicit argument `{name}` of `{}` is not defined where it is called", func.name), span)
+                self.errors.push(
+                    Diagnostic::error(
+                        "E220",
+                        format!("implicit argument `{name}` of `{}` is not defined where it is called", func.name),
+                        span,
+                    )
                     .label("called here")
-                    .with_label(func.span, "declared here"));
+                    .with_label(func.span, "declared here"),
+                );
                 return None;
             };
             bound.push((name.clone(), self.slot_mat(s, false)));
@@ -136,15 +160,33 @@ impl Resolver<'_> {
                 m
             }
             ("length", 1) => Some(Mat::scalar(Expr::Const(args[0].0.e.len() as f64))),
-            ("size", 1) => Some(Mat { rows: 1, cols: 2, e: vec![Expr::Const(args[0].0.rows as f64), Expr::Const(args[0].0.cols as f64)] }),
+            ("size", 1) => Some(Mat {
+                rows: 1,
+                cols: 2,
+                e: vec![Expr::Const(args[0].0.rows as f64), Expr::Const(args[0].0.cols as f64)],
+            }),
             ("size", 2) => {
                 let dim = self.constant_of(&args[1].0.e[0]);
                 let m = &args[0].0;
                 Some(Mat::scalar(Expr::Const(if dim == Some(0.0) { m.rows as f64 } else { m.cols as f64 })))
             }
-            ("sum" | "product" | "sqsum" | "hypot" | "min" | "max", 1) => one(args).and_then(|m| matrix::reduce(f, &m)).map(Mat::scalar),
-            ("sum", 2) => return Some(self.elementwise(crate::expr::BinOp::Add, (&args[0].0, args[0].1), (&args[1].0, args[1].1))),
-            ("product", 2) => return Some(self.elementwise(crate::expr::BinOp::Mul, (&args[0].0, args[0].1), (&args[1].0, args[1].1))),
+            ("sum" | "product" | "sqsum" | "hypot" | "min" | "max", 1) => {
+                one(args).and_then(|m| matrix::reduce(f, &m)).map(Mat::scalar)
+            }
+            ("sum", 2) => {
+                return Some(self.elementwise(
+                    crate::expr::BinOp::Add,
+                    (&args[0].0, args[0].1),
+                    (&args[1].0, args[1].1),
+                ))
+            }
+            ("product", 2) => {
+                return Some(self.elementwise(
+                    crate::expr::BinOp::Mul,
+                    (&args[0].0, args[0].1),
+                    (&args[1].0, args[1].1),
+                ))
+            }
             ("sqsum", 2) => {
                 let sq = |m: &Mat| m.clone().map(|x| matrix::bin(crate::expr::BinOp::Mul, x.clone(), x));
                 let (a, b) = (sq(&args[0].0), sq(&args[1].0));
@@ -157,7 +199,10 @@ impl Resolver<'_> {
             ("linsolve", 2) => self.block(BlockOp::Linsolve, args, span),
             ("qr", 1) => self.block(BlockOp::Qr, args, span),
             _ if MATRIX_NAMES.contains(&f) => {
-                self.errors.push(Diagnostic::error("E221", format!("`{f}` does not take {} argument(s)", args.len()), span).label("wrong number of arguments"));
+                self.errors.push(
+                    Diagnostic::error("E221", format!("`{f}` does not take {} argument(s)", args.len()), span)
+                        .label("wrong number of arguments"),
+                );
                 return Some(None);
             }
             _ => return None,
@@ -174,9 +219,11 @@ impl Resolver<'_> {
             Some([n]) if ok(*n) => Some((*n as usize, *n as usize)),
             Some([r, c]) if ok(*r) && ok(*c) => Some((*r as usize, *c as usize)),
             _ => {
-                self.errors.push(Diagnostic::error("E272", "matrix dimensions must be non-negative integer constants", span)
-                    .label("not constant dimensions")
-                    .hint("all shapes are static: write zeros(3, 1), zeros([3, 1]) or zeros(size(x))"));
+                self.errors.push(
+                    Diagnostic::error("E272", "matrix dimensions must be non-negative integer constants", span)
+                        .label("not constant dimensions")
+                        .hint("all shapes are static: write zeros(3, 1), zeros([3, 1]) or zeros(size(x))"),
+                );
                 None
             }
         }
@@ -190,23 +237,34 @@ impl Resolver<'_> {
             BlockOp::Linsolve if a.rows == a.cols && args[1].0.rows == a.rows => (a.rows, args[1].0.cols),
             BlockOp::Qr => (a.rows, a.rows + a.cols),
             BlockOp::Linsolve if a.rows == a.cols => {
-                self.mismatch("linsolve(A, B) needs as many rows in B as in A", (a, args[0].1), (&args[1].0, args[1].1));
+                self.mismatch(
+                    "linsolve(A, B) needs as many rows in B as in A",
+                    (a, args[0].1),
+                    (&args[1].0, args[1].1),
+                );
                 return None;
             }
             _ => {
-                self.errors.push(Diagnostic::error("E271", format!("this needs a square matrix, not {}", a.shape()), args[0].1).label(format!("this is {}", a.shape())));
+                self.errors.push(
+                    Diagnostic::error("E271", format!("this needs a square matrix, not {}", a.shape()), args[0].1)
+                        .label(format!("this is {}", a.shape())),
+                );
                 return None;
             }
         };
         let b = self.blocks.len() as u32;
-        let block_args = args.iter().map(|(m, _)| BlockArg { elems: m.e.clone(), rows: m.rows as u32, cols: m.cols as u32 }).collect();
+        let block_args = args
+            .iter()
+            .map(|(m, _)| BlockArg { elems: m.e.clone(), rows: m.rows as u32, cols: m.cols as u32 })
+            .collect();
         self.blocks.push(Block { op, args: block_args, rows: rows as u32, cols: cols as u32, span });
         Some(Mat { rows, cols, e: (0..rows * cols).map(|k| Expr::BlockOut(b, k as u32)).collect() })
     }
 
     fn scalar_call(&mut self, f: &str, args: &[(Mat, Span)], span: Span) -> Option<Mat> {
         let Some((func, lo, hi)) = Func::lookup(f) else {
-            let mut d = Diagnostic::error("E222", format!("unknown function `{f}`"), span).label("not a built-in or user function");
+            let mut d = Diagnostic::error("E222", format!("unknown function `{f}`"), span)
+                .label("not a built-in or user function");
             d.hint = match f {
                 "log" => Some("Codyn has `ln` (natural logarithm) and `log10`".into()),
                 "mod" => Some("use the `%` operator (floored modulo)".into()),
@@ -222,7 +280,11 @@ impl Resolver<'_> {
         let mats: Vec<&Mat> = args.iter().map(|a| &a.0).collect();
         let m = matrix::zip(&mats, |v| Expr::Call(func, v));
         if m.is_none() {
-            self.mismatch(&format!("the arguments of `{f}` work elementwise"), (&args[0].0, args[0].1), (&args[1].0, args[1].1));
+            self.mismatch(
+                &format!("the arguments of `{f}` work elementwise"),
+                (&args[0].0, args[0].1),
+                (&args[1].0, args[1].1),
+            );
         }
         m
     }
@@ -230,11 +292,11 @@ impl Resolver<'_> {
     /// E221.
     pub fn arity(&mut self, f: &str, lo: usize, hi: usize, got: usize, span: Span) {
         let want = if lo == hi { format!("{lo}") } else { format!("{lo} to {hi}") };
-        let mut d = Diagnostic::error("E221", format!("`{f}` takes {want} argument(s), {got} given"), span).label("wrong number of arguments");
+        let mut d = Diagnostic::error("E221", format!("`{f}` takes {want} argument(s), {got} given"), span)
+            .label("wrong number of arguments");
         if matches!(f, "min" | "max" | "hypot") && got > 2 {
             d = d.hint(format!("as in Codyn, nest the calls: `{f}(a, {f}(b, c))`"));
         }
         self.errors.push(d);
     }
 }
-

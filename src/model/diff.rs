@@ -24,11 +24,21 @@ fn is(e: &Expr, v: f64) -> bool {
 }
 
 fn add(a: Expr, b: Expr) -> Expr {
-    if is(&a, 0.0) { b } else if is(&b, 0.0) { a } else { Expr::Binary(BinOp::Add, Box::new(a), Box::new(b)) }
+    if is(&a, 0.0) {
+        b
+    } else if is(&b, 0.0) {
+        a
+    } else {
+        Expr::Binary(BinOp::Add, Box::new(a), Box::new(b))
+    }
 }
 
 fn sub(a: Expr, b: Expr) -> Expr {
-    if is(&b, 0.0) { a } else { Expr::Binary(BinOp::Sub, Box::new(a), Box::new(b)) }
+    if is(&b, 0.0) {
+        a
+    } else {
+        Expr::Binary(BinOp::Sub, Box::new(a), Box::new(b))
+    }
 }
 
 fn mul(a: Expr, b: Expr) -> Expr {
@@ -44,7 +54,11 @@ fn mul(a: Expr, b: Expr) -> Expr {
 }
 
 fn div(a: Expr, b: Expr) -> Expr {
-    if is(&a, 0.0) { c(0.0) } else { Expr::Binary(BinOp::Div, Box::new(a), Box::new(b)) }
+    if is(&a, 0.0) {
+        c(0.0)
+    } else {
+        Expr::Binary(BinOp::Div, Box::new(a), Box::new(b))
+    }
 }
 
 fn call(f: Func, args: Vec<Expr>) -> Expr {
@@ -52,7 +66,11 @@ fn call(f: Func, args: Vec<Expr>) -> Expr {
 }
 
 fn neg(a: Expr) -> Expr {
-    if is(&a, 0.0) { a } else { Expr::Unary(UnOp::Neg, Box::new(a)) }
+    if is(&a, 0.0) {
+        a
+    } else {
+        Expr::Unary(UnOp::Neg, Box::new(a))
+    }
 }
 
 impl Resolver<'_> {
@@ -80,12 +98,16 @@ impl Resolver<'_> {
             Expr::Const(_) => c(0.0),
             Expr::Var(id) => return self.d_var(*id, span, depth),
             Expr::Deriv(_) => return self.unsupported("a derivative (second derivatives of states)", span),
-            Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => return self.unsupported("a random draw, delay, block or file input", span),
+            Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => {
+                return self.unsupported("a random draw, delay, block or file input", span)
+            }
             Expr::Unary(UnOp::Neg, a) => neg(self.d(a, span, depth)?),
             Expr::Unary(UnOp::Plus, a) => self.d(a, span, depth)?,
             Expr::Unary(UnOp::Not, _) => c(0.0),
             Expr::Binary(op, a, b) => self.d_binary(*op, a, b, span, depth)?,
-            Expr::Cond(k, a, b) => Expr::Cond(k.clone(), Box::new(self.d(a, span, depth)?), Box::new(self.d(b, span, depth)?)),
+            Expr::Cond(k, a, b) => {
+                Expr::Cond(k.clone(), Box::new(self.d(a, span, depth)?), Box::new(self.d(b, span, depth)?))
+            }
             Expr::Call(f, args) => self.d_call(*f, args, span, depth)?,
         })
     }

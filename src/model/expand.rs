@@ -111,9 +111,8 @@ fn substitute(raw: &str, scope: &dyn Scope, span: Span) -> Result<String, Diagno
                 i = next;
             }
             '$' if chars.get(i + 1) == Some(&'(') => {
-                let close = closing(&chars, i + 1, ('(', ')')).ok_or_else(|| {
-                    Diagnostic::error("E202", "unclosed `$(`", span).label("`$(` without `)`")
-                })?;
+                let close = closing(&chars, i + 1, ('(', ')'))
+                    .ok_or_else(|| Diagnostic::error("E202", "unclosed `$(`", span).label("`$(` without `)`"))?;
                 let inner: String = chars[i + 2..close].iter().collect();
                 let inner = substitute(&inner, scope, span)?;
                 out.push_str(&calc(&unprotect(&inner), span)?);
@@ -189,8 +188,9 @@ fn reference(chars: &[char], at: usize, scope: &dyn Scope, span: Span) -> Result
         None => {
             let names = scope.define_names();
             let mut d = Diagnostic::error("E201", format!("unknown define `@{name}`"), span).label("not defined");
-            d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str()))
-                .or_else(|| Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`")));
+            d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or_else(|| {
+                Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`"))
+            });
             Err(d)
         }
     }
@@ -222,7 +222,13 @@ pub fn const_eval(e: &ExprAst) -> Option<f64> {
     Some(match &e.kind {
         ExprKind::Num(v) => *v,
         ExprKind::Name(p) if p.len() == 1 => super::resolve::constant(&p[0])?,
-        ExprKind::Name(_) | ExprKind::Prime(_) | ExprKind::Transpose(_) | ExprKind::ElemMul(..) | ExprKind::Matrix(_) | ExprKind::Index(..) | ExprKind::Delayed { .. } => return None,
+        ExprKind::Name(_)
+        | ExprKind::Prime(_)
+        | ExprKind::Transpose(_)
+        | ExprKind::ElemMul(..)
+        | ExprKind::Matrix(_)
+        | ExprKind::Index(..)
+        | ExprKind::Delayed { .. } => return None,
         ExprKind::Square(a) => {
             let a = const_eval(a)?;
             a * a
@@ -243,7 +249,11 @@ pub fn const_eval(e: &ExprAst) -> Option<f64> {
                 Div => a / b,
                 Mod => {
                     let r = libm::fmod(a, b);
-                    if r != 0.0 && (r < 0.0) != (b < 0.0) { r + b } else { r }
+                    if r != 0.0 && (r < 0.0) != (b < 0.0) {
+                        r + b
+                    } else {
+                        r
+                    }
                 }
                 Add => a + b,
                 Sub => a - b,
@@ -258,7 +268,11 @@ pub fn const_eval(e: &ExprAst) -> Option<f64> {
             }
         }
         ExprKind::Cond(c, a, b) => {
-            if const_eval(c)? != 0.0 { const_eval(a)? } else { const_eval(b)? }
+            if const_eval(c)? != 0.0 {
+                const_eval(a)?
+            } else {
+                const_eval(b)?
+            }
         }
         ExprKind::Call(f, args) => {
             let v: Option<Vec<f64>> = args.iter().map(const_eval).collect();
@@ -303,15 +317,21 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
             continue;
         }
         let close = closing(&chars, i, ('{', '}')).ok_or_else(|| {
-            Diagnostic::error("E203", "unclosed `{` in a name or value", span).label("`{` without `}`").hint("write `\\{` for a literal brace")
+            Diagnostic::error("E203", "unclosed `{` in a name or value", span)
+                .label("`{` without `}`")
+                .hint("write `\\{` for a literal brace")
         })?;
         let inner: String = chars[i + 1..close].iter().collect();
         let items = brace_items(&inner, span)?;
         let total = results.len().saturating_mul(items.len());
         if total > MAX_EXPANSION {
-            return Err(Diagnostic::error("E204", format!("generator expands to more than {MAX_EXPANSION} names"), span)
-                .label("too many names")
-                .hint("a generator this large is almost certainly a typo in a range bound"));
+            return Err(Diagnostic::error(
+                "E204",
+                format!("generator expands to more than {MAX_EXPANSION} names"),
+                span,
+            )
+            .label("too many names")
+            .hint("a generator this large is almost certainly a typo in a range bound"));
         }
         let mut next = Vec::with_capacity(total);
         for (text, groups) in &results {
@@ -341,7 +361,12 @@ fn brace_items(inner: &str, span: Span) -> Result<Vec<String>, Diagnostic> {
             out.push(text);
         }
         if out.len() > MAX_EXPANSION {
-            return Err(Diagnostic::error("E204", format!("generator expands to more than {MAX_EXPANSION} names"), span).label("too many names"));
+            return Err(Diagnostic::error(
+                "E204",
+                format!("generator expands to more than {MAX_EXPANSION} names"),
+                span,
+            )
+            .label("too many names"));
         }
     }
     Ok(out)
@@ -381,7 +406,12 @@ fn range(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
     }
     let count = ((b - a).abs() / step + 1e-9).floor() + 1.0;
     if count > MAX_EXPANSION as f64 {
-        return Err(Diagnostic::error("E204", format!("range {{{s}}} has {count} items (limit {MAX_EXPANSION})"), span).label("too many names"));
+        return Err(Diagnostic::error(
+            "E204",
+            format!("range {{{s}}} has {count} items (limit {MAX_EXPANSION})"),
+            span,
+        )
+        .label("too many names"));
     }
     let dir = if b >= a { 1.0 } else { -1.0 };
     Ok(Some((0..count as usize).map(|k| format_number(a + dir * step * k as f64)).collect()))

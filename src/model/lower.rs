@@ -47,13 +47,17 @@ impl Resolver<'_> {
             }
             ExprKind::Prime(inner) => self.prime(inner, e.span, scope)?,
             ExprKind::Call(f, args) => self.call(f, args, e.span, scope)?,
-            ExprKind::Delayed { expr, initial, delay } => self.delayed(expr, initial.as_deref(), delay, e.span, scope)?,
+            ExprKind::Delayed { expr, initial, delay } => {
+                self.delayed(expr, initial.as_deref(), delay, e.span, scope)?
+            }
         })
     }
 
     fn name(&mut self, path: &[String], span: Span, scope: Scope) -> Option<Mat> {
         if path.len() == 1 {
-            if let Some(m) = self.locals.last().and_then(|l| l.iter().rev().find(|(n, _)| *n == path[0])).map(|(_, m)| m.clone()) {
+            if let Some(m) =
+                self.locals.last().and_then(|l| l.iter().rev().find(|(n, _)| *n == path[0])).map(|(_, m)| m.clone())
+            {
                 return Some(m);
             }
         }
@@ -85,7 +89,11 @@ impl Resolver<'_> {
             return match matrix::matmul(&ma, &mb) {
                 Some(m) => Some(m),
                 None => {
-                    self.mismatch("the matrix product needs the left columns to equal the right rows", (&ma, a.span), (&mb, b.span));
+                    self.mismatch(
+                        "the matrix product needs the left columns to equal the right rows",
+                        (&ma, a.span),
+                        (&mb, b.span),
+                    );
                     None
                 }
             };
@@ -119,7 +127,9 @@ impl Resolver<'_> {
         if what.contains("matrix product") {
             d = d.hint("`*` of two matrices is the matrix product; use `.*` for the elementwise product, or transpose a side with `ᵀ`");
         } else if what.contains("broadcast") || what.contains("elementwise") {
-            d = d.hint("elementwise operations take equal shapes, a scalar, or a row/column vector matching the other side");
+            d = d.hint(
+                "elementwise operations take equal shapes, a scalar, or a row/column vector matching the other side",
+            );
         }
         self.errors.push(d);
     }
@@ -139,7 +149,11 @@ impl Resolver<'_> {
                 Some(m) => lowered_rows.push((m, parts[0].1.to(parts[parts.len() - 1].1))),
                 None => {
                     let bad = parts.iter().find(|p| p.0.rows != parts[0].0.rows).expect("a mismatch");
-                    self.mismatch("the blocks of a matrix row need the same number of rows", (&parts[0].0, parts[0].1), (&bad.0, bad.1));
+                    self.mismatch(
+                        "the blocks of a matrix row need the same number of rows",
+                        (&parts[0].0, parts[0].1),
+                        (&bad.0, bad.1),
+                    );
                     return None;
                 }
             }
@@ -149,7 +163,11 @@ impl Resolver<'_> {
             Some(m) => Some(m),
             None => {
                 let bad = lowered_rows.iter().find(|p| p.0.cols != lowered_rows[0].0.cols).expect("a mismatch");
-                self.mismatch("the rows of a matrix need the same number of columns", (&lowered_rows[0].0, lowered_rows[0].1), (&bad.0, bad.1));
+                self.mismatch(
+                    "the rows of a matrix need the same number of columns",
+                    (&lowered_rows[0].0, lowered_rows[0].1),
+                    (&bad.0, bad.1),
+                );
                 let _ = span;
                 None
             }
@@ -180,7 +198,11 @@ impl Resolver<'_> {
                 let (s, k) = self.refs[id.0 as usize];
                 let is_plain = self.slots[s].var.map(|v| !v.flags.integrated && !v.flags.input).unwrap_or(false);
                 let x = self.slots[s].value.as_ref()?.e.get(k)?.clone();
-                if is_plain { self.constant_of(&x) } else { None }
+                if is_plain {
+                    self.constant_of(&x)
+                } else {
+                    None
+                }
             }
             _ => const_value(e),
         }
@@ -190,8 +212,14 @@ impl Resolver<'_> {
     fn positions(&mut self, a: &IndexArg, n: usize, span: Span, scope: Scope) -> Option<(Vec<usize>, Option<Mat>)> {
         match a {
             IndexArg::Range(lo, hi) => {
-                let lo = match lo { Some(e) => self.scalar_index(e, scope)?, None => 0 };
-                let hi = match hi { Some(e) => self.scalar_index(e, scope)?, None => n };
+                let lo = match lo {
+                    Some(e) => self.scalar_index(e, scope)?,
+                    None => 0,
+                };
+                let hi = match hi {
+                    Some(e) => self.scalar_index(e, scope)?,
+                    None => n,
+                };
                 if lo > hi || hi > n {
                     self.out_of_range(&format!("{lo}:{hi}"), n, span);
                     return None;
@@ -217,9 +245,11 @@ impl Resolver<'_> {
     }
 
     fn out_of_range(&mut self, what: &str, n: usize, span: Span) {
-        self.errors.push(Diagnostic::error("E270", format!("index {what} is out of range (the dimension has {n} elements)"), span)
-            .label("out of range")
-            .hint("indices are 0-based and ranges a:b are half-open"));
+        self.errors.push(
+            Diagnostic::error("E270", format!("index {what} is out of range (the dimension has {n} elements)"), span)
+                .label("out of range")
+                .hint("indices are 0-based and ranges a:b are half-open"),
+        );
     }
 
     fn index(&mut self, m: &Mat, args: &[IndexArg], span: Span, scope: Scope) -> Option<Mat> {
@@ -236,25 +266,42 @@ impl Resolver<'_> {
             [r, c] => {
                 let (rows, rs) = self.positions(r, m.rows, span, scope)?;
                 let (cols, cs) = self.positions(c, m.cols, span, scope)?;
-                let pairwise = rs.as_ref().is_some_and(|x| !x.is_scalar()) && cs.as_ref().is_some_and(|x| !x.is_scalar());
+                let pairwise =
+                    rs.as_ref().is_some_and(|x| !x.is_scalar()) && cs.as_ref().is_some_and(|x| !x.is_scalar());
                 if pairwise {
                     if rows.len() != cols.len() {
-                        self.errors.push(Diagnostic::error("E271", "pairwise picks need as many rows as columns", span).label("different lengths"));
+                        self.errors.push(
+                            Diagnostic::error("E271", "pairwise picks need as many rows as columns", span)
+                                .label("different lengths"),
+                        );
                         return None;
                     }
                     let s = rs.expect("pairwise");
-                    return Some(Mat { rows: s.rows, cols: s.cols, e: rows.iter().zip(&cols).map(|(&r, &c)| m.at(r, c).clone()).collect() });
+                    return Some(Mat {
+                        rows: s.rows,
+                        cols: s.cols,
+                        e: rows.iter().zip(&cols).map(|(&r, &c)| m.at(r, c).clone()).collect(),
+                    });
                 }
                 Some(Mat::from_fn(rows.len(), cols.len(), |i, j| m.at(rows[i], cols[j]).clone()))
             }
             _ => {
-                self.errors.push(Diagnostic::error("E270", "an index takes one or two arguments", span).label("too many indices"));
+                self.errors.push(
+                    Diagnostic::error("E270", "an index takes one or two arguments", span).label("too many indices"),
+                );
                 None
             }
         }
     }
 
-    fn delayed(&mut self, expr: &ExprAst, initial: Option<&ExprAst>, delay: &ExprAst, span: Span, scope: Scope) -> Option<Mat> {
+    fn delayed(
+        &mut self,
+        expr: &ExprAst,
+        initial: Option<&ExprAst>,
+        delay: &ExprAst,
+        span: Span,
+        scope: Scope,
+    ) -> Option<Mat> {
         let m = self.lower(expr, scope)?;
         let init = match initial {
             Some(i) => self.lower(i, scope)?,
@@ -263,14 +310,21 @@ impl Resolver<'_> {
         let d = self.lower(delay, scope)?;
         let value = if d.is_scalar() { self.constant_of(&d.e[0]) } else { None };
         let Some(dv) = value.filter(|v| *v > 0.0 && v.is_finite()) else {
-            self.errors.push(Diagnostic::error("E226", "the delay of `delayed[...]` must be a positive build-time constant", delay.span)
+            self.errors.push(
+                Diagnostic::error(
+                    "E226",
+                    "the delay of `delayed[...]` must be a positive build-time constant",
+                    delay.span,
+                )
                 .label("not a positive constant")
-                .hint("write the delay in seconds, e.g. `delayed[x](0.1)`"));
+                .hint("write the delay in seconds, e.g. `delayed[x](0.1)`"),
+            );
             return None;
         };
         let mut out = Vec::with_capacity(m.e.len());
         for (k, x) in m.e.iter().enumerate() {
-            let initial = if init.is_scalar() { init.e[0].clone() } else { init.e.get(k).cloned().unwrap_or(Expr::Const(0.0)) };
+            let initial =
+                if init.is_scalar() { init.e[0].clone() } else { init.e.get(k).cloned().unwrap_or(Expr::Const(0.0)) };
             out.push(Expr::Delayed(self.delays.len() as u32));
             self.delays.push(Delay { expr: x.clone(), delay: dv, initial, span });
         }

@@ -65,7 +65,17 @@ impl Mat {
 /// The shape two operands broadcast to: equal shapes, a scalar against anything, a row vector
 /// against a matrix with as many columns, a column vector against one with as many rows.
 pub fn broadcast_shape(a: &Mat, b: &Mat) -> Option<(usize, usize)> {
-    let dim = |x: usize, y: usize| if x == y { Some(x) } else if x == 1 { Some(y) } else if y == 1 { Some(x) } else { None };
+    let dim = |x: usize, y: usize| {
+        if x == y {
+            Some(x)
+        } else if x == 1 {
+            Some(y)
+        } else if y == 1 {
+            Some(x)
+        } else {
+            None
+        }
+    };
     Some((dim(a.rows, b.rows)?, dim(a.cols, b.cols)?))
 }
 
@@ -96,7 +106,11 @@ pub fn sum(items: impl IntoIterator<Item = Expr>) -> Expr {
 
 /// The matrix product; None when `a.cols != b.rows`.
 pub fn matmul(a: &Mat, b: &Mat) -> Option<Mat> {
-    (a.cols == b.rows).then(|| Mat::from_fn(a.rows, b.cols, |r, c| sum((0..a.cols).map(|k| bin(BinOp::Mul, a.at(r, k).clone(), b.at(k, c).clone())))))
+    (a.cols == b.rows).then(|| {
+        Mat::from_fn(a.rows, b.cols, |r, c| {
+            sum((0..a.cols).map(|k| bin(BinOp::Mul, a.at(r, k).clone(), b.at(k, c).clone())))
+        })
+    })
 }
 
 /// Horizontal concatenation; None when the row counts differ.
@@ -163,7 +177,13 @@ pub fn diag(m: &Mat) -> Mat {
 
 /// `tril(M)` (`lower = true`) or `triu(M)`.
 pub fn triangle(m: &Mat, lower: bool) -> Mat {
-    Mat::from_fn(m.rows, m.cols, |r, c| if (lower && r >= c) || (!lower && r <= c) { m.at(r, c).clone() } else { Expr::Const(0.0) })
+    Mat::from_fn(m.rows, m.cols, |r, c| {
+        if (lower && r >= c) || (!lower && r <= c) {
+            m.at(r, c).clone()
+        } else {
+            Expr::Const(0.0)
+        }
+    })
 }
 
 /// A constant matrix of zeros.

@@ -43,9 +43,8 @@ pub struct LoadOptions {
 
 /// Reads, parses and builds a `.cdn` file.
 pub fn load_file(map: &mut SourceMap, path: &Path, opts: &LoadOptions) -> Result<Network, Vec<Diagnostic>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        vec![Diagnostic::error("E001", format!("cannot read `{}`: {e}", path.display()), Span::DUMMY)]
-    })?;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| vec![Diagnostic::error("E001", format!("cannot read `{}`: {e}", path.display()), Span::DUMMY)])?;
     let id = map.add(path.display().to_string(), path, text);
     load(map, id, opts)
 }
@@ -90,7 +89,9 @@ fn apply_params(map: &mut SourceMap, tree: &mut tree::Tree, params: &[(String, S
             }
             None => {
                 let all = all_paths(tree);
-                let mut d = Diagnostic::error("E260", format!("no variable `{path}` to set"), Span::new(id, 3, 3 + path.len())).label("unknown variable");
+                let mut d =
+                    Diagnostic::error("E260", format!("no variable `{path}` to set"), Span::new(id, 3, 3 + path.len()))
+                        .label("unknown variable");
                 d.hint = did_you_mean(path, all.iter().map(|s| s.as_str()));
                 errors.push(d);
             }

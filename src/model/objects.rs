@@ -27,7 +27,11 @@ impl Builder<'_> {
         match regex::Regex::new(&format!("^(?:{})$", body.replace("\\/", "/"))) {
             Ok(r) => Some(r),
             Err(e) => {
-                self.errors.push(Diagnostic::error("E229", "invalid regular expression", t.span).label("does not compile").note(e.to_string()));
+                self.errors.push(
+                    Diagnostic::error("E229", "invalid regular expression", t.span)
+                        .label("does not compile")
+                        .note(e.to_string()),
+                );
                 None
             }
         }
@@ -49,21 +53,29 @@ impl Builder<'_> {
     pub(super) fn interface(&mut self, items: &[InterfaceItem], t: Target) {
         let Target::Node(n) = t else { return };
         for it in items {
-            let (Some(alias), Some(var), Some(child)) = (self.one(&it.alias), self.one(&it.var), self.one(&it.child)) else { continue };
+            let (Some(alias), Some(var), Some(child)) = (self.one(&it.alias), self.one(&it.var), self.one(&it.child))
+            else {
+                continue;
+            };
             let Some(c) = self.tree.find_node(n, &child) else {
                 if !it.optional {
-                    self.errors.push(Diagnostic::error("E218", format!("interface: no child node `{child}`"), it.child.span)
-                        .label("unknown child")
-                        .hint("interfaces expose variables of child nodes declared before the interface"));
+                    self.errors.push(
+                        Diagnostic::error("E218", format!("interface: no child node `{child}`"), it.child.span)
+                            .label("unknown child")
+                            .hint("interfaces expose variables of child nodes declared before the interface"),
+                    );
                 }
                 continue;
             };
-            let exists = self.tree.nodes[c].vars.iter().any(|v| v.name == var) || self.tree.nodes[c].interfaces.iter().any(|i| i.alias == var);
+            let exists = self.tree.nodes[c].vars.iter().any(|v| v.name == var)
+                || self.tree.nodes[c].interfaces.iter().any(|i| i.alias == var);
             if !exists {
                 if !it.optional {
-                    self.errors.push(Diagnostic::error("E218", format!("interface: `{child}` has no variable `{var}`"), it.var.span)
-                        .label("unknown variable")
-                        .hint("use `?=` for an alias that is optional"));
+                    self.errors.push(
+                        Diagnostic::error("E218", format!("interface: `{child}` has no variable `{var}`"), it.var.span)
+                            .label("unknown variable")
+                            .hint("use `?=` for an alias that is optional"),
+                    );
                 }
                 continue;
             }
@@ -86,7 +98,10 @@ impl Builder<'_> {
         let Target::Node(n) = t else { return };
         let Some(fname) = self.one(name) else { return };
         if pieces.is_empty() {
-            self.errors.push(Diagnostic::error("E219", format!("polynomial `{fname}` has no pieces"), span).label("empty polynomial"));
+            self.errors.push(
+                Diagnostic::error("E219", format!("polynomial `{fname}` has no pieces"), span)
+                    .label("empty polynomial"),
+            );
             return;
         }
         let mut parts = Vec::new();
@@ -103,18 +118,32 @@ impl Builder<'_> {
         for (to, poly) in parts.iter().rev().skip(1) {
             body = format!("_x < ({to}) ? ({poly}) : ({body})");
         }
-        let f = TFunc { name: fname, params: vec![("_x".into(), None)], implicit: vec![], body: ValueText { text: body, base: None, span }, span };
+        let f = TFunc {
+            name: fname,
+            params: vec![("_x".into(), None)],
+            implicit: vec![],
+            body: ValueText { text: body, base: None, span },
+            span,
+        };
         let fs = &mut self.tree.nodes[n].functions;
         fs.retain(|g| g.name != f.name);
         fs.push(f);
     }
 
     /// `set SELECTOR [= value] [| flags]` over the variables of this node and its descendants.
-    pub(super) fn set_stmt(&mut self, selector: &Text, value: Option<&Value>, flags: &[FlagChange], t: Target, span: Span) {
+    pub(super) fn set_stmt(
+        &mut self,
+        selector: &Text,
+        value: Option<&Value>,
+        flags: &[FlagChange],
+        t: Target,
+        span: Span,
+    ) {
         let Target::Node(n) = t else { return };
         let targets = self.set_targets(selector, n);
         if targets.is_empty() {
-            self.errors.push(Diagnostic::error("E212", "`set` matches no variable", selector.span).label("matches nothing"));
+            self.errors
+                .push(Diagnostic::error("E212", "`set` matches no variable", selector.span).label("matches nothing"));
             return;
         }
         for (node, var) in targets {
@@ -125,7 +154,16 @@ impl Builder<'_> {
                 }
             }
             if !flags.is_empty() {
-                let stmt = VarStmt { target: Text { raw: var.clone(), quoted: true, span }, index: None, params: vec![], constraint: None, state: None, order: 0, assign: None, flags: flags.to_vec() };
+                let stmt = VarStmt {
+                    target: Text { raw: var.clone(), quoted: true, span },
+                    index: None,
+                    params: vec![],
+                    constraint: None,
+                    state: None,
+                    order: 0,
+                    assign: None,
+                    flags: flags.to_vec(),
+                };
                 self.flags_only(&var, &stmt, Target::Node(node));
             }
         }

@@ -113,7 +113,11 @@ pub fn network(tree: &Tree, method: Method, declared: bool, doc: Vec<String>) ->
 }
 
 fn join(a: &str, b: &str) -> String {
-    if a.is_empty() { b.to_string() } else { format!("{a}.{b}") }
+    if a.is_empty() {
+        b.to_string()
+    } else {
+        format!("{a}.{b}")
+    }
 }
 
 fn dfs(tree: &Tree) -> Vec<usize> {
@@ -130,7 +134,14 @@ impl<'t> Resolver<'t> {
     fn collect_slots(&mut self, order: &[usize]) {
         for name in ["t", "dt"] {
             let value = Some(Mat::scalar(Expr::Const(0.0)));
-            self.slots.push(Slot { scope: Scope::Node(0), var: None, path: name.into(), node: NodeId(0), status: Status::Done, value });
+            self.slots.push(Slot {
+                scope: Scope::Node(0),
+                var: None,
+                path: name.into(),
+                node: NodeId(0),
+                status: Status::Done,
+                value,
+            });
         }
         let tree = self.tree;
         for &n in order {
@@ -138,7 +149,14 @@ impl<'t> Resolver<'t> {
                 let id = self.slots.len();
                 self.node_vars[n].push((v.name.clone(), id));
                 let path = join(&tree.path(n), &v.name);
-                self.slots.push(Slot { scope: Scope::Node(n), var: Some(v), path, node: self.node_id[n], status: Status::Todo, value: None });
+                self.slots.push(Slot {
+                    scope: Scope::Node(n),
+                    var: Some(v),
+                    path,
+                    node: self.node_id[n],
+                    status: Status::Todo,
+                    value: None,
+                });
             }
         }
         for (e, edge) in tree.edges.iter().enumerate() {
@@ -146,7 +164,14 @@ impl<'t> Resolver<'t> {
                 let id = self.slots.len();
                 self.edge_vars[e].push((v.name.clone(), id));
                 let path = join(&join(&tree.path(edge.scope), &edge.name), &v.name);
-                self.slots.push(Slot { scope: Scope::Edge(e), var: Some(v), path, node: self.node_id[edge.scope], status: Status::Todo, value: None });
+                self.slots.push(Slot {
+                    scope: Scope::Edge(e),
+                    var: Some(v),
+                    path,
+                    node: self.node_id[edge.scope],
+                    status: Status::Todo,
+                    value: None,
+                });
             }
         }
     }
@@ -287,7 +312,8 @@ impl<'t> Resolver<'t> {
     /// An "unknown name" error with hints.
     pub fn unknown_name(&mut self, written: &str, span: Span, scope: Scope) {
         let visible = self.visible(scope);
-        let mut d = Diagnostic::error("E220", format!("unknown name `{written}`"), span).label("not defined in this scope");
+        let mut d =
+            Diagnostic::error("E220", format!("unknown name `{written}`"), span).label("not defined in this scope");
         d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
         if d.hint.is_none() && crate::expr::Func::lookup(written).is_some() {
             d.hint = Some(format!("`{written}` is a function: call it as `{written}(...)`"));

@@ -21,16 +21,25 @@ impl Builder<'_> {
             let canon = canonical(&resolved);
             if self.includes.contains(&canon) {
                 let chain = self.include_names.join(" -> ");
-                self.errors.push(Diagnostic::error("E241", format!("include cycle: `{}` is already being included", e.text), path.span)
+                self.errors.push(
+                    Diagnostic::error(
+                        "E241",
+                        format!("include cycle: `{}` is already being included", e.text),
+                        path.span,
+                    )
                     .label("included again here")
-                    .note(format!("include chain: {chain} -> {}", resolved.display())));
+                    .note(format!("include chain: {chain} -> {}", resolved.display())),
+                );
                 continue;
             }
             if once && self.required.contains(&canon) {
                 continue;
             }
             if self.includes.len() >= MAX_INCLUDE_DEPTH {
-                self.errors.push(Diagnostic::error("E242", format!("includes nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
+                self.errors.push(
+                    Diagnostic::error("E242", format!("includes nested deeper than {MAX_INCLUDE_DEPTH}"), path.span)
+                        .label("too deep"),
+                );
                 return;
             }
             self.required.push(canon.clone());
@@ -42,7 +51,10 @@ impl Builder<'_> {
         let text = match std::fs::read_to_string(resolved) {
             Ok(s) => s,
             Err(err) => {
-                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at).label("included here"));
+                self.errors.push(
+                    Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at)
+                        .label("included here"),
+                );
                 return;
             }
         };
@@ -68,7 +80,8 @@ impl Builder<'_> {
     /// The including file's directory, then `TENSILE_PATH`, then `CODYN_IMPORT_PATH`
     /// (colon-separated lists of directories).
     pub(super) fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
-        let here = self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
+        let here =
+            self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
         let mut dirs = vec![here];
         for var in ["TENSILE_PATH", "CODYN_IMPORT_PATH"] {
             if let Ok(v) = std::env::var(var) {
@@ -85,7 +98,6 @@ impl Builder<'_> {
         }
         found
     }
-
 }
 
 /// A parsed table: times and named columns.
@@ -97,7 +109,12 @@ struct Table {
 
 fn parse_table(text: &str) -> Result<Table, String> {
     let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty() && !l.starts_with('#'));
-    let split = |l: &str| -> Vec<String> { l.split(|c: char| c == ',' || c == '\t' || c == ' ').filter(|s| !s.is_empty()).map(|s| s.trim().to_string()).collect() };
+    let split = |l: &str| -> Vec<String> {
+        l.split(|c: char| c == ',' || c == '\t' || c == ' ')
+            .filter(|s| !s.is_empty())
+            .map(|s| s.trim().to_string())
+            .collect()
+    };
     let header = split(lines.next().ok_or("the file is empty")?);
     let tcol = header.iter().position(|h| h == "t" || h == "time").ok_or("the header has no `t` or `time` column")?;
     let mut times = Vec::new();
@@ -154,7 +171,13 @@ impl Builder<'_> {
         let (canon, shown) = file.1;
         self.includes.push(canon);
         self.include_names.push(shown);
-        let items: Vec<Item> = file.0.items.iter().filter(|i| matches!(i.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Templates(_))).cloned().collect();
+        let items: Vec<Item> = file
+            .0
+            .items
+            .iter()
+            .filter(|i| matches!(i.kind, ItemKind::Node(_) | ItemKind::Edge(_) | ItemKind::Templates(_)))
+            .cloned()
+            .collect();
         self.register_templates(&items, &full);
         self.includes.pop();
         self.include_names.pop();
@@ -167,19 +190,27 @@ impl Builder<'_> {
         let canon = canonical(&resolved);
         if self.includes.contains(&canon) {
             let chain = self.include_names.join(" -> ");
-            self.errors.push(Diagnostic::error("E241", format!("import cycle: `{}` is already being read", e.text), path.span)
-                .label("imported again here")
-                .note(format!("chain: {chain} -> {}", resolved.display())));
+            self.errors.push(
+                Diagnostic::error("E241", format!("import cycle: `{}` is already being read", e.text), path.span)
+                    .label("imported again here")
+                    .note(format!("chain: {chain} -> {}", resolved.display())),
+            );
             return None;
         }
         if self.includes.len() >= MAX_INCLUDE_DEPTH {
-            self.errors.push(Diagnostic::error("E242", format!("imports nested deeper than {MAX_INCLUDE_DEPTH}"), path.span).label("too deep"));
+            self.errors.push(
+                Diagnostic::error("E242", format!("imports nested deeper than {MAX_INCLUDE_DEPTH}"), path.span)
+                    .label("too deep"),
+            );
             return None;
         }
         let text = match std::fs::read_to_string(&resolved) {
             Ok(s) => s,
             Err(err) => {
-                self.errors.push(Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), path.span).label("imported here"));
+                self.errors.push(
+                    Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), path.span)
+                        .label("imported here"),
+                );
                 return None;
             }
         };
@@ -197,7 +228,11 @@ impl Builder<'_> {
     pub(super) fn file_input(&mut self, name: &Text, kind: &Text, settings: &[(Text, Value)], t: Target, span: Span) {
         let Target::Node(n) = t else { return };
         if kind.raw != "file" {
-            self.errors.push(Diagnostic::error("E245", format!("unknown input type `{}`", kind.raw), kind.span).label("unknown type").hint("tensile reads `type \"file\"` inputs"));
+            self.errors.push(
+                Diagnostic::error("E245", format!("unknown input type `{}`", kind.raw), kind.span)
+                    .label("unknown type")
+                    .hint("tensile reads `type \"file\"` inputs"),
+            );
             return;
         }
         let (mut path, mut interpolate, mut repeat) = (None, true, true);
@@ -209,14 +244,17 @@ impl Builder<'_> {
                 "interpolate" => interpolate = flag,
                 "repeat" => repeat = flag,
                 other => {
-                    let mut d = Diagnostic::error("E246", format!("unknown input setting `{other}`"), k.span).label("unknown setting");
+                    let mut d = Diagnostic::error("E246", format!("unknown input setting `{other}`"), k.span)
+                        .label("unknown setting");
                     d.hint = crate::diagnostic::did_you_mean(other, ["path", "interpolate", "repeat"]);
                     self.errors.push(d);
                 }
             }
         }
         let Some(path) = path else {
-            self.errors.push(Diagnostic::error("E246", "a file input needs `settings { path = \"...\" }`", span).label("no path"));
+            self.errors.push(
+                Diagnostic::error("E246", "a file input needs `settings { path = \"...\" }`", span).label("no path"),
+            );
             return;
         };
         let Some(file) = self.find_include(&path.raw, path.span) else { return };
@@ -224,7 +262,14 @@ impl Builder<'_> {
         let table = match table {
             Ok(t) => t,
             Err(msg) => {
-                self.errors.push(Diagnostic::error("E247", format!("cannot use `{}` as an input table: {msg}", file.display()), path.span).label("bad table"));
+                self.errors.push(
+                    Diagnostic::error(
+                        "E247",
+                        format!("cannot use `{}` as an input table: {msg}", file.display()),
+                        path.span,
+                    )
+                    .label("bad table"),
+                );
                 return;
             }
         };
@@ -233,10 +278,24 @@ impl Builder<'_> {
         let child = self.tree.child_or_new(n, &ns.text, name.span);
         for (c, col) in table.names.iter().enumerate() {
             let fixed = Some(crate::expr::Expr::Input(k, c as u32));
-            let var = super::tree::TVar { name: col.clone(), value: None, flags: Default::default(), span: path.span, doc: vec![], constraint: None, fixed };
+            let var = super::tree::TVar {
+                name: col.clone(),
+                value: None,
+                flags: Default::default(),
+                span: path.span,
+                doc: vec![],
+                constraint: None,
+                fixed,
+            };
             self.tree.nodes[child].vars.push(var);
         }
-        self.inputs.push(crate::model::network::FileInput { times: table.times, columns: table.columns, interpolate, repeat, span });
+        self.inputs.push(crate::model::network::FileInput {
+            times: table.times,
+            columns: table.columns,
+            interpolate,
+            repeat,
+            span,
+        });
         let _ = Path::new("");
     }
 }

@@ -23,7 +23,8 @@ impl Builder<'_> {
                     for e in names {
                         let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
                         self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item);
-                        let nested: Vec<Item> = d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
+                        let nested: Vec<Item> =
+                            d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
                         self.register_templates(&nested, &full);
                     }
                 }
@@ -46,9 +47,15 @@ impl Builder<'_> {
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
                 ItemKind::Import { path, name } => self.import_templates(path, name, prefix),
                 ItemKind::Include { .. } | ItemKind::Defines(_) => {
-                    self.errors.push(Diagnostic::error("E234", "only nodes and edges can be declared inside `templates {}`", item.span)
+                    self.errors.push(
+                        Diagnostic::error(
+                            "E234",
+                            "only nodes and edges can be declared inside `templates {}`",
+                            item.span,
+                        )
                         .label("not a template")
-                        .hint("move includes and defines outside the templates block"));
+                        .hint("move includes and defines outside the templates block"),
+                    );
                 }
                 _ => {}
             }
@@ -58,10 +65,12 @@ impl Builder<'_> {
     fn register(&mut self, name: String, def: TemplateDef, item: &Item) {
         if let Some((_, first)) = self.templates.get(&name) {
             let first = *first;
-            self.errors.push(Diagnostic::error("E230", format!("template `{name}` is defined twice"), item.span)
-                .label("second definition")
-                .with_label(first, "first definition")
-                .hint("rename one of them; to extend a template, inherit from it: `node \"b\" : \"a\" { ... }`"));
+            self.errors.push(
+                Diagnostic::error("E230", format!("template `{name}` is defined twice"), item.span)
+                    .label("second definition")
+                    .with_label(first, "first definition")
+                    .hint("rename one of them; to extend a template, inherit from it: `node \"b\" : \"a\" { ... }`"),
+            );
             return;
         }
         self.templates.insert(name, (def, item.span));
@@ -84,14 +93,22 @@ impl Builder<'_> {
             Some((def @ TemplateDef::Edge(_), _)) if want_edge => return Some((name, def.clone())),
             Some(_) => {
                 let (is, want) = if want_edge { ("a node", "an edge") } else { ("an edge", "a node") };
-                self.errors.push(Diagnostic::error("E231", format!("template `{name}` is {is} template, used where {want} template is needed"), span).label("wrong kind of template"));
+                self.errors.push(
+                    Diagnostic::error(
+                        "E231",
+                        format!("template `{name}` is {is} template, used where {want} template is needed"),
+                        span,
+                    )
+                    .label("wrong kind of template"),
+                );
                 return None;
             }
             None => {}
         }
         let mut d = Diagnostic::error("E231", format!("unknown template `{name}`"), span).label("no such template");
         let names: Vec<String> = self.templates.keys().cloned().collect();
-        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or(Some("templates are declared in a `templates { ... }` block before use".into()));
+        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str()))
+            .or(Some("templates are declared in a `templates { ... }` block before use".into()));
         self.errors.push(d);
         None
     }
@@ -100,13 +117,18 @@ impl Builder<'_> {
         let span = parts[0].span;
         if self.template_stack.iter().any(|n| n == name) {
             let chain = format!("{} -> {name}", self.template_stack.join(" -> "));
-            self.errors.push(Diagnostic::error("E232", format!("template cycle: `{name}` inherits from itself"), span)
-                .label("cycle closes here")
-                .note(format!("inheritance chain: {chain}")));
+            self.errors.push(
+                Diagnostic::error("E232", format!("template cycle: `{name}` inherits from itself"), span)
+                    .label("cycle closes here")
+                    .note(format!("inheritance chain: {chain}")),
+            );
             return false;
         }
         if self.template_stack.len() >= MAX_TEMPLATE_DEPTH {
-            self.errors.push(Diagnostic::error("E232", format!("templates nested deeper than {MAX_TEMPLATE_DEPTH}"), span).label("too deep"));
+            self.errors.push(
+                Diagnostic::error("E232", format!("templates nested deeper than {MAX_TEMPLATE_DEPTH}"), span)
+                    .label("too deep"),
+            );
             return false;
         }
         self.template_stack.push(name.to_string());

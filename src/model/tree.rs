@@ -265,7 +265,9 @@ impl Tree {
     pub fn put_action(&mut self, t: Target, a: TAction) {
         let list = self.actions_mut(t);
         if a.replaceable {
-            if let Some(old) = list.iter_mut().find(|o| o.replaceable && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states) {
+            if let Some(old) = list.iter_mut().find(|o| {
+                o.replaceable && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states
+            }) {
                 *old = a;
                 return;
             }

@@ -79,7 +79,8 @@ fn time_direct(m: &ModelFile, secs: f64) -> f64 {
     let (nodes, centre) = geometry::initial_pose(m, &terrain);
     let rp::Built { mut world, struts, payload, node_of } = rp::build(m, &terrain, &nodes, centre);
     // Anchor points 0-11 are the nodes, 12 the payload centre; each has its body.
-    let mut anchors: Vec<(RigidBodyHandle, Vector)> = node_of.iter().map(|&(si, y)| (struts[si], Vector::new(0.0, y, 0.0))).collect();
+    let mut anchors: Vec<(RigidBodyHandle, Vector)> =
+        node_of.iter().map(|&(si, y)| (struts[si], Vector::new(0.0, y, 0.0))).collect();
     anchors.push((payload, Vector::ZERO));
     let end = |a: Anchor| match a {
         Anchor::Node(n) => n,

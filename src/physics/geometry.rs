@@ -38,8 +38,9 @@ pub const STRINGS: usize = 36;
 
 /// The 36 strings: string i < 12 joins the payload to node i, string 12 + j is outer pair j.
 pub fn strings(m: &ModelFile) -> Vec<StringDef> {
-    let mut out: Vec<StringDef> =
-        (0..INNER).map(|i| StringDef { a: Anchor::Payload(i), b: Anchor::Node(i), rest: m.strings.inner_rest }).collect();
+    let mut out: Vec<StringDef> = (0..INNER)
+        .map(|i| StringDef { a: Anchor::Payload(i), b: Anchor::Node(i), rest: m.strings.inner_rest })
+        .collect();
     out.extend(m.strings.outer.iter().map(|p| StringDef {
         a: Anchor::Node(p[0] as usize),
         b: Anchor::Node(p[1] as usize),
@@ -54,10 +55,16 @@ pub fn strings(m: &ModelFile) -> Vec<StringDef> {
 pub fn faces(m: &ModelFile) -> Vec<[usize; 3]> {
     let outer: Vec<(usize, usize)> = m.strings.outer.iter().map(|p| (p[0] as usize, p[1] as usize)).collect();
     let is_string = |a: usize, b: usize| outer.iter().any(|&(x, y)| (x, y) == (a, b) || (y, x) == (a, b));
-    let is_strut = |a: usize, b: usize| m.struts.pairs.iter().any(|p| (p[0] as usize, p[1] as usize) == (a, b) || (p[1] as usize, p[0] as usize) == (a, b));
+    let is_strut = |a: usize, b: usize| {
+        m.struts
+            .pairs
+            .iter()
+            .any(|p| (p[0] as usize, p[1] as usize) == (a, b) || (p[1] as usize, p[0] as usize) == (a, b))
+    };
     let pos = &m.nodes.positions;
     // Open edges: node pairs that are neither strut nor string and closer than the strut length.
-    let is_open = |a: usize, b: usize| !is_string(a, b) && !is_strut(a, b) && dist(pos[a], pos[b]) < 0.8 * m.struts.length;
+    let is_open =
+        |a: usize, b: usize| !is_string(a, b) && !is_strut(a, b) && dist(pos[a], pos[b]) < 0.8 * m.struts.length;
     let mut closed = Vec::new();
     let mut open = Vec::new();
     for a in 0..12 {
@@ -167,10 +174,7 @@ pub fn initial_pose(m: &ModelFile, terrain: &Terrain) -> (Vec<V3>, V3) {
     let rel: Vec<V3> = m.nodes.positions.iter().map(|p| rotate(q, *p)).collect();
     let (x, z) = (m.start.position[0], m.start.position[1]);
     // Lift so the lowest cap clears the terrain under every node by `clearance`.
-    let lift = rel
-        .iter()
-        .map(|p| terrain.height(x + p[0], z + p[2]) - p[1])
-        .fold(f64::NEG_INFINITY, f64::max);
+    let lift = rel.iter().map(|p| terrain.height(x + p[0], z + p[2]) - p[1]).fold(f64::NEG_INFINITY, f64::max);
     let centre = [x, lift + m.struts.radius + m.start.clearance, z];
     (rel.iter().map(|p| add(centre, *p)).collect(), centre)
 }

@@ -94,12 +94,18 @@ fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
     }
     if msg.starts_with("unknown variant") {
         let expected = backticked(msg.split_once("expected").map(|x| x.1).unwrap_or(""));
-        return Diagnostic::error("E503", msg.clone(), span).label("not an allowed value").hint(format!("use one of {}", list(&expected)));
+        return Diagnostic::error("E503", msg.clone(), span)
+            .label("not an allowed value")
+            .hint(format!("use one of {}", list(&expected)));
     }
     if ["invalid type", "invalid value", "invalid length"].iter().any(|p| msg.starts_with(p)) {
-        return Diagnostic::error("E503", format!("wrong value: {msg}"), span).label("here").hint("check the type and the number of elements");
+        return Diagnostic::error("E503", format!("wrong value: {msg}"), span)
+            .label("here")
+            .hint("check the type and the number of elements");
     }
-    Diagnostic::error("E501", format!("TOML syntax error: {msg}"), span).label("here").hint("model files are TOML: `key = value` lines under `[table]` headers")
+    Diagnostic::error("E501", format!("TOML syntax error: {msg}"), span)
+        .label("here")
+        .hint("model files are TOML: `key = value` lines under `[table]` headers")
 }
 
 /// One line, with serde's Rust type names in words.

@@ -131,7 +131,16 @@ pub enum Cols<'a> {
 impl PortTable {
     /// Appends a port with its own storage.
     #[allow(clippy::too_many_arguments)]
-    pub fn add(&mut self, name: &str, dir: Direction, rows: usize, cols: usize, unit: &'static str, meaning: &str, c: Cols) -> PortId {
+    pub fn add(
+        &mut self,
+        name: &str,
+        dir: Direction,
+        rows: usize,
+        cols: usize,
+        unit: &'static str,
+        meaning: &str,
+        c: Cols,
+    ) -> PortId {
         let offset = match dir {
             Direction::Output => self.out_len,
             Direction::Input => self.in_len,
@@ -151,9 +160,21 @@ impl PortTable {
     }
 
     #[allow(clippy::too_many_arguments)]
-    fn push(&mut self, name: &str, dir: Direction, rows: usize, cols: usize, unit: &'static str, meaning: &str, offset: usize, alias_of: Option<String>, c: Cols) -> PortId {
+    fn push(
+        &mut self,
+        name: &str,
+        dir: Direction,
+        rows: usize,
+        cols: usize,
+        unit: &'static str,
+        meaning: &str,
+        offset: usize,
+        alias_of: Option<String>,
+        c: Cols,
+    ) -> PortId {
         let columns = column_names(name, rows, cols, c);
-        let info = PortInfo { name: name.into(), dir, rows, cols, unit, meaning: meaning.into(), offset, alias_of, columns };
+        let info =
+            PortInfo { name: name.into(), dir, rows, cols, unit, meaning: meaning.into(), offset, alias_of, columns };
         let id = info.id();
         self.ports.push(info);
         id
@@ -218,7 +239,11 @@ fn column_names(name: &str, rows: usize, cols: usize, c: Cols) -> Vec<String> {
         Cols::Rows { prefix, first, suffix, comps } => {
             let mut out = Vec::with_capacity(rows * cols);
             for r in 0..rows {
-                let base = if suffix.is_empty() { format!("{prefix}{}", first + r) } else { format!("{prefix}{}.{suffix}", first + r) };
+                let base = if suffix.is_empty() {
+                    format!("{prefix}{}", first + r)
+                } else {
+                    format!("{prefix}{}.{suffix}", first + r)
+                };
                 if cols == 1 {
                     out.push(base);
                 } else {

@@ -113,8 +113,11 @@ fn add_ground(world: &mut PhysicsWorld, m: &ModelFile, terrain: &Terrain) {
     let ground = world.insert_body(RigidBodyBuilder::fixed());
     if let Some(g) = terrain.grid() {
         let heights: Vec<f32> = g.heights.iter().map(|&h| h as f32).collect();
-        let hf = ColliderBuilder::heightfield(Array2::new(g.n, g.n, heights), Vector::new(g.size as f32, 1.0, g.size as f32))
-            .translation(Vector::new(g.centre[0] as f32, 0.0, g.centre[1] as f32));
+        let hf = ColliderBuilder::heightfield(
+            Array2::new(g.n, g.n, heights),
+            Vector::new(g.size as f32, 1.0, g.size as f32),
+        )
+        .translation(Vector::new(g.centre[0] as f32, 0.0, g.centre[1] as f32));
         world.insert_collider(ground_material(hf, m), Some(ground));
     } else {
         // The plane y = -tan(slope) x through the origin as a half-space: exact and unbounded
@@ -127,8 +130,9 @@ fn add_ground(world: &mut PhysicsWorld, m: &ModelFile, terrain: &Terrain) {
     }
     for bx in terrain.boxes() {
         let q = geometry::yaw(bx.yaw_deg);
-        let b = ColliderBuilder::cuboid(bx.half_extents[0] as f32, bx.half_extents[1] as f32, bx.half_extents[2] as f32)
-            .position(Pose::from_parts(v32(bx.center), rot32(q)));
+        let b =
+            ColliderBuilder::cuboid(bx.half_extents[0] as f32, bx.half_extents[1] as f32, bx.half_extents[2] as f32)
+                .position(Pose::from_parts(v32(bx.center), rot32(q)));
         world.insert_collider(ground_material(b, m), Some(ground));
     }
 }

@@ -36,7 +36,14 @@ struct Checker {
 
 impl Checker {
     /// Records an issue; only the first one per key path is kept.
-    fn push(&mut self, code: &'static str, path: impl Into<String>, message: impl Into<String>, label: &str, hint: Option<String>) {
+    fn push(
+        &mut self,
+        code: &'static str,
+        path: impl Into<String>,
+        message: impl Into<String>,
+        label: &str,
+        hint: Option<String>,
+    ) {
         let path = path.into();
         if self.issues.iter().any(|i| i.path == path) {
             return;
@@ -47,14 +54,26 @@ impl Checker {
         if v.is_finite() && v > LIMIT {
             self.too_large(path, v);
         } else if !(v.is_finite() && v > 0.0) {
-            self.push("E505", path, format!("must be positive, found {}", num(v)), "not > 0", Some(format!("give a positive value in {unit}")));
+            self.push(
+                "E505",
+                path,
+                format!("must be positive, found {}", num(v)),
+                "not > 0",
+                Some(format!("give a positive value in {unit}")),
+            );
         }
     }
     fn non_negative(&mut self, path: &str, v: f64, unit: &str) {
         if v.is_finite() && v > LIMIT {
             self.too_large(path, v);
         } else if !(v.is_finite() && v >= 0.0) {
-            self.push("E505", path, format!("must be zero or positive, found {}", num(v)), "negative", Some(format!("give a value >= 0 in {unit}")));
+            self.push(
+                "E505",
+                path,
+                format!("must be zero or positive, found {}", num(v)),
+                "negative",
+                Some(format!("give a value >= 0 in {unit}")),
+            );
         }
     }
     fn finite(&mut self, path: &str, v: f64) {
@@ -67,21 +86,45 @@ impl Checker {
     /// A length or position: finite and within `POSITION_LIMIT` m of the origin.
     fn place(&mut self, path: &str, v: f64) {
         if !v.is_finite() || v.abs() > POSITION_LIMIT {
-            self.push("E505", path, format!("must be a finite distance below {POSITION_LIMIT} m, found {}", num(v)), "out of range", Some("the physics runs in f32: keep the world within 10 km".into()));
+            self.push(
+                "E505",
+                path,
+                format!("must be a finite distance below {POSITION_LIMIT} m, found {}", num(v)),
+                "out of range",
+                Some("the physics runs in f32: keep the world within 10 km".into()),
+            );
         }
     }
     fn too_large(&mut self, path: &str, v: f64) {
-        self.push("E505", path, format!("{} is absurdly large (limit {LIMIT:e})", num(v)), "too large", Some("check the unit (SI: m, kg, s, N)".into()));
+        self.push(
+            "E505",
+            path,
+            format!("{} is absurdly large (limit {LIMIT:e})", num(v)),
+            "too large",
+            Some("check the unit (SI: m, kg, s, N)".into()),
+        );
     }
     fn count(&mut self, path: &str, n: usize, want: usize, what: &str) {
         if n != want {
-            self.push("E506", path, format!("needs exactly {want} {what}, found {n}"), "wrong count", Some(format!("list {want} {what}")));
+            self.push(
+                "E506",
+                path,
+                format!("needs exactly {want} {what}, found {n}"),
+                "wrong count",
+                Some(format!("list {want} {what}")),
+            );
         }
     }
     fn node(&mut self, path: String, i: i64) -> bool {
         let ok = (0..NODES as i64).contains(&i);
         if !ok {
-            self.push("E504", path, format!("node index {i} out of range"), "no such node", Some(format!("nodes are numbered 0 to {}", NODES - 1)));
+            self.push(
+                "E504",
+                path,
+                format!("node index {i} out of range"),
+                "no such node",
+                Some(format!("nodes are numbered 0 to {}", NODES - 1)),
+            );
         }
         ok
     }
@@ -107,7 +150,13 @@ pub fn validate(m: &ModelFile) -> Vec<Issue> {
     if c.issues.is_empty() {
         stability(&mut c, m);
         if super::geometry::faces(m).iter().take(1).count() == 0 {
-            c.push("E506", "strings.outer", "the outer strings form no closed triangle", "no closed face", Some("list the 24 strings of the icosahedron (8 closed triangles)".into()));
+            c.push(
+                "E506",
+                "strings.outer",
+                "the outer strings form no closed triangle",
+                "no closed face",
+                Some("list the 24 strings of the icosahedron (8 closed triangles)".into()),
+            );
         }
     }
     c.issues
@@ -118,11 +167,23 @@ fn world(c: &mut Checker, m: &ModelFile) {
     c.finite("world.gravity", w.gravity);
     c.positive("world.controller_dt", w.controller_dt, "s");
     if w.substeps == 0 || w.substeps > 1000 {
-        c.push("E505", "world.substeps", format!("must be between 1 and 1000, found {}", w.substeps), "out of range", None);
+        c.push(
+            "E505",
+            "world.substeps",
+            format!("must be between 1 and 1000, found {}", w.substeps),
+            "out of range",
+            None,
+        );
     }
     let hn = (w.heading[0].powi(2) + w.heading[1].powi(2) + w.heading[2].powi(2)).sqrt();
     if !(hn.is_finite() && hn > 0.0) {
-        c.push("E505", "world.heading", "must be a non-zero vector", "zero or not finite", Some("e.g. heading = [1.0, 0.0, 0.0]".into()));
+        c.push(
+            "E505",
+            "world.heading",
+            "must be a non-zero vector",
+            "zero or not finite",
+            Some("e.g. heading = [1.0, 0.0, 0.0]".into()),
+        );
     }
     c.positive("world.ray_range", w.ray_range, "m");
     c.non_negative("ground.friction", m.ground.friction, "(dimensionless)");
@@ -148,7 +209,13 @@ fn bodies(c: &mut Checker, m: &ModelFile) {
     c.non_negative("payload.angular_damping", p.angular_damping, "1/s");
     c.non_negative("payload.anchor_radius", p.anchor_radius, "m");
     if p.anchor_radius > p.radius {
-        c.push("E505", "payload.anchor_radius", format!("{} m is outside the payload (radius {} m)", p.anchor_radius, p.radius), "beyond the surface", Some(format!("use a value between 0 (centre) and {} (surface)", p.radius)));
+        c.push(
+            "E505",
+            "payload.anchor_radius",
+            format!("{} m is outside the payload (radius {} m)", p.anchor_radius, p.radius),
+            "beyond the surface",
+            Some(format!("use a value between 0 (centre) and {} (surface)", p.radius)),
+        );
     }
     c.count("nodes.positions", m.nodes.positions.len(), NODES, "node coordinates");
     for (i, pos) in m.nodes.positions.iter().enumerate() {
@@ -176,15 +243,29 @@ fn topology(c: &mut Checker, m: &ModelFile) {
     }
     if m.struts.pairs.len() == 6 && m.nodes.positions.len() == NODES {
         if let Some(n) = used.iter().position(|&u| u != 1) {
-            c.push("E504", "struts.pairs", format!("node {n} belongs to {} struts", used[n]), "here", Some("every node ends exactly one strut".into()));
+            c.push(
+                "E504",
+                "struts.pairs",
+                format!("node {n} belongs to {} struts", used[n]),
+                "here",
+                Some("every node ends exactly one strut".into()),
+            );
         }
     }
     c.count("strings.outer", s.outer.len(), 24, "outer string node pairs");
     for (i, pair) in s.outer.iter().enumerate() {
         if pair_ok(c, "strings.outer", i, pair) {
-            let dup = s.outer[..i].iter().position(|q| (q[0] == pair[0] && q[1] == pair[1]) || (q[0] == pair[1] && q[1] == pair[0]));
+            let dup = s.outer[..i]
+                .iter()
+                .position(|q| (q[0] == pair[0] && q[1] == pair[1]) || (q[0] == pair[1] && q[1] == pair[0]));
             if let Some(j) = dup {
-                c.push("E504", format!("strings.outer[{i}]"), format!("repeats string {} (strings.outer[{j}])", 12 + j), "duplicate", Some("each node pair carries at most one outer string".into()));
+                c.push(
+                    "E504",
+                    format!("strings.outer[{i}]"),
+                    format!("repeats string {} (strings.outer[{j}])", 12 + j),
+                    "duplicate",
+                    Some("each node pair carries at most one outer string".into()),
+                );
             }
         }
     }
@@ -224,11 +305,23 @@ fn motors(c: &mut Checker, m: &ModelFile) {
     c.positive("motors.min_rest", mo.min_rest, "m");
     c.positive("motors.max_rest", mo.max_rest, "m");
     if mo.min_rest >= mo.max_rest {
-        c.push("E505", "motors.max_rest", format!("must exceed motors.min_rest ({})", mo.min_rest), "not above min_rest", None);
+        c.push(
+            "E505",
+            "motors.max_rest",
+            format!("must exceed motors.min_rest ({})", mo.min_rest),
+            "not above min_rest",
+            None,
+        );
     }
     for (key, v) in [("strings.inner_rest", m.strings.inner_rest), ("strings.outer_rest", m.strings.outer_rest)] {
         if v > 0.0 && (v < mo.min_rest || v > mo.max_rest) {
-            c.push("E505", key, format!("{v} m is outside the motor bounds [{}, {}]", mo.min_rest, mo.max_rest), "out of bounds", Some("widen motors.min_rest / motors.max_rest".into()));
+            c.push(
+                "E505",
+                key,
+                format!("{v} m is outside the motor bounds [{}, {}]", mo.min_rest, mo.max_rest),
+                "out of bounds",
+                Some("widen motors.min_rest / motors.max_rest".into()),
+            );
         }
     }
     let im = &mo.impedance;
@@ -247,7 +340,13 @@ fn motors(c: &mut Checker, m: &ModelFile) {
 fn terrain(c: &mut Checker, m: &ModelFile) {
     let t = &m.terrain;
     if !(t.slope_deg.is_finite() && t.slope_deg.abs() < 60.0) {
-        c.push("E505", "terrain.slope_deg", format!("must be between -60 and 60 degrees, found {}", t.slope_deg), "out of range", None);
+        c.push(
+            "E505",
+            "terrain.slope_deg",
+            format!("must be between -60 and 60 degrees, found {}", t.slope_deg),
+            "out of range",
+            None,
+        );
     }
     c.positive("terrain.size", t.size, "m");
     c.place("terrain.size", t.size);
@@ -255,7 +354,13 @@ fn terrain(c: &mut Checker, m: &ModelFile) {
     c.place("terrain.random.amplitude", t.random.amplitude);
     c.positive("terrain.cell", t.cell, "m");
     if t.size > 0.0 && t.cell > 0.0 && t.size / t.cell > 2000.0 {
-        c.push("E505", "terrain.cell", format!("{} m cells over {} m make more than 2000 cells a side", t.cell, t.size), "too fine", Some("use a larger cell or a smaller size".into()));
+        c.push(
+            "E505",
+            "terrain.cell",
+            format!("{} m cells over {} m make more than 2000 cells a side", t.cell, t.size),
+            "too fine",
+            Some("use a larger cell or a smaller size".into()),
+        );
     }
     c.finite("terrain.bumps.height", t.bumps.height);
     c.positive("terrain.bumps.wavelength", t.bumps.wavelength, "m");

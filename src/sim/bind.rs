@@ -88,29 +88,55 @@ pub fn bind(net: &Network, ports: &[PortInfo]) -> Result<Bindings, Vec<Diagnosti
             Err(d) => errors.push(d),
         }
     }
-    if errors.is_empty() { Ok(b) } else { Err(errors) }
+    if errors.is_empty() {
+        Ok(b)
+    } else {
+        Err(errors)
+    }
 }
 
-fn bind_one(g: &Group, dir: Direction, ports: &[PortInfo], path: &str, span: crate::source::Span) -> Result<Binding, Diagnostic> {
+fn bind_one(
+    g: &Group,
+    dir: Direction,
+    ports: &[PortInfo],
+    path: &str,
+    span: crate::source::Span,
+) -> Result<Binding, Diagnostic> {
     let side = |d: Direction| if d == Direction::Output { "an output (sensor)" } else { "an input (command)" };
     let Some(p) = ports.iter().find(|p| p.name == g.name && p.dir == dir) else {
         if let Some(other) = ports.iter().find(|p| p.name == g.name) {
             let flag = if other.dir == Direction::Output { "| in" } else { "| out" };
-            return Err(Diagnostic::error("E604", format!("`{path}` is bound to port `{}`, which is {} of the plant", g.name, side(other.dir)), span)
-                .label(format!("the variable is {}", side(dir).replace("an ", "used as an ")))
-                .hint(format!("mark it `{flag}`")));
+            return Err(Diagnostic::error(
+                "E604",
+                format!("`{path}` is bound to port `{}`, which is {} of the plant", g.name, side(other.dir)),
+                span,
+            )
+            .label(format!("the variable is {}", side(dir).replace("an ", "used as an ")))
+            .hint(format!("mark it `{flag}`")));
         }
         let names: Vec<&str> = ports.iter().filter(|p| p.dir == dir).map(|p| p.name.as_str()).collect();
-        let mut d = Diagnostic::error("E601", format!("`{path}`: the plant has no {} port `{}`", if dir == Direction::Output { "output" } else { "input" }, g.name), span)
-            .label("no such port")
-            .note("`tensile ports` lists every port with its shape, unit and meaning");
+        let mut d = Diagnostic::error(
+            "E601",
+            format!(
+                "`{path}`: the plant has no {} port `{}`",
+                if dir == Direction::Output { "output" } else { "input" },
+                g.name
+            ),
+            span,
+        )
+        .label("no such port")
+        .note("`tensile ports` lists every port with its shape, unit and meaning");
         d.hint = did_you_mean(&g.name, names).map(|h| h.replace('`', "`robot."));
         return Err(d);
     };
     if (p.rows, p.cols) != (g.rows, g.cols) {
-        return Err(Diagnostic::error("E602", format!("`{path}` is {}x{} but the port `{}` is {}x{}", g.rows, g.cols, p.name, p.rows, p.cols), span)
-            .label(format!("this is {}x{}", g.rows, g.cols))
-            .hint(format!("give it the port's shape, e.g. `zeros({}, {})`", p.rows, p.cols)));
+        return Err(Diagnostic::error(
+            "E602",
+            format!("`{path}` is {}x{} but the port `{}` is {}x{}", g.rows, g.cols, p.name, p.rows, p.cols),
+            span,
+        )
+        .label(format!("this is {}x{}", g.rows, g.cols))
+        .hint(format!("give it the port's shape, e.g. `zeros({}, {})`", p.rows, p.cols)));
     }
     let mut vars = vec![VarId(0); p.len()];
     for &(r, c, id) in &g.elems {

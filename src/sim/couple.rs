@@ -13,8 +13,8 @@
 //! step 1-4 run once more, so a run of N steps records N + 1 rows.
 
 use super::bind::{bind, Bindings};
-use crate::expr::Expr;
 use crate::diagnostic::Diagnostic;
+use crate::expr::Expr;
 use crate::integrate::Runner;
 use crate::model::network::Network;
 use crate::physics::{Plant, PlantError};

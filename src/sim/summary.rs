@@ -92,7 +92,8 @@ impl Tracker {
         self.last = p;
         let dt = plant.time() - self.t;
         self.t = plant.time();
-        let work: f64 = plant.output(self.tension).iter().zip(plant.output(self.rest_rate)).map(|(t, r)| (t * r).abs()).sum();
+        let work: f64 =
+            plant.output(self.tension).iter().zip(plant.output(self.rest_rate)).map(|(t, r)| (t * r).abs()).sum();
         self.energy += work * dt;
         let face = plant.output(self.face)[0] as u32;
         let closed = plant.output(self.closed)[0] > 0.5;

@@ -107,7 +107,9 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             let block = p.into_inner().next().expect("block");
             ItemKind::Templates(block_items(cx, block).0)
         }
-        Rule::defines_block => ItemKind::Defines(p.into_inner().filter(|q| q.as_rule() == Rule::define_item).map(|q| define(cx, q)).collect()),
+        Rule::defines_block => ItemKind::Defines(
+            p.into_inner().filter(|q| q.as_rule() == Rule::define_item).map(|q| define(cx, q)).collect(),
+        ),
         Rule::include_stmt => {
             let mut it = p.into_inner();
             let kw = it.next().expect("keyword");
@@ -135,7 +137,9 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
         }
         Rule::var_stmt => ItemKind::Var(var_stmt(cx, p)),
         Rule::initial_state => ItemKind::InitialState(text(cx, p.into_inner().next().expect("state name"))),
-        Rule::interface_block => ItemKind::Interface(p.into_inner().filter(|q| q.as_rule() == Rule::interface_item).map(|q| interface_item(cx, q)).collect()),
+        Rule::interface_block => ItemKind::Interface(
+            p.into_inner().filter(|q| q.as_rule() == Rule::interface_item).map(|q| interface_item(cx, q)).collect(),
+        ),
         Rule::import_stmt => {
             let mut it = p.into_inner();
             let path = name(cx, it.next().expect("file"));
@@ -297,7 +301,16 @@ fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
     }
     let mut target_t = target_t.expect("target name");
     order += strip_dots(&mut target_t);
-    let mut stmt = VarStmt { target: target_t, index, params, constraint: None, state: None, order, assign: None, flags: Vec::new() };
+    let mut stmt = VarStmt {
+        target: target_t,
+        index,
+        params,
+        constraint: None,
+        state: None,
+        order,
+        assign: None,
+        flags: Vec::new(),
+    };
     while let Some(q) = it.next() {
         match q.as_rule() {
             Rule::assign_op => {
@@ -323,7 +336,11 @@ fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
 fn inner_text(cx: &Cx, p: &Pair<Rule>) -> Text {
     let s = p.as_str();
     let span = p.as_span();
-    Text { raw: s[1..s.len() - 1].to_string(), quoted: false, span: Span::new(cx.file, span.start() + 1, span.end() - 1) }
+    Text {
+        raw: s[1..s.len() - 1].to_string(),
+        quoted: false,
+        span: Span::new(cx.file, span.start() + 1, span.end() - 1),
+    }
 }
 
 fn constraint(cx: &mut Cx, p: Pair<Rule>) -> Constraint {
@@ -340,7 +357,13 @@ fn constraint(cx: &mut Cx, p: Pair<Rule>) -> Constraint {
 }
 
 fn event_decl(cx: &mut Cx, p: Pair<Rule>) -> EventDecl {
-    let mut ev = EventDecl { from: None, to: EventTo::Stay, when: Text { raw: String::new(), quoted: true, span: cx.span(&p) }, within: None, sets: Vec::new() };
+    let mut ev = EventDecl {
+        from: None,
+        to: EventTo::Stay,
+        when: Text { raw: String::new(), quoted: true, span: cx.span(&p) },
+        within: None,
+        sets: Vec::new(),
+    };
     let mut seen_when = false;
     for q in p.into_inner() {
         match q.as_rule() {

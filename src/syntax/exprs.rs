@@ -65,7 +65,11 @@ fn binary_level(p: Pair<Rule>, pos: &Pos) -> Res {
         };
         let r = binary_level(rhs, pos)?;
         let span = acc.span.to(r.span);
-        let kind = if elementwise { ExprKind::ElemMul(Box::new(acc), Box::new(r)) } else { ExprKind::Binary(op, Box::new(acc), Box::new(r)) };
+        let kind = if elementwise {
+            ExprKind::ElemMul(Box::new(acc), Box::new(r))
+        } else {
+            ExprKind::Binary(op, Box::new(acc), Box::new(r))
+        };
         acc = ExprAst { kind, span };
     }
     Ok(acc)
@@ -149,7 +153,9 @@ fn primary(p: Pair<Rule>, pos: &Pos) -> Res {
             .parse::<f64>()
             .map(|v| ExprAst { kind: ExprKind::Num(v), span })
             .map_err(|_| Diagnostic::error("E103", format!("bad number `{}`", q.as_str()), span)),
-        Rule::e_path => Ok(ExprAst { kind: ExprKind::Name(q.into_inner().map(|n| n.as_str().to_string()).collect()), span }),
+        Rule::e_path => {
+            Ok(ExprAst { kind: ExprKind::Name(q.into_inner().map(|n| n.as_str().to_string()).collect()), span })
+        }
         Rule::call => {
             let mut it = q.into_inner();
             let f = it.next().expect("callee").as_str().to_string();
@@ -188,7 +194,11 @@ fn index_arg(p: Pair<Rule>, pos: &Pos) -> Result<IndexArg, Diagnostic> {
     for part in q.into_inner() {
         let before = part.as_span().start() < colon;
         let e = ternary(part, pos)?;
-        if before { lo = Some(e) } else { hi = Some(e) }
+        if before {
+            lo = Some(e)
+        } else {
+            hi = Some(e)
+        }
     }
     Ok(IndexArg::Range(lo, hi))
 }

@@ -79,7 +79,9 @@ fn pest_error_in(e: pest::error::Error<Rule>, file: FileId, offset: usize, text:
         pest::error::InputLocation::Span((s, _)) => s >= text.trim_end().len(),
     };
     let unclosed = match e.location {
-        pest::error::InputLocation::Pos(p) | pest::error::InputLocation::Span((p, _)) => !text[p.min(text.len())..].chars().skip(1).any(|c| c == '"'),
+        pest::error::InputLocation::Pos(p) | pest::error::InputLocation::Span((p, _)) => {
+            !text[p.min(text.len())..].chars().skip(1).any(|c| c == '"')
+        }
     };
     let mut d = pest_error(e, file, offset);
     if !unclosed {
@@ -114,7 +116,8 @@ fn pest_error(e: pest::error::Error<Rule>, file: FileId, offset: usize) -> Diagn
     };
     let found = e.line().get(e.line_col_pos()).unwrap_or("");
     let found = found.chars().next().map(|c| format!("`{c}`")).unwrap_or_else(|| "end of input".into());
-    let d = Diagnostic::error("E101", format!("syntax error: unexpected {found}"), span).label(format!("expected {expected}"));
+    let d = Diagnostic::error("E101", format!("syntax error: unexpected {found}"), span)
+        .label(format!("expected {expected}"));
     if found == "`\"`" {
         return d.hint("this string is never closed: add the closing `\"`");
     }
@@ -159,8 +162,17 @@ fn rule_word(r: Rule) -> &'static str {
         Rule::edge_head | Rule::edge_from_to => "an edge header",
         Rule::define_item | Rule::define_op => "a define",
         Rule::setting => "a setting",
-        Rule::ternary | Rule::or_expr | Rule::and_expr | Rule::eq_expr | Rule::cmp_expr | Rule::add_expr
-        | Rule::mul_expr | Rule::unary | Rule::power | Rule::postfix | Rule::primary => "an expression",
+        Rule::ternary
+        | Rule::or_expr
+        | Rule::and_expr
+        | Rule::eq_expr
+        | Rule::cmp_expr
+        | Rule::add_expr
+        | Rule::mul_expr
+        | Rule::unary
+        | Rule::power
+        | Rule::postfix
+        | Rule::primary => "an expression",
         Rule::eq_op | Rule::cmp_op | Rule::add_op | Rule::mul_op | Rule::pow_op => "an operator",
         Rule::postfix_op | Rule::e_prime | Rule::e_transpose | Rule::e_square => "a postfix operator",
         Rule::call => "a call",

@@ -17,58 +17,205 @@ use crate::compile::program::{Fn1, Fn2, Fn3, Instr};
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[allow(missing_docs)]
 pub enum Op {
-    Copy { dst: u32, a: u32 },
-    Neg { dst: u32, a: u32 },
-    Not { dst: u32, a: u32 },
-    Add { dst: u32, a: u32, b: u32 },
-    Sub { dst: u32, a: u32, b: u32 },
-    Mul { dst: u32, a: u32, b: u32 },
-    Div { dst: u32, a: u32, b: u32 },
-    Mod { dst: u32, a: u32, b: u32 },
-    Pow { dst: u32, a: u32, b: u32 },
-    Lt { dst: u32, a: u32, b: u32 },
-    Gt { dst: u32, a: u32, b: u32 },
-    Le { dst: u32, a: u32, b: u32 },
-    Ge { dst: u32, a: u32, b: u32 },
-    Eq { dst: u32, a: u32, b: u32 },
-    Ne { dst: u32, a: u32, b: u32 },
-    And { dst: u32, a: u32, b: u32 },
-    Or { dst: u32, a: u32, b: u32 },
-    MulAdd { dst: u32, a: u32, b: u32, c: u32 },
-    MulSub { dst: u32, a: u32, b: u32, c: u32 },
-    SubMul { dst: u32, a: u32, b: u32, c: u32 },
-    Call1 { dst: u32, f: Fn1, a: u32 },
-    Call2 { dst: u32, f: Fn2, a: u32, b: u32 },
-    Call3 { dst: u32, f: Fn3, a: u32, b: u32, c: u32 },
-    Select { dst: u32, c: u32, a: u32, b: u32 },
+    Copy {
+        dst: u32,
+        a: u32,
+    },
+    Neg {
+        dst: u32,
+        a: u32,
+    },
+    Not {
+        dst: u32,
+        a: u32,
+    },
+    Add {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Sub {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Mul {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Div {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Mod {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Pow {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Lt {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Gt {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Le {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Ge {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Eq {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Ne {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    And {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    Or {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
+    MulAdd {
+        dst: u32,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    MulSub {
+        dst: u32,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    SubMul {
+        dst: u32,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    Call1 {
+        dst: u32,
+        f: Fn1,
+        a: u32,
+    },
+    Call2 {
+        dst: u32,
+        f: Fn2,
+        a: u32,
+        b: u32,
+    },
+    Call3 {
+        dst: u32,
+        f: Fn3,
+        a: u32,
+        b: u32,
+        c: u32,
+    },
+    Select {
+        dst: u32,
+        c: u32,
+        a: u32,
+        b: u32,
+    },
     /// `acc + b`
-    AddAcc { dst: u32, b: u32 },
+    AddAcc {
+        dst: u32,
+        b: u32,
+    },
     /// `acc - b`
-    SubAccL { dst: u32, b: u32 },
+    SubAccL {
+        dst: u32,
+        b: u32,
+    },
     /// `a - acc`
-    SubAccR { dst: u32, a: u32 },
+    SubAccR {
+        dst: u32,
+        a: u32,
+    },
     /// `acc * b`
-    MulAcc { dst: u32, b: u32 },
+    MulAcc {
+        dst: u32,
+        b: u32,
+    },
     /// `acc / b`
-    DivAccL { dst: u32, b: u32 },
+    DivAccL {
+        dst: u32,
+        b: u32,
+    },
     /// `a / acc`
-    DivAccR { dst: u32, a: u32 },
+    DivAccR {
+        dst: u32,
+        a: u32,
+    },
     /// `a * b + acc`
-    MulAddAccC { dst: u32, a: u32, b: u32 },
+    MulAddAccC {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
     /// `acc * b + c`
-    MulAddAccA { dst: u32, b: u32, c: u32 },
+    MulAddAccA {
+        dst: u32,
+        b: u32,
+        c: u32,
+    },
     /// `a * b - acc`
-    MulSubAccC { dst: u32, a: u32, b: u32 },
+    MulSubAccC {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
     /// `acc * b - c`
-    MulSubAccA { dst: u32, b: u32, c: u32 },
+    MulSubAccA {
+        dst: u32,
+        b: u32,
+        c: u32,
+    },
     /// `acc - a * b`
-    SubMulAccC { dst: u32, a: u32, b: u32 },
+    SubMulAccC {
+        dst: u32,
+        a: u32,
+        b: u32,
+    },
     /// `c - acc * b`
-    SubMulAccA { dst: u32, b: u32, c: u32 },
+    SubMulAccA {
+        dst: u32,
+        b: u32,
+        c: u32,
+    },
     /// `-acc`
-    NegAcc { dst: u32 },
+    NegAcc {
+        dst: u32,
+    },
     /// `f(acc)`
-    Call1Acc { dst: u32, f: Fn1 },
+    Call1Acc {
+        dst: u32,
+        f: Fn1,
+    },
 }
 
 /// A prepared block: operations plus the slot count they need.

@@ -128,7 +128,8 @@ fn pinv(a: &DMatrix<f64>, out: &mut [f64]) -> Result<(), MatError> {
     if a.iter().any(|x| !x.is_finite()) {
         return Err(MatError::NoConvergence);
     }
-    let svd = nalgebra::linalg::SVD::try_new(a.clone(), true, true, f64::EPSILON, 10_000).ok_or(MatError::NoConvergence)?;
+    let svd =
+        nalgebra::linalg::SVD::try_new(a.clone(), true, true, f64::EPSILON, 10_000).ok_or(MatError::NoConvergence)?;
     let (Some(u), Some(vt)) = (&svd.u, &svd.v_t) else { return Err(MatError::NoConvergence) };
     let sv = &svd.singular_values;
     let smax = sv.iter().fold(0.0f64, |x, y| x.max(*y));
