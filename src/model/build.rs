@@ -164,41 +164,6 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn initial_state(&mut self, st: &Text, n: usize) {
-        let Some(e) = self.expand(st).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0))) else { return };
-        let node = &mut self.tree.nodes[n];
-        node.states.retain(|s| *s != e.text);
-        node.states.insert(0, e.text);
-        node.has_initial = true;
-    }
-
-    fn event(&mut self, ev: &EventDecl, n: usize, span: Span) {
-        let from = match &ev.from {
-            Some(f) => {
-                Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default())
-            }
-            None => None,
-        };
-        let to = match &ev.to {
-            EventTo::Stay => None,
-            EventTo::Terminate => Some(None),
-            EventTo::State(t) => Some(self.expand(t).and_then(|mut v| v.pop()).map(|e| e.text)),
-        };
-        let Some(when) = self.value_text(&ev.when) else { return };
-        let within = ev.within.as_ref().and_then(|w| self.value_text(w));
-        let mut sets = Vec::new();
-        for (name, value) in &ev.sets {
-            let Some(target) = self.expand(name).and_then(|mut v| v.pop()) else { continue };
-            let Some(v) = self.value_text(value.pick(0)) else { continue };
-            sets.push((target.text, v, name.span));
-        }
-        let node = &mut self.tree.nodes[n];
-        for s in from.iter().flatten().chain(to.iter().flatten()) {
-            node.state_id(s);
-        }
-        node.events.push(super::tree::TEvent { from, to, when, within, sets, span });
-    }
-
     fn node(&mut self, d: &NodeDecl, parent: usize, doc: &[String]) {
         if super::objects::is_regex(&d.name) {
             // `node /re/ { }` reopens every existing child whose name matches.
@@ -338,30 +303,6 @@ impl<'m> Builder<'m> {
             return;
         }
         self.frames.last_mut().expect("a frame").push((name.text, value));
-    }
-
-    fn integrator(&mut self, settings: &[(Text, Value)]) {
-        for (key, value) in settings {
-            let v = value.pick(0);
-            match key.raw.as_str() {
-                "method" => match v.raw.to_ascii_lowercase().as_str() {
-                    "runge-kutta" | "rk4" | "runge_kutta" => self.method = Some(Method::RungeKutta),
-                    "euler" => self.method = Some(Method::Euler),
-                    other => self.errors.push(
-                        Diagnostic::error("E250", format!("unknown integrator method `{other}`"), v.span)
-                            .label("unknown method")
-                            .hint("tensile has `runge-kutta` (RK4, the default) and `euler`"),
-                    ),
-                },
-                "default-timestep" | "minimum-timestep" | "real-time" => {}
-                other => {
-                    let mut d = Diagnostic::error("E251", format!("unknown integrator setting `{other}`"), key.span)
-                        .label("unknown setting");
-                    d.hint = did_you_mean(other, ["method", "default-timestep", "minimum-timestep", "real-time"]);
-                    self.errors.push(d);
-                }
-            }
-        }
     }
 
     fn var_stmt(&mut self, s: &VarStmt, t: Target, doc: &[String], span: Span) {
