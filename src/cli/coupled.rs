@@ -152,7 +152,7 @@ pub fn sim_controller(
 
 /// The terrain's short description.
 pub fn describe_terrain(model: &ModelFile) -> String {
-    Plant::new(model).map(|p| p.terrain().describe()).unwrap_or_else(|_| "?".into())
+    crate::physics::terrain::Terrain::new(&model.terrain, [0.0, 0.0]).describe()
 }
 
 fn record(c: &Coupled, ports: &[crate::physics::PortId], commands: &[VarId], extra: &[VarId], row: &mut Vec<f64>) {
