@@ -89,6 +89,12 @@ pub fn run_controller(
         }
         Err(e) => return Err(e.into()),
     };
+    if c.bindings.writes.is_empty() {
+        eprintln!(
+            "warning: `{}` drives no plant input (no `robot.*` variable marked `| out`): the robot stays passive",
+            controller.display()
+        );
+    }
     let (mut header, port_ids) = plant_columns(&c.plant)?;
     header.insert(0, "time".into());
     let commands: Vec<VarId> = c.bindings.writes.iter().flat_map(|b| b.vars.iter().copied()).collect();
