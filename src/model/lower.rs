@@ -76,7 +76,14 @@ impl Resolver<'_> {
     fn prime(&mut self, inner: &ExprAst, span: Span, scope: Scope) -> Option<Mat> {
         if let ExprKind::Name(path) = &inner.kind {
             if let Some(s) = self.lookup(path, scope) {
-                return Some(self.slot_mat(s, true));
+                // A state's derivative is its sum of actions; any other variable's is the
+                // time derivative of its expression (reference 1.4).
+                let is_state = self.slots[s].var.is_some_and(|v| v.flags.integrated);
+                if is_state {
+                    return Some(self.slot_mat(s, true));
+                }
+                let m = self.slot_mat(s, false);
+                return self.time_derivative(m, span);
             }
         }
         let m = self.lower(inner, scope)?;

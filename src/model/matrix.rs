@@ -99,9 +99,28 @@ pub fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
     Expr::Binary(op, Box::new(a), Box::new(b))
 }
 
-/// The sum of a list of expressions, left to right (0 when empty).
+/// Up to this many terms are added left to right, as written; longer sums (reductions of
+/// large matrices) are added as a balanced tree of left-to-right chunks, so the expression
+/// stays shallow (its depth grows with the logarithm of the length).
+pub const LINEAR_SUM: usize = 64;
+
+/// The sum of a list of expressions (0 when empty).
 pub fn sum(items: impl IntoIterator<Item = Expr>) -> Expr {
-    items.into_iter().reduce(|a, b| bin(BinOp::Add, a, b)).unwrap_or(Expr::Const(0.0))
+    let v: Vec<Expr> = items.into_iter().collect();
+    sum_slice(v)
+}
+
+fn sum_slice(mut v: Vec<Expr>) -> Expr {
+    if v.len() <= LINEAR_SUM {
+        return v.into_iter().reduce(|a, b| bin(BinOp::Add, a, b)).unwrap_or(Expr::Const(0.0));
+    }
+    let chunk = v.len().div_ceil(LINEAR_SUM).max(LINEAR_SUM);
+    let mut parts = Vec::new();
+    while !v.is_empty() {
+        let rest = v.split_off(chunk.min(v.len()));
+        parts.push(sum_slice(std::mem::replace(&mut v, rest)));
+    }
+    sum_slice(parts)
 }
 
 /// The matrix product; None when `a.cols != b.rows`.

@@ -9,7 +9,7 @@
 //! Errors: E601 unknown port (with the nearest names), E602 shape mismatch (both shapes),
 //! E603 a `robot` variable that is neither `| in` nor `| out`, E604 a direction mismatch.
 
-use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::diagnostic::Diagnostic;
 use crate::model::network::{Network, VarId};
 use crate::physics::{Direction, PortId, PortInfo};
 
@@ -126,7 +126,11 @@ fn bind_one(
         )
         .label("no such port")
         .note("`tensile ports` lists every port with its shape, unit and meaning");
-        d.hint = did_you_mean(&g.name, names).map(|h| h.replace('`', "`robot."));
+        let near = crate::diagnostic::nearest(&g.name, names);
+        if !near.is_empty() {
+            let list: Vec<String> = near.iter().map(|n| format!("`{ROBOT}.{n}`")).collect();
+            d.hint = Some(format!("did you mean {}?", list.join(", ")));
+        }
         return Err(d);
     };
     if (p.rows, p.cols) != (g.rows, g.cols) {
