@@ -141,19 +141,24 @@ pub fn sim_controller(
         return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {t:.3} s")));
     }
     eprintln!(
-        "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {:.1}°, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
+        "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {}, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
         controller.display(),
         describe_terrain(model),
         summary.duration,
         summary.distance,
         summary.mean_speed,
-        summary.heading_error_deg,
+        degrees(summary.heading_error_deg),
         summary.path_length,
         summary.pp_share * 100.0,
         summary.motor_energy_j,
         args.out.display()
     );
     Ok(())
+}
+
+/// `7.3°`, or `n/a` for NaN.
+pub fn degrees(x: f64) -> String {
+    if x.is_nan() { "n/a".into() } else { format!("{x:.1}°") }
 }
 
 /// The terrain's short description.

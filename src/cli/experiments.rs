@@ -194,7 +194,7 @@ fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
         super::coupled::split_params(path, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
     model_params.extend(MOTORS.iter().map(|s| s.to_string()));
     let mut map = SourceMap::new();
-    crate::physics::load_model(&mut map, path, &model_params, Some(e.terrain)).map_err(|d| {
+    crate::physics::load_model(&mut map, &super::robot::shipped(path), &model_params, Some(e.terrain)).map_err(|d| {
         eprint!("{}", crate::diagnostic::render(&map, &d.0, false));
         anyhow::anyhow!("the model does not load for {}", e.name)
     })
@@ -227,14 +227,14 @@ fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
         String::new()
     };
     Ok(format!(
-        "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {:.1}° | {:.0}% | {} |",
+        "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {} | {:.0}% | {} |",
         e.name,
         e.controller.trim_start_matches("cdn/controllers/"),
         describe_terrain(&model),
         e.duration,
         s.distance,
         s.mean_speed,
-        s.heading_error_deg,
+        super::coupled::degrees(s.heading_error_deg),
         s.pp_share * 100.0,
         e.thesis
     ))
@@ -264,8 +264,9 @@ const NOTES: &str = r#"
 ## Notes
 
 - Motor limits set the rolling speed: the thesis states none; the model's 0.5 m/s and 5 m/s²
-  reach its "up to 1 m/s" with the reactive controller (SUPERball's 0.2 m/s and 2 m/s² give
-  about 0.4 m/s, and the robot stalls for long stretches). Every figure is quoted with them.
+  come close to its "up to 1 m/s" with the reactive controller (0.83 m/s; SUPERball's
+  0.2 m/s and 2 m/s² give 0.26 m/s over 60 s, the robot stalling for stretches). Every
+  figure is quoted with them.
 - Reactive: 50 m in 60 s (0.83 m/s, thesis up to 1 m/s); it climbs the 8° slope (12.7 m in
   60 s uphill) and crosses bumps and random relief.
 - IK (6.4): both roll, at about 0.24 m/s against the thesis' up to 0.57 m/s for IK1. The

@@ -66,7 +66,7 @@ fn coupled_golden(
     }
     let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
     let mut map = SourceMap::new();
-    let model = crate::physics::load_model(&mut map, &a.model, &[], None).map_err(|d| {
+    let model = crate::physics::load_model(&mut map, &super::robot::shipped(&a.model), &[], None).map_err(|d| {
         eprint!("{}", crate::diagnostic::render(&map, &d.0, color));
         anyhow::anyhow!("the model `{}` does not load", a.model.display())
     })?;
@@ -100,7 +100,10 @@ pub fn test(a: &TestArgs, color: bool) -> anyhow::Result<i32> {
     }
     let (mut passed, mut failed, mut skipped) = (0, 0, 0);
     for f in &files {
-        match one(f, a, color)? {
+        // `--bless` creates new goldens only for files named on the command line; inside
+        // folders it updates the goldens that exist.
+        let named = a.paths.iter().any(|p| p == f);
+        match one(f, a, named, color)? {
             Outcome::Pass(msg) => {
                 passed += 1;
                 eprintln!("ok    {} ({msg})", f.display());
@@ -144,7 +147,28 @@ pub fn golden_path(f: &Path) -> PathBuf {
     f.with_extension("golden.csv")
 }
 
-fn one(f: &Path, a: &TestArgs, color: bool) -> anyhow::Result<Outcome> {
+/// Whether a file carries expectations, judged from its text: a golden beside it, or a
+/// Codyn test range `## a:b:c`. Files without (include libraries such as `cdn/lib/*.cdn`)
+/// are skipped rather than built on their own.
+fn carries_expectations(f: &Path) -> bool {
+    if golden_path(f).exists() {
+        return true;
+    }
+    let text = std::fs::read_to_string(f).unwrap_or_default();
+    text.lines().any(|l| {
+        let l = l.trim();
+        l.strip_prefix("##").is_some_and(|r| {
+            let parts: Vec<&str> = r.trim().split(':').collect();
+            parts.len() == 3 && parts.iter().all(|p| p.trim().parse::<f64>().is_ok())
+        })
+    })
+}
+
+fn one(f: &Path, a: &TestArgs, named: bool, color: bool) -> anyhow::Result<Outcome> {
+    if !(a.bless && named) && !carries_expectations(f) {
+        return Ok(Outcome::Skip);
+    }
+    let a = &TestArgs { bless: a.bless && (named || golden_path(f).exists()), paths: vec![], model: a.model.clone(), ..*a };
     let mut map = SourceMap::new();
     let Some((net, _)) = load_and_compile(&mut map, f, &ModelOpts::default(), color)? else {
         return Ok(Outcome::Fail(vec!["does not compile (diagnostics above)".into()]));

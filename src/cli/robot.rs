@@ -20,6 +20,17 @@ pub const DEFAULT_MODEL: &str = "models/icosahedron.toml";
 /// The controller `tensile sim` runs when none is given.
 pub const DEFAULT_CONTROLLER: &str = "cdn/controllers/reactive.cdn";
 
+/// A shipped file named relative to the repository (`models/...`, `cdn/...`): as given when
+/// it exists from the current folder, else in the source tree tensile was built from, so
+/// the defaults work from any folder.
+pub fn shipped(path: &Path) -> PathBuf {
+    if path.exists() || path.is_absolute() {
+        return path.to_path_buf();
+    }
+    let in_tree = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
+    if in_tree.exists() { in_tree } else { path.to_path_buf() }
+}
+
 /// Arguments of `tensile ports`.
 #[derive(clap::Args, Debug)]
 pub struct PortsArgs {
@@ -48,7 +59,7 @@ pub struct SimArgs {
     /// The robot and world model file.
     #[arg(long, default_value = DEFAULT_MODEL)]
     pub model: PathBuf,
-    /// Terrain: flat | slope:DEG | bumps[:H[:WAVELENGTH]] | random:SEED[:AMPLITUDE[:CORRELATION]],
+    /// Terrain: flat | slope:DEG (descending toward +x) | bumps[:H[:WAVELENGTH]] | random:SEED[:AMPLITUDE[:CORRELATION]],
     /// joined by `+` (e.g. slope:8+random:3). Default: the model file's terrain.
     #[arg(long, value_name = "SPEC")]
     pub terrain: Option<String>,
@@ -69,6 +80,7 @@ pub struct SimArgs {
 
 /// Loads a model, printing located diagnostics on stderr when it is invalid.
 fn load(path: &Path, params: &[String], terrain: Option<&str>) -> anyhow::Result<ModelFile> {
+    let path = &shipped(path);
     let mut map = SourceMap::new();
     match physics::load_model(&mut map, path, params, terrain) {
         Ok(m) => Ok(m),
@@ -102,7 +114,7 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     if !(args.duration.is_finite() && (0.0..=MAX_DURATION).contains(&args.duration)) {
         bail!("--duration must be between 0 and {MAX_DURATION} s, got {}", args.duration);
     }
-    let (mut params, controller_params) = super::coupled::split_params(&args.model, &args.params);
+    let (mut params, controller_params) = super::coupled::split_params(&shipped(&args.model), &args.params);
     if args.passive && !controller_params.is_empty() {
         bail!("unknown model key(s) for the passive robot: {}", controller_params.join(", "));
     }
@@ -111,7 +123,7 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     }
     let model = load(&args.model, &params, args.terrain.as_deref())?;
     if !args.passive {
-        let controller = args.controller.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_CONTROLLER));
+        let controller = args.controller.clone().unwrap_or_else(|| shipped(Path::new(DEFAULT_CONTROLLER)));
         let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
         return super::coupled::sim_controller(args, &controller, &model, controller_params, color);
     }

@@ -88,12 +88,15 @@ impl Builder<'_> {
                 dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
             }
         }
+        // Last, the library shipped with tensile (`cdn/lib` of its source tree), so a
+        // controller anywhere can `include "robot.cdn"`.
+        dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("cdn/lib"));
         let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
         if found.is_none() {
             self.errors.push(
                 Diagnostic::error("E240", format!("cannot find `{name}`"), at)
                     .label("not found")
-                    .hint("files are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated)"),
+                    .hint("files are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated), then in tensile's own cdn/lib"),
             );
         }
         found

@@ -188,6 +188,8 @@ pub struct Tree {
     pub nodes: Vec<TNode>,
     /// Edges in creation order.
     pub edges: Vec<TEdge>,
+    /// (parent, child name) to child index, for lookups (iteration order never reaches output).
+    pub index: std::collections::BTreeMap<(usize, String), usize>,
 }
 
 /// Where statements land: a node body or an edge body.
@@ -203,7 +205,7 @@ impl Tree {
     /// A tree holding only the network node.
     pub fn new() -> Self {
         let root = TNode::new(String::new(), None, Span::DUMMY);
-        Tree { nodes: vec![root], edges: vec![] }
+        Tree { nodes: vec![root], edges: vec![], index: Default::default() }
     }
 
     /// Full dotted path of a node.
@@ -222,7 +224,7 @@ impl Tree {
 
     /// The child of `parent` called `name`.
     pub fn child(&self, parent: usize, name: &str) -> Option<usize> {
-        self.nodes[parent].children.iter().copied().find(|&c| self.nodes[c].name == name)
+        self.index.get(&(parent, name.to_string())).copied()
     }
 
     /// The child called `name`, created when missing.
@@ -232,6 +234,7 @@ impl Tree {
         }
         let id = self.nodes.len();
         self.nodes.push(TNode::new(name.to_string(), Some(parent), span));
+        self.index.insert((parent, name.to_string()), id);
         self.nodes[parent].children.push(id);
         id
     }

@@ -39,7 +39,8 @@ pub struct Summary {
     pub path_length: f64,
     /// distance / duration, m/s.
     pub mean_speed: f64,
-    /// Angle between the horizontal displacement and the heading, degrees (0: straight on).
+    /// Angle between the horizontal displacement and the heading, degrees (0: straight on;
+    /// NaN, written null, when the robot moved less than 1 cm).
     pub heading_error_deg: f64,
     /// Work done by the motors on the strings, J.
     pub motor_energy_j: f64,
@@ -108,11 +109,13 @@ impl Tracker {
         let d = [self.last[0] - self.start[0], self.last[2] - self.start[2]];
         let distance = (d[0] * d[0] + d[1] * d[1]).sqrt();
         let hn = (h[0] * h[0] + h[2] * h[2]).sqrt();
-        let heading_error_deg = if distance > 1e-9 && hn > 1e-12 {
+        // A robot that moved less than a centimetre has no direction: the error is NaN
+        // (null in summary.json, "n/a" on the summary line).
+        let heading_error_deg = if distance > 0.01 && hn > 1e-12 {
             let c = ((d[0] * h[0] + d[1] * h[2]) / (distance * hn)).clamp(-1.0, 1.0);
             c.acos().to_degrees()
         } else {
-            0.0
+            f64::NAN
         };
         let duration = self.t - self.t0;
         let (pp, from_p) = pp_counts(&self.contacts);
