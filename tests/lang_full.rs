@@ -130,6 +130,8 @@ fn built_ins_on_matrices() {
     assert_eq!(elems(src, "s0"), [2.0]);
     assert_eq!(elems(src, "su"), [45.0]);
     assert_eq!(elems(src, "pr"), [12.0]);
+    assert_eq!(elems("v = \"[3; 4]\"\ns = \"∑(v)\"\np = \"∏(v)\"", "s"), [7.0], "∑ is sum");
+    assert_eq!(elems("v = \"[3; 4]\"\np = \"∏(v)\"", "p"), [12.0], "∏ is product");
     assert_eq!(elems(src, "sq"), [25.0]);
     assert_eq!(elems(src, "nr"), [5.0], "hypot of a vector is its norm");
     assert_eq!(elems(src, "mn"), [1.0]);

@@ -158,7 +158,11 @@ pub fn sim_controller(
 
 /// `7.3°`, or `n/a` for NaN.
 pub fn degrees(x: f64) -> String {
-    if x.is_nan() { "n/a".into() } else { format!("{x:.1}°") }
+    if x.is_nan() {
+        "n/a".into()
+    } else {
+        format!("{x:.1}°")
+    }
 }
 
 /// The terrain's short description.

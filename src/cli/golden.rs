@@ -168,7 +168,8 @@ fn one(f: &Path, a: &TestArgs, named: bool, color: bool) -> anyhow::Result<Outco
     if !(a.bless && named) && !carries_expectations(f) {
         return Ok(Outcome::Skip);
     }
-    let a = &TestArgs { bless: a.bless && (named || golden_path(f).exists()), paths: vec![], model: a.model.clone(), ..*a };
+    let a =
+        &TestArgs { bless: a.bless && (named || golden_path(f).exists()), paths: vec![], model: a.model.clone(), ..*a };
     let mut map = SourceMap::new();
     let Some((net, _)) = load_and_compile(&mut map, f, &ModelOpts::default(), color)? else {
         return Ok(Outcome::Fail(vec!["does not compile (diagnostics above)".into()]));

@@ -28,7 +28,11 @@ pub fn shipped(path: &Path) -> PathBuf {
         return path.to_path_buf();
     }
     let in_tree = Path::new(env!("CARGO_MANIFEST_DIR")).join(path);
-    if in_tree.exists() { in_tree } else { path.to_path_buf() }
+    if in_tree.exists() {
+        in_tree
+    } else {
+        path.to_path_buf()
+    }
 }
 
 /// Arguments of `tensile ports`.

@@ -44,6 +44,12 @@ pub const MATRIX_NAMES: &[&str] = &[
 impl Resolver<'_> {
     /// Lowers a call.
     pub fn call(&mut self, f: &str, args: &[ExprAst], span: Span, scope: Scope) -> Option<Mat> {
+        // Codyn's symbol aliases.
+        let f = match f {
+            "∑" => "sum",
+            "∏" => "product",
+            other => other,
+        };
         if let Some((def_node, func)) = self.find_function(f, scope) {
             return self.inline(&func, def_node, args, span, scope);
         }
