@@ -197,3 +197,13 @@ fn hybrid_cpg_keeps_rolling_along_the_heading_after_learning() {
     let (dx, dz) = (cols[1][b] - cols[1][a], cols[2][b] - cols[2][a]);
     assert!(dx > 5.0 && dz.abs() < dx, "CPG phase: dx = {dx:.2} m, dz = {dz:.2} m in 40 s");
 }
+
+#[test]
+fn hopf_cpg_keeps_rolling_after_learning() {
+    let out = run("cdn/controllers/hopf_cpg.cdn", &[], None, &[], 90.0);
+    let cols = columns(&out, &["time".into(), "com.x".into(), "com.z".into()]);
+    let a = cols[0].iter().position(|&t| t >= 50.0).unwrap();
+    let b = cols[0].len() - 1;
+    let d = ((cols[1][b] - cols[1][a]).powi(2) + (cols[2][b] - cols[2][a]).powi(2)).sqrt();
+    assert!(d > 10.0, "the CPG alone moved the robot {d:.2} m in the 40 s after learning");
+}

@@ -276,18 +276,18 @@ const NOTES: &str = r#"
 - Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
   spin-up and the wobble of the torque-driven roll.
 - CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait (mean about 6%
-  low against the commands' spectral peak, worst string about 12% low), but open-loop, the Hopf
-  and AWO CPGs do not keep the robot rolling: about 1-4 m in the 40 s after the switch, where
-  the thesis reports 56.8 m (open loop) and 74.3 m (height feedback) over the 90 s protocol.
-  Our totals (about 42 m) are almost all learning phase. The thesis itself reports that its
-  open-loop CPG soon rolls sideways; on our plant it happens at once. The hybrid (6.22-6.23)
-  keeps rolling along the heading (about 11 m after the switch), the straightest path of the
-  learning controllers, as in the thesis, but its correction is active most of the time, so it
-  is largely the reactive rule passed through the oscillators.
-- The gyroscopic controller needs the inner strings anchored on the payload's surface
-  (`payload.anchor_radius = 0.05`); with the reference anchors at the centre a torque only spins
-  the payload. A constant 35 N·m accelerates our robot without bound (about 1270 m in 60 s), so
-  the controller scales the torque by a speed feedback towards the thesis' 0.88 m/s.
+  low against the commands' spectral peak, worst string about 12% low). The Hopf CPG then
+  keeps rolling on its own: about 19 m in the 40 s after the switch (open loop; thesis 56.8 m
+  over the whole 90 s protocol, our total 55 m), with a learned phase coupling between the
+  oscillators (6.11), a gain on the learned amplitude and a slower frequency after the switch
+  (stated in the file); like the thesis' open loop it does not hold the heading (with heading
+  +z it rolled 127° off). The height feedback (here a phase lock to each string's height,
+  since the printed -k h halved the distance) gives about the same (thesis 74.3 m). The AWO
+  CPG does not keep rolling (about 1 m after the switch): it lacks that coupling. The hybrid
+  (6.22-6.23, on the Hopf CPG) rolls about 18 m straight along +x after the switch, the
+  straightest path, as in the thesis, but with heading +z it rolled backwards: its
+  correction is active most of the time, so it is largely the reactive rule passed through
+  the oscillators.
 - The slope descends toward +x; `reactive-uphill8` heads up it (heading -x).
 - The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
   and damping models differ, so figures agree in kind (which controllers roll, how straight)
