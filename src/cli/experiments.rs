@@ -283,7 +283,8 @@ const NOTES: &str = r#"
   (stated in the file); like the thesis' open loop it does not hold the heading (with heading
   +z it rolled 127° off). The height feedback (here a phase lock to each string's height,
   since the printed -k h halved the distance) gives about the same (thesis 74.3 m). The AWO
-  CPG does not keep rolling (about 1 m after the switch): it lacks that coupling. The hybrid
+  CPG, with the same three changes (its phases coupled by the learned 6.11 terms), rolls about
+  19 m after the switch (each change alone: under 6 m). The hybrid
   (6.22-6.23, on the Hopf CPG) rolls about 18 m straight along +x after the switch, the
   straightest path, as in the thesis, but with heading +z it rolled backwards: its
   correction is active most of the time, so it is largely the reactive rule passed through
