@@ -15,6 +15,7 @@
 use super::check::load_and_compile;
 use super::run::{columns, simulate, Range};
 use super::{ModelOpts, Reported};
+use crate::compile::program::Program;
 use crate::model::network::{Method, Network, VarId};
 use crate::source::SourceMap;
 use crate::trace::CsvTrace;
@@ -171,7 +172,7 @@ fn one(f: &Path, a: &TestArgs, named: bool, color: bool) -> anyhow::Result<Outco
     let a =
         &TestArgs { bless: a.bless && (named || golden_path(f).exists()), paths: vec![], model: a.model.clone(), ..*a };
     let mut map = SourceMap::new();
-    let Some((net, _)) = load_and_compile(&mut map, f, &ModelOpts::default(), color)? else {
+    let Some((net, program)) = load_and_compile(&mut map, f, &ModelOpts::default(), color)? else {
         return Ok(Outcome::Fail(vec!["does not compile (diagnostics above)".into()]));
     };
     let annotated = annotation_range(&net);
@@ -189,12 +190,12 @@ fn one(f: &Path, a: &TestArgs, named: bool, color: bool) -> anyhow::Result<Outco
         let expected = expectations(&net);
         if !expected.is_empty() {
             let method = if net.method_declared { net.method } else { Method::Euler };
-            check_annotations(&mut map, f, &net, method, range, &expected, a, &mut fails)?;
+            check_annotations(&mut map, f, (&net, &program), method, range, &expected, a, &mut fails)?;
             notes.push(format!("{} annotated variables", expected.len()));
         }
     }
     if golden.exists() || (a.bless && annotated.is_some()) {
-        golden_csv(&mut map, f, &net, annotated, a, &mut fails, &mut notes, color)?;
+        golden_csv(&mut map, f, (&net, &program), annotated, a, &mut fails, &mut notes)?;
     }
     if notes.is_empty() && fails.is_empty() {
         return Ok(Outcome::Skip);
@@ -250,7 +251,7 @@ fn close(actual: f64, expected: f64, a: &TestArgs) -> bool {
 fn check_annotations(
     map: &mut SourceMap,
     f: &Path,
-    net: &Network,
+    (net, program): (&Network, &Program),
     method: Method,
     range: Range,
     expected: &[(VarId, Vec<f64>)],
@@ -258,11 +259,7 @@ fn check_annotations(
     fails: &mut Vec<String>,
 ) -> anyhow::Result<()> {
     let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
-    let program = match crate::compile::compile(net) {
-        Ok(p) => p,
-        Err(_) => return Ok(()),
-    };
-    let trace = match simulate(net, program, method, a.seed, range, &cols) {
+    let trace = match simulate(net, program.clone(), method, a.seed, range, &cols) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));
@@ -319,12 +316,11 @@ fn parse_csv(bytes: &[u8]) -> anyhow::Result<Table> {
 fn golden_csv(
     map: &mut SourceMap,
     f: &Path,
-    net: &Network,
+    (net, program): (&Network, &Program),
     annotated: Option<Range>,
     a: &TestArgs,
     fails: &mut Vec<String>,
     notes: &mut Vec<String>,
-    color: bool,
 ) -> anyhow::Result<()> {
     let path = golden_path(f);
     let existing = if path.exists() {
@@ -344,8 +340,7 @@ fn golden_csv(
         _ => (annotated.ok_or_else(|| anyhow::anyhow!("{}: golden needs at least two rows", path.display()))?, vec![]),
     };
     let cols = columns(net, &sels)?;
-    let Some((_, program)) = load_and_compile(map, f, &ModelOpts::default(), color)? else { return Ok(()) };
-    let trace = match simulate(net, program, net.method, a.seed, range, &cols) {
+    let trace = match simulate(net, program.clone(), net.method, a.seed, range, &cols) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));

@@ -209,10 +209,10 @@ pub enum Instr {
 }
 
 impl Instr {
-    /// The slot written.
-    pub fn dst(&self) -> Slot {
+    /// The slot written, for writing.
+    pub fn dst_mut(&mut self) -> &mut Slot {
         use Instr::*;
-        match *self {
+        match self {
             Copy { dst, .. }
             | Neg { dst, .. }
             | Not { dst, .. }
@@ -240,6 +240,12 @@ impl Instr {
         }
     }
 
+    /// The slot written.
+    pub fn dst(&self) -> Slot {
+        let mut copy = *self;
+        *copy.dst_mut()
+    }
+
     /// Calls `f` on every slot read.
     pub fn for_each_operand(&self, f: &mut impl FnMut(Slot)) {
         let mut copy = *self;
@@ -252,33 +258,8 @@ impl Instr {
     /// Replaces every slot, read or written, by `f(slot)`.
     pub fn map_slots(&mut self, f: &mut impl FnMut(Slot) -> Slot) {
         self.map_operands(f);
-        use Instr::*;
-        match self {
-            Copy { dst, .. }
-            | Neg { dst, .. }
-            | Not { dst, .. }
-            | Add { dst, .. }
-            | Sub { dst, .. }
-            | Mul { dst, .. }
-            | Div { dst, .. }
-            | Mod { dst, .. }
-            | Pow { dst, .. }
-            | Lt { dst, .. }
-            | Gt { dst, .. }
-            | Le { dst, .. }
-            | Ge { dst, .. }
-            | Eq { dst, .. }
-            | Ne { dst, .. }
-            | And { dst, .. }
-            | Or { dst, .. }
-            | MulAdd { dst, .. }
-            | MulSub { dst, .. }
-            | SubMul { dst, .. }
-            | Call1 { dst, .. }
-            | Call2 { dst, .. }
-            | Call3 { dst, .. }
-            | Select { dst, .. } => *dst = f(*dst),
-        }
+        let dst = self.dst_mut();
+        *dst = f(*dst);
     }
 
     /// Replaces every slot read by `f(slot)`.
