@@ -140,6 +140,7 @@ pub fn sim_controller(
         eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
         return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {t:.3} s")));
     }
+    finish_outputs(args)?;
     eprintln!(
         "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {}, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
         controller.display(),
@@ -153,6 +154,17 @@ pub fn sim_controller(
         summary.motor_energy_j,
         args.out.display()
     );
+    Ok(())
+}
+
+/// The optional outputs of a complete run, made from the files in the output folder.
+pub fn finish_outputs(args: &SimArgs) -> anyhow::Result<()> {
+    if args.plot {
+        super::plot::sim_plots(&args.out)?;
+    }
+    if args.view {
+        super::view::write_view(&args.out)?;
+    }
     Ok(())
 }
 

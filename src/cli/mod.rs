@@ -11,9 +11,11 @@ mod check;
 pub mod coupled;
 pub mod experiments;
 mod golden;
+pub mod plot;
 pub mod robot;
 pub mod run;
 mod select;
+pub mod view;
 
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
@@ -25,6 +27,9 @@ pub struct Cli {
     /// Colour in diagnostics: auto (a terminal and no NO_COLOR), always, never.
     #[arg(long, global = true, default_value = "auto", value_parser = ["auto", "always", "never"])]
     pub color: String,
+    /// Print nothing but errors (no progress bar, no summary lines).
+    #[arg(short = 'q', long, global = true)]
+    pub quiet: bool,
     /// The subcommand.
     #[command(subcommand)]
     pub command: Command,
@@ -45,6 +50,10 @@ pub enum Command {
     Sim(robot::SimArgs),
     /// Run the thesis' experiments (every controller, the terrains) and write RESULTS.md.
     Experiments(experiments::ExperimentsArgs),
+    /// Plot columns of a trace (SVG or PNG): `tensile plot out/trace.csv --y 'com.*'`.
+    Plot(plot::PlotArgs),
+    /// Write a self-contained 3D replay page (view.html) for a `tensile sim` output folder.
+    View(view::ViewArgs),
     /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
     Bench(bench::BenchArgs),
 }
@@ -96,6 +105,13 @@ pub fn use_color(flag: &str) -> bool {
     }
 }
 
+static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Whether `-q/--quiet` was given: print nothing but errors.
+pub fn quiet() -> bool {
+    QUIET.load(std::sync::atomic::Ordering::Relaxed)
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
     let cli = match Cli::try_parse() {
@@ -107,6 +123,7 @@ pub fn main() -> i32 {
         }
     };
     let color = use_color(&cli.color);
+    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
     let result = match &cli.command {
         Command::Check(a) => check::check(a, color),
         Command::Run(a) => run::run(a, color),
@@ -115,6 +132,8 @@ pub fn main() -> i32 {
         Command::Sim(a) => robot::sim(a).map(|_| 0),
         Command::Bench(a) => bench::bench(a),
         Command::Experiments(a) => experiments::experiments(a),
+        Command::Plot(a) => plot::plot(a).map(|_| 0),
+        Command::View(a) => view::view(a).map(|_| 0),
     };
     match result {
         Ok(code) => code,

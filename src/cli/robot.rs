@@ -80,6 +80,12 @@ pub struct SimArgs {
     /// Output directory (receives trace.csv).
     #[arg(short = 'o', long = "out", default_value = "out")]
     pub out: PathBuf,
+    /// Also write the standard plots (trajectory.svg, outputs.svg) into the output folder.
+    #[arg(long)]
+    pub plot: bool,
+    /// Also write the 3D replay page (view.html) into the output folder.
+    #[arg(long)]
+    pub view: bool,
 }
 
 /// Loads a model, printing located diagnostics on stderr when it is invalid.
