@@ -8,6 +8,7 @@
 pub mod bench;
 pub mod bench_lang;
 mod check;
+pub mod completions;
 pub mod coupled;
 pub mod experiments;
 mod golden;
@@ -56,6 +57,8 @@ pub enum Command {
     View(view::ViewArgs),
     /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
     Bench(bench::BenchArgs),
+    /// Print a shell completion script: `tensile completions bash > ~/.local/share/bash-completion/completions/tensile`.
+    Completions(completions::CompletionsArgs),
 }
 
 /// Shared model options: defines and parameter overrides.
@@ -134,6 +137,7 @@ pub fn main() -> i32 {
         Command::Experiments(a) => experiments::experiments(a),
         Command::Plot(a) => plot::plot(a).map(|_| 0),
         Command::View(a) => view::view(a).map(|_| 0),
+        Command::Completions(a) => completions::completions(a).map(|_| 0),
     };
     match result {
         Ok(code) => code,
