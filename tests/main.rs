@@ -1,6 +1,7 @@
 //! The one integration-test binary: declares the test modules.
 mod cli;
 mod controllers;
+mod docs;
 mod examples;
 mod house;
 mod lang_builtins;

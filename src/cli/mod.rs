@@ -40,24 +40,80 @@ pub struct Cli {
 #[derive(Subcommand, Debug)]
 pub enum Command {
     /// Parse, build and compile networks and report every diagnostic (exit 1 on errors).
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile check cdn/examples/hopf.cdn\n",
+        "  tensile check cdn/examples/*.cdn\n",
+        "  tensile check cdn/examples/hopf.cdn --display 'oscillator.*'\n",
+        "  tensile check cdn/examples/phase_chain.cdn -D n=10",
+    ))]
     Check(check::CheckArgs),
     /// Simulate a network and write a CSV trace (Codyn cdn-monitor conventions).
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile run cdn/examples/hopf.cdn -t 0:0.01:10 -m oscillator.x -o hopf.csv\n",
+        "  tensile run cdn/examples/phase_chain.cdn -t 0:0.01:10 -m 'h{1:6}.x'\n",
+        "  tensile run cdn/examples/vanderpol.cdn -t 0:0.01:20 --integrator euler -p 'vdp.μ=2'",
+    ))]
     Run(run::RunArgs),
     /// Golden-output regression tests: Codyn `##` annotations and sibling `.golden.csv` files.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile test                                 # every network under cdn/\n",
+        "  tensile test cdn/conformance cdn/examples\n",
+        "  tensile test --bless cdn/examples/hopf.cdn   # write or update hopf.golden.csv",
+    ))]
     Test(golden::TestArgs),
     /// List the named input and output ports of a robot model.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile ports\n",
+        "  tensile ports models/icosahedron.toml -p motors.mode=impedance",
+    ))]
     Ports(robot::PortsArgs),
     /// Simulate the robot driven by a controller network; write trace.csv and summary.json.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile sim --duration 20 -o out/reactive\n",
+        "  tensile sim cdn/controllers/hopf_cpg.cdn --terrain slope:8 --plot --view -o out/hopf\n",
+        "  tensile sim --passive --duration 5 -o out/passive\n",
+        "  tensile sim cdn/scenarios/NAME.toml",
+    ))]
     Sim(robot::SimArgs),
     /// Run the thesis' experiments (every controller, the terrains) and write RESULTS.md.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile experiments\n",
+        "  tensile experiments --only reactive -o /tmp/RESULTS.md",
+    ))]
     Experiments(experiments::ExperimentsArgs),
     /// Plot columns of a trace (SVG or PNG): `tensile plot out/trace.csv --y 'com.*'`.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile plot out/trace.csv --x time --y 'string*.rest' -o rest.svg\n",
+        "  tensile plot out/trace.csv --x com.x --y com.z -o path.png   # top view",
+    ))]
     Plot(plot::PlotArgs),
     /// Write a self-contained 3D replay page (view.html) for a `tensile sim` output folder.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile view out/reactive            # writes out/reactive/view.html",
+    ))]
     View(view::ViewArgs),
     /// Benchmarks: the compiled language against hand-written Rust, the plant against bare rapier.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile bench lang\n",
+        "  tensile bench all --quick",
+    ))]
     Bench(bench::BenchArgs),
     /// Print a shell completion script: `tensile completions bash > ~/.local/share/bash-completion/completions/tensile`.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile completions bash > ~/.local/share/bash-completion/completions/tensile\n",
+        "  tensile completions zsh > ~/.zfunc/_tensile\n",
+        "  tensile completions fish > ~/.config/fish/completions/tensile.fish",
+    ))]
     Completions(completions::CompletionsArgs),
 }
 
