@@ -107,7 +107,7 @@ pub enum Command {
         "  tensile bench all --quick",
     ))]
     Bench(bench::BenchArgs),
-    /// Print a shell completion script: `tensile completions bash > ~/.local/share/bash-completion/completions/tensile`.
+    /// Print a shell completion script (bash, zsh, fish, powershell, elvish) on stdout.
     #[command(after_help = concat!(
         "Examples:\n",
         "  tensile completions bash > ~/.local/share/bash-completion/completions/tensile\n",
