@@ -342,3 +342,12 @@ mod never_panics {
         }
     }
 }
+
+#[test]
+fn repetition_opens_the_same_name_n_times() {
+    // `{2*x}` is Codyn's repeat: the node `ax` is opened twice, so its action is added twice.
+    let n = net("node \"a{2*x}\" {\n y = 0\n y' += 1\n}\nnode \"b{3*{p,q}}\" { z = 1 }");
+    assert_eq!(actions_on(&n, "ax.y").len(), 2);
+    assert_eq!(paths(&n), ["ax.y", "bp.z", "bq.z"]);
+    fails(r#"node "c{100001*x}" { z = 1 }"#, "E204");
+}

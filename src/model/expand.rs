@@ -354,6 +354,9 @@ fn brace_items(inner: &str, span: Span) -> Result<Vec<String>, Diagnostic> {
         if let Some(r) = range(inner, span)? {
             return Ok(r);
         }
+        if let Some(r) = repeat(inner, span)? {
+            return Ok(r);
+        }
     }
     let mut out = Vec::new();
     for a in alts {
@@ -388,6 +391,18 @@ fn split_top(s: &str) -> Vec<String> {
         parts.last_mut().expect("non-empty").push(c);
     }
     parts
+}
+
+/// `N*x`: Codyn's repetition, the items of `x` N times over; None when the text is not one.
+fn repeat(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
+    let Some((n, item)) = s.split_once('*') else { return Ok(None) };
+    let Ok(n) = n.trim().parse::<usize>() else { return Ok(None) };
+    let once: Vec<String> = braces(item, span)?.into_iter().map(|(text, _)| text).collect();
+    if n.saturating_mul(once.len()) > MAX_EXPANSION {
+        return Err(Diagnostic::error("E204", format!("repetition {{{s}}} expands to more than {MAX_EXPANSION} names"), span)
+            .label("too many names"));
+    }
+    Ok(Some((0..n).flat_map(|_| once.iter().cloned()).collect()))
 }
 
 /// `a:b`, `a:step:b`, `a:+n`: inclusive numeric ranges; None when the text is not a range.
