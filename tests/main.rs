@@ -11,3 +11,4 @@ mod lang_runtime;
 mod lang_vm;
 mod robot;
 mod ui;
+mod view;

@@ -2,9 +2,9 @@
 //!
 //! Owns: splitting `-p` overrides between the model file (keys whose first part is a table
 //! of the model, such as `strings.k`) and the controller (`node.var`), the trace columns
-//! (time, centre of mass, payload, per-string rest length and tension, the controller's
-//! commands, then any `-m` selection), writing `trace.csv` and `summary.json` atomically
-//! into the output folder, and the one-line summary on stderr.
+//! (time, centre of mass, payload, per-string rest length and tension, node positions, the
+//! controller's commands, then any `-m` selection), writing `trace.csv`, `summary.json` and
+//! `scene.json` atomically into the output folder, and the one-line summary on stderr.
 
 use super::robot::SimArgs;
 use crate::diagnostic::render;
@@ -34,7 +34,7 @@ pub fn split_params(model_path: &Path, params: &[String]) -> (Vec<String>, Vec<S
 fn plant_columns(plant: &Plant) -> anyhow::Result<(Vec<String>, Vec<crate::physics::PortId>)> {
     let mut names = Vec::new();
     let mut ids = Vec::new();
-    for port in ["com.pos", "payload.pos", "strings.rest", "strings.tension"] {
+    for port in ["com.pos", "payload.pos", "strings.rest", "strings.tension", "nodes.pos"] {
         let info = plant
             .ports()
             .iter()
@@ -136,6 +136,8 @@ pub fn sim_controller(
     let out = run_controller(controller, model, &opts, args.duration, seed, &args.monitor, color)?;
     let summary = &out.summary;
     write_outputs(&args.out, &out.trace, summary, out.failure.is_some())?;
+    let title = controller.file_name().map_or_else(|| controller.display().to_string(), |n| n.to_string_lossy().into());
+    super::view::write_scene(&args.out, model, &title, out.trace.as_bytes())?;
     if let Some((e, t)) = out.failure {
         eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
         return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {t:.3} s")));

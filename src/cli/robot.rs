@@ -2,7 +2,7 @@
 //!
 //! Owns: their arguments, loading the model with its overrides (rendering located
 //! diagnostics on failure), printing the port list, and running the passive plant into
-//! `DIR/trace.csv` with a one-line summary on stderr.
+//! `DIR/trace.csv` (and `DIR/scene.json`, `--view`: `DIR/view.html`) with a one-line summary on stderr.
 
 use crate::diagnostic::{render, Diagnostics};
 use crate::physics::{self, layout, ModelFile};
@@ -141,6 +141,10 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     let (trace, s) = crate::sim::run_passive(&mut plant, args.duration)?;
     let path = args.out.join("trace.csv");
     trace.write_to(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    super::view::write_scene(&args.out, &model, "passive robot", trace.as_bytes())?;
+    if args.view {
+        super::view::write_view(&args.out)?;
+    }
     eprintln!(
         "sim: {:.3} s on {} ({} steps), com moved {:.3} m, final max body speed {:.2e} m/s, wrote {}",
         s.time,

@@ -1,11 +1,19 @@
 //! cli/view: `tensile view` and `tensile sim --view`: the 3D replay page.
+//!
+//! Owns: writing `scene.json` into a sim output folder (from the model and the run's path),
+//! and reading an output folder's `trace.csv`, `scene.json` and (optional) `summary.json` to
+//! write `view.html` atomically, with errors that name the file and what to run.
 
+use crate::physics::ModelFile;
+use crate::trace::view::{self, scene, Frames, Scene};
+use crate::trace::write_atomic;
+use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `tensile view`.
 #[derive(clap::Args, Debug)]
 pub struct ViewArgs {
-    /// A `tensile sim` output folder.
+    /// A `tensile sim` output folder (with trace.csv and scene.json).
     pub dir: PathBuf,
 }
 
@@ -14,7 +22,60 @@ pub fn view(args: &ViewArgs) -> anyhow::Result<()> {
     write_view(&args.dir).map(|_| ())
 }
 
+/// Writes `DIR/scene.json` for a run of `title` on `model` whose trace is `trace_csv`.
+pub fn write_scene(dir: &Path, model: &ModelFile, title: &str, trace_csv: &[u8]) -> anyhow::Result<()> {
+    let scene = Scene::new(model, title, scene::bounds(view::com_path(trace_csv)));
+    let path = dir.join("scene.json");
+    let json = serde_json::to_string(&scene)? + "\n";
+    write_atomic(&path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
+}
+
+const HINT: &str = "run `tensile sim -o DIR` (or `tensile sim --passive -o DIR`) to make the folder";
+
+fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
+    std::fs::read(path).with_context(|| format!("cannot read {}; {HINT}", path.display()))
+}
+
 /// Writes `DIR/view.html` from the folder's files; returns its path.
-pub fn write_view(_dir: &Path) -> anyhow::Result<PathBuf> {
-    anyhow::bail!("--view is not built yet")
+pub fn write_view(dir: &Path) -> anyhow::Result<PathBuf> {
+    if !dir.is_dir() {
+        bail!("{} is not a folder; {HINT}", dir.display());
+    }
+    let scene_path = dir.join("scene.json");
+    let scene: Scene = serde_json::from_slice(&read(&scene_path)?)
+        .map_err(anyhow::Error::new)
+        .and_then(|s: Scene| s.check().map(|_| s).map_err(anyhow::Error::msg))
+        .with_context(|| format!("{} is not a tensile scene; re-run `tensile sim` to rewrite it", scene_path.display()))?;
+    let trace_path = dir.join("trace.csv");
+    let caption = caption(dir)?;
+    let frames = Frames::from_csv(&read(&trace_path)?, scene.nodes, scene.strings.len(), &caption)
+        .with_context(|| format!("{}: not a tensile sim trace; re-run `tensile sim`", trace_path.display()))?;
+    let html = view::page(&scene, &frames);
+    let out = dir.join("view.html");
+    write_atomic(&out, html.as_bytes()).with_context(|| format!("cannot write {}", out.display()))?;
+    if !super::quiet() {
+        eprintln!(
+            "view: {} frames over {:.2} s, {} kB, wrote {}",
+            frames.t.len(),
+            frames.t.last().copied().unwrap_or(0.0),
+            html.len().div_ceil(1000),
+            out.display()
+        );
+    }
+    Ok(out)
+}
+
+/// The line under the title: the run's figures from summary.json when there is one.
+fn caption(dir: &Path) -> anyhow::Result<String> {
+    let path = dir.join("summary.json");
+    if !path.exists() {
+        return Ok(String::new());
+    }
+    let v: serde_json::Value = serde_json::from_slice(&read(&path)?)
+        .with_context(|| format!("{} is not JSON; re-run `tensile sim` to rewrite it", path.display()))?;
+    let f = |k: &str| v.get(k).and_then(|x| x.as_f64());
+    Ok(match (f("duration"), f("distance"), f("mean_speed")) {
+        (Some(t), Some(d), Some(s)) => format!("{:.1} s, {d:.2} m at {s:.3} m/s", t),
+        _ => String::new(),
+    })
 }

@@ -4,6 +4,8 @@
 //! shortest round-trip form) and the atomic write rule: data goes to a temporary file beside
 //! the target, which is renamed over the target only when complete.
 
+pub mod view;
+
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};

@@ -1,0 +1,165 @@
+//! trace/view/scene: `scene.json`, the robot's topology and world of a run, as plain data.
+//!
+//! Owns: building the [`Scene`] from a model file (strut pairs, string ends, radii, gravity,
+//! the terrain's height function sampled on a grid around the run's path, box obstacles)
+//! and its JSON form, which `tensile sim` writes and `tensile view` reads back.
+
+use crate::physics::geometry::{self, Anchor};
+use crate::physics::terrain::Terrain;
+use crate::physics::ModelFile;
+use serde::{Deserialize, Serialize};
+
+/// The format tag of `scene.json`.
+pub const FORMAT: &str = "tensile-scene 1";
+
+/// Margin around the run's path covered by the terrain grid, m.
+pub const MARGIN: f64 = 4.0;
+
+/// Most grid cells per side of the terrain grid.
+pub const MAX_CELLS: usize = 80;
+
+/// A string end in `scene.json`: a node index, or -1 for the payload.
+pub const PAYLOAD: i64 = -1;
+
+/// The topology and world of a run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// What ran (controller file or `passive`).
+    pub title: String,
+    /// The up axis (always `y`).
+    pub up: String,
+    /// Gravity along the up axis, m/s² (negative: down).
+    pub gravity: f64,
+    /// Number of nodes (strut ends).
+    pub nodes: usize,
+    /// Node index pairs joined by a strut.
+    pub struts: Vec<[i64; 2]>,
+    /// String ends `[a, b]` in port order (inner strings first, payload to node): node indices, -1 the payload.
+    pub strings: Vec<[i64; 2]>,
+    /// Strut radius, m.
+    pub strut_radius: f64,
+    /// Payload sphere radius, m.
+    pub payload_radius: f64,
+    /// Distance of the inner strings' payload anchors from the payload centre, m.
+    pub anchor_radius: f64,
+    /// The ground.
+    pub terrain: TerrainGrid,
+}
+
+/// The ground: heights sampled on a regular grid (flat ground is a grid of zeros).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TerrainGrid {
+    /// A one-line description (`flat`, `slope 8°`, ...).
+    pub description: String,
+    /// x of the first column, m.
+    pub x0: f64,
+    /// z of the first row, m.
+    pub z0: f64,
+    /// Grid spacing, m.
+    pub cell: f64,
+    /// Samples along x.
+    pub nx: usize,
+    /// Samples along z.
+    pub nz: usize,
+    /// Heights in mm, row-major: `heights[i * nx + j]` at `(x0 + j cell, z0 + i cell)`.
+    pub heights: Vec<i64>,
+    /// Box obstacles.
+    pub boxes: Vec<SceneBox>,
+}
+
+/// A box obstacle.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneBox {
+    /// Centre `[x, y, z]`, m.
+    pub center: [f64; 3],
+    /// Half extents, m.
+    pub half_extents: [f64; 3],
+    /// Rotation about the up axis, degrees.
+    pub yaw_deg: f64,
+}
+
+/// Horizontal extent `[xmin, xmax, zmin, zmax]` of a path of `[x, z]` points (the origin when empty).
+pub fn bounds(path: impl IntoIterator<Item = [f64; 2]>) -> [f64; 4] {
+    let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
+    for [x, z] in path {
+        if x.is_finite() && z.is_finite() {
+            b = [b[0].min(x), b[1].max(x), b[2].min(z), b[3].max(z)];
+        }
+    }
+    if b[0] > b[1] {
+        [0.0; 4]
+    } else {
+        b
+    }
+}
+
+impl Scene {
+    /// The scene of a run of `title` on `model` whose centre of mass stayed within `path` (see [`bounds`]).
+    pub fn new(model: &ModelFile, title: &str, path: [f64; 4]) -> Scene {
+        let end = |a: Anchor| match a {
+            Anchor::Node(i) => i as i64,
+            Anchor::Payload(_) => PAYLOAD,
+        };
+        Scene {
+            format: FORMAT.into(),
+            title: title.into(),
+            up: "y".into(),
+            gravity: model.world.gravity,
+            nodes: model.nodes.positions.len(),
+            struts: model.struts.pairs.iter().map(|p| [p[0] as i64, p[1] as i64]).collect(),
+            strings: geometry::strings(model).iter().map(|s| [end(s.a), end(s.b)]).collect(),
+            strut_radius: model.struts.radius,
+            payload_radius: model.payload.radius,
+            anchor_radius: model.payload.anchor_radius,
+            terrain: grid(model, path),
+        }
+    }
+
+    /// Checks the indices: every strut and string end names a node (or the payload for a string).
+    pub fn check(&self) -> Result<(), String> {
+        if self.format != FORMAT {
+            return Err(format!("format is `{}`, expected `{FORMAT}`", self.format));
+        }
+        let n = self.nodes as i64;
+        if let Some(s) = self.struts.iter().find(|s| s.iter().any(|&i| !(0..n).contains(&i))) {
+            return Err(format!("strut {s:?} names a node outside 0..{n}"));
+        }
+        if let Some(s) = self.strings.iter().find(|s| s.iter().any(|&i| !(PAYLOAD..n).contains(&i))) {
+            return Err(format!("string {s:?} names a node outside 0..{n} (or -1, the payload)"));
+        }
+        let t = &self.terrain;
+        if t.nx < 2 || t.nz < 2 || t.heights.len() != t.nx * t.nz || !(t.cell > 0.0) {
+            return Err(format!("the terrain grid is not {} x {} samples with a positive cell", t.nx, t.nz));
+        }
+        Ok(())
+    }
+}
+
+/// The terrain sampled around the path, heights rounded to mm.
+fn grid(model: &ModelFile, path: [f64; 4]) -> TerrainGrid {
+    let terrain = Terrain::new(&model.terrain, [0.0, 0.0]);
+    let span = (path[1] - path[0]).max(path[3] - path[2]) + 2.0 * MARGIN;
+    let cell = model.terrain.cell.max(span / MAX_CELLS as f64);
+    // On multiples of the cell, so the page's 1 m checker falls on grid lines.
+    let (x0, z0) = (((path[0] - MARGIN) / cell).floor() * cell, ((path[2] - MARGIN) / cell).floor() * cell);
+    let nx = ((path[1] + MARGIN - x0) / cell).ceil() as usize + 1;
+    let nz = ((path[3] + MARGIN - z0) / cell).ceil() as usize + 1;
+    let mut heights = Vec::with_capacity(nx * nz);
+    for i in 0..nz {
+        for j in 0..nx {
+            let h = terrain.height(x0 + j as f64 * cell, z0 + i as f64 * cell);
+            heights.push((h * 1000.0).round() as i64);
+        }
+    }
+    let boxes = terrain
+        .boxes()
+        .iter()
+        .map(|b| SceneBox { center: b.center, half_extents: b.half_extents, yaw_deg: b.yaw_deg })
+        .collect();
+    TerrainGrid { description: terrain.describe(), x0, z0, cell, nx, nz, heights, boxes }
+}
