@@ -241,8 +241,10 @@ fn replay_page_plays_in_headless_chromium() {
     let start = dom.find("<pre id=\"status\"").expect("the status element") + "<pre id=\"status\"".len();
     let start = start + dom[start..].find('>').unwrap() + 1;
     let end = start + dom[start..].find("</pre>").unwrap();
-    let status: Value = serde_json::from_str(&dom[start..end].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"))
-        .unwrap_or_else(|e| panic!("status is not JSON ({e}): {}", &dom[start..end]));
+    let status: Value = serde_json::from_str(
+        &dom[start..end].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"),
+    )
+    .unwrap_or_else(|e| panic!("status is not JSON ({e}): {}", &dom[start..end]));
     eprintln!("browser status: {status}");
     assert_eq!(status["ready"], true, "{status}");
     assert_eq!(status["errors"], Value::Array(vec![]), "JavaScript errors: {status}");
@@ -250,7 +252,12 @@ fn replay_page_plays_in_headless_chromium() {
     assert!(drawn >= 20, "only {drawn} frames drawn: {status}");
     assert_eq!(status["frame"], 90, "played to the last of the 91 frames: {status}");
     let shot = dir.join("shot.png");
-    headless(&chromium, &dir.join("profile2"), &url, &[&format!("--screenshot={}", shot.display()), "--window-size=800,600"]);
+    headless(
+        &chromium,
+        &dir.join("profile2"),
+        &url,
+        &[&format!("--screenshot={}", shot.display()), "--window-size=800,600"],
+    );
     check_screenshot(&shot);
     eprintln!("browser test: {drawn} frames drawn, {:.1} s", started.elapsed().as_secs_f64());
 }

@@ -45,7 +45,9 @@ pub fn write_view(dir: &Path) -> anyhow::Result<PathBuf> {
     let scene: Scene = serde_json::from_slice(&read(&scene_path)?)
         .map_err(anyhow::Error::new)
         .and_then(|s: Scene| s.check().map(|_| s).map_err(anyhow::Error::msg))
-        .with_context(|| format!("{} is not a tensile scene; re-run `tensile sim` to rewrite it", scene_path.display()))?;
+        .with_context(|| {
+            format!("{} is not a tensile scene; re-run `tensile sim` to rewrite it", scene_path.display())
+        })?;
     let trace_path = dir.join("trace.csv");
     let caption = caption(dir)?;
     let frames = Frames::from_csv(&read(&trace_path)?, scene.nodes, scene.strings.len(), &caption)

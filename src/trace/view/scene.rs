@@ -111,7 +111,7 @@ impl Scene {
             up: "y".into(),
             gravity: model.world.gravity,
             nodes: model.nodes.positions.len(),
-            struts: model.struts.pairs.iter().map(|p| [p[0] as i64, p[1] as i64]).collect(),
+            struts: model.struts.pairs.iter().map(|p| [p[0], p[1]]).collect(),
             strings: geometry::strings(model).iter().map(|s| [end(s.a), end(s.b)]).collect(),
             strut_radius: model.struts.radius,
             payload_radius: model.payload.radius,
@@ -133,7 +133,7 @@ impl Scene {
             return Err(format!("string {s:?} names a node outside 0..{n} (or -1, the payload)"));
         }
         let t = &self.terrain;
-        if t.nx < 2 || t.nz < 2 || t.heights.len() != t.nx * t.nz || !(t.cell > 0.0) {
+        if t.nx < 2 || t.nz < 2 || t.heights.len() != t.nx * t.nz || t.cell.is_nan() || t.cell <= 0.0 {
             return Err(format!("the terrain grid is not {} x {} samples with a positive cell", t.nx, t.nz));
         }
         Ok(())

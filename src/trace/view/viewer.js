@@ -40,13 +40,18 @@
   var playT = Math.min(tEnd, Math.max(F.t[0], num("t", F.t[0])));
   var follow = q.get("follow") !== "0";
 
-  // The tension colour scale: 0 to a round number above the run's largest tension.
-  var tMax = 1;
-  F.tension.forEach(function (row) { row.forEach(function (v) { if (v > tMax) tMax = v; }); });
-  tMax = niceCeil(tMax / 10);
+  // The tension colour scale: 0 to a round number above the 99th percentile of the run's
+  // tensions (brief peaks above it show in the top colour).
+  var all = [];
+  F.tension.forEach(function (row) { row.forEach(function (v) { all.push(v); }); });
+  all.sort(function (a, b) { return a - b; });
+  var tMax = niceCeil(Math.max(10, all[Math.floor(0.99 * (all.length - 1))] || 0) / 10);
+  all = null;
   function niceCeil(x) {
     var p = Math.pow(10, Math.floor(Math.log10(x))), m = x / p;
-    return (m <= 1 ? 1 : m <= 2 ? 2 : m <= 5 ? 5 : 10) * p;
+    var steps = [1, 1.5, 2, 2.5, 3, 4, 5, 6, 8, 10];
+    for (var i = 0; i < steps.length; i++) if (m <= steps[i] + 1e-9) return steps[i] * p;
+    return 10 * p;
   }
   function viridis(s) {
     s = Math.min(1, Math.max(0, s)) * (VIRIDIS.length - 1);
@@ -82,7 +87,7 @@
   // Camera: orbit (yaw, pitch, distance) about a target; perspective projection.
   var cam = {};
   function resetCamera() {
-    cam.yaw = 0.45; cam.pitch = 0.38; cam.dist = 3.4; cam.target = m3(F.com[frameAt(playT)]);
+    cam.yaw = 0.45; cam.pitch = 0.36; cam.dist = 3.0; cam.target = m3(F.com[frameAt(playT)]);
   }
   resetCamera();
   var canvas = document.getElementById("view"), ctx = canvas.getContext("2d");
