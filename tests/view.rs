@@ -157,6 +157,22 @@ fn embedded_frames_are_the_trace_rows_at_30_per_second() {
 }
 
 #[test]
+fn frames_are_every_kth_row_and_the_last() {
+    use tensile::trace::view::{frame_rows, MAX_FRAMES};
+    let at = |n: usize, dt: f64| (0..n).map(|i| i as f64 * dt).collect::<Vec<_>>();
+    // 100 rows/s: every 3rd row (1/30 s ≈ 3.3 rows), then the last.
+    assert_eq!(frame_rows(&at(11, 0.01)), vec![0, 3, 6, 9, 10]);
+    assert_eq!(frame_rows(&at(10, 0.01)), vec![0, 3, 6, 9]);
+    // Coarser than 30/s: every row.
+    assert_eq!(frame_rows(&at(4, 0.1)), vec![0, 1, 2, 3]);
+    assert_eq!(frame_rows(&at(1, 0.1)), vec![0]);
+    // An hour at 60 rows/s stays within MAX_FRAMES.
+    let hour = frame_rows(&at(216_001, 1.0 / 60.0));
+    assert!(hour.len() <= MAX_FRAMES && hour.len() > MAX_FRAMES / 2, "{}", hour.len());
+    assert_eq!(hour.last(), Some(&216_000));
+}
+
+#[test]
 fn view_names_the_missing_or_broken_file() {
     let dir = scratch("view_broken");
     let o = tensile(&["view", dir.to_str().unwrap()]);
@@ -202,9 +218,9 @@ fn browser() -> Option<PathBuf> {
 fn headless(chromium: &Path, profile: &Path, url: &str, extra: &[&str]) -> String {
     let out = profile.with_extension("stdout");
     let mut child = Command::new(chromium)
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run", "--hide-scrollbars"])
+        .args(["--headless", "--no-sandbox", "--disable-gpu", "--disable-dev-shm-usage", "--no-first-run"])
+        .arg("--hide-scrollbars")
         .arg(format!("--user-data-dir={}", profile.display()))
-        .arg("--virtual-time-budget=5000")
         .args(extra)
         .arg(url)
         .stdout(std::fs::File::create(&out).unwrap())
@@ -236,15 +252,9 @@ fn replay_page_plays_in_headless_chromium() {
     };
     let started = Instant::now();
     let dir = sim("view_browser", &["--duration", "3", "--view"]);
-    let url = format!("file://{}?autoplay=1&speed=2", dir.join("view.html").canonicalize().unwrap().display());
-    let dom = headless(&chromium, &dir.join("profile"), &url, &["--dump-dom"]);
-    let start = dom.find("<pre id=\"status\"").expect("the status element") + "<pre id=\"status\"".len();
-    let start = start + dom[start..].find('>').unwrap() + 1;
-    let end = start + dom[start..].find("</pre>").unwrap();
-    let status: Value = serde_json::from_str(
-        &dom[start..end].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&"),
-    )
-    .unwrap_or_else(|e| panic!("status is not JSON ({e}): {}", &dom[start..end]));
+    let url = format!("file://{}?autoplay=1&speed=1", dir.join("view.html").canonicalize().unwrap().display());
+    let status =
+        page_status(&headless(&chromium, &dir.join("profile"), &url, &["--virtual-time-budget=6000", "--dump-dom"]));
     eprintln!("browser status: {status}");
     assert_eq!(status["ready"], true, "{status}");
     assert_eq!(status["errors"], Value::Array(vec![]), "JavaScript errors: {status}");
@@ -252,14 +262,29 @@ fn replay_page_plays_in_headless_chromium() {
     assert!(drawn >= 20, "only {drawn} frames drawn: {status}");
     assert_eq!(status["frame"], 90, "played to the last of the 91 frames: {status}");
     let shot = dir.join("shot.png");
-    headless(
-        &chromium,
-        &dir.join("profile2"),
-        &url,
-        &[&format!("--screenshot={}", shot.display()), "--window-size=800,600"],
-    );
+    let flags = ["--virtual-time-budget=2000", &format!("--screenshot={}", shot.display()), "--window-size=800,600"];
+    headless(&chromium, &dir.join("profile2"), &url, &flags);
     check_screenshot(&shot);
+    // The status reports a script error: the same page with a failing script added.
+    let html = std::fs::read_to_string(dir.join("view.html")).unwrap();
+    let broken =
+        html.replacen("</body>", "<script>setTimeout(function () { noSuchFunction(); }, 50);</script></body>", 1);
+    std::fs::write(dir.join("broken.html"), broken).unwrap();
+    let url = format!("file://{}", dir.join("broken.html").canonicalize().unwrap().display());
+    let status =
+        page_status(&headless(&chromium, &dir.join("profile3"), &url, &["--virtual-time-budget=1000", "--dump-dom"]));
+    let errors = status["errors"].as_array().unwrap();
+    assert!(errors.len() == 1 && errors[0].as_str().unwrap().contains("noSuchFunction"), "{status}");
     eprintln!("browser test: {drawn} frames drawn, {:.1} s", started.elapsed().as_secs_f64());
+}
+
+/// The page's status: the JSON in `<pre id="status">` of a dumped DOM.
+fn page_status(dom: &str) -> Value {
+    let start = dom.find("<pre id=\"status\"").expect("the status element") + "<pre id=\"status\"".len();
+    let start = start + dom[start..].find('>').unwrap() + 1;
+    let end = start + dom[start..].find("</pre>").unwrap();
+    let text = dom[start..end].replace("&quot;", "\"").replace("&lt;", "<").replace("&gt;", ">").replace("&amp;", "&");
+    serde_json::from_str(&text).unwrap_or_else(|e| panic!("status is not JSON ({e}): {text}"))
 }
 
 /// The screenshot shows the robot: many colours, and enough pixels of the strut colour.

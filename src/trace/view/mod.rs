@@ -1,7 +1,7 @@
 //! trace/view: the 3D replay page (`view.html`) of a `tensile sim` output folder.
 //!
 //! Owns: picking the replay frames from a trace (every k-th row, about [`FPS`] frames per
-//! simulated second, plus the last row), rounding them (positions to mm, tensions to 0.1 N),
+//! simulated second, at most [`MAX_FRAMES`], plus the last row), rounding them (positions to mm, tensions to 0.1 N),
 //! and assembling one self-contained HTML file from `page.html`, `viewer.css` and
 //! `viewer.js` (our own canvas-2D renderer with a perspective projection and a painter's
 //! sort; no library) with the scene and the frames embedded as JSON.
@@ -91,10 +91,15 @@ fn parse(csv_text: &[u8]) -> Result<(Vec<String>, Vec<Vec<f64>>), ViewError> {
     Ok((header, rows))
 }
 
-/// The indices of the rows shown: every `stride`-th row (about [`FPS`] per second) and the last.
+/// Most frames in a page (10 min at [`FPS`]; longer runs get fewer frames per second).
+pub const MAX_FRAMES: usize = 18_000;
+
+/// The indices of the rows shown: every `stride`-th row (about [`FPS`] per second, at most
+/// [`MAX_FRAMES`]) and the last.
 pub fn frame_rows(times: &[f64]) -> Vec<usize> {
     let dt = if times.len() > 1 { times[1] - times[0] } else { 1.0 };
     let stride = if dt > 0.0 { ((1.0 / FPS) / dt).round().max(1.0) as usize } else { 1 };
+    let stride = stride.max(times.len().div_ceil(MAX_FRAMES - 1));
     let mut rows: Vec<usize> = (0..times.len()).step_by(stride).collect();
     if rows.last() != Some(&(times.len() - 1)) && !times.is_empty() {
         rows.push(times.len() - 1);
