@@ -2,7 +2,11 @@
 //!
 //! Owns: the CSV format of every trace tensile writes (a header row, `time` first, floats in
 //! shortest round-trip form) and the atomic write rule: data goes to a temporary file beside
-//! the target, which is renamed over the target only when complete.
+//! the target, which is renamed over the target only when complete. `table` reads traces back,
+//! `plot` draws them.
+
+pub mod plot;
+pub mod table;
 
 use std::fs;
 use std::io::{self, Write};

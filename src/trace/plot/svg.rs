@@ -1,0 +1,386 @@
+//! trace/plot/svg: a `Figure` as SVG text.
+//!
+//! Layout per panel: the axes (`<rect class="plot-area">`), tick labels (`<text class="xtick">`
+//! at the tick's x, `<text class="ytick">` at the tick's y, so a reader can recover the data to
+//! pixel map), one `<polyline class="series">` per series with one point per finite (x, y)
+//! pair, rounded to 0.1 px, markers, dashed vertical lines, and a legend right of the axes.
+
+use super::{Figure, Panel, Series, Shape, FAINT};
+use std::fmt::Write;
+
+const TITLE_H: f64 = 34.0;
+const PANEL_TITLE_H: f64 = 20.0;
+const LEFT: f64 = 74.0;
+const BOTTOM: f64 = 46.0;
+const TOP: f64 = 10.0;
+
+/// The SVG text of a figure (the same figure gives the same bytes).
+pub fn to_svg(fig: &Figure) -> String {
+    let (w, h) = (fig.width.max(200) as f64, fig.height.max(150) as f64);
+    let mut s = String::with_capacity(64 * 1024);
+    let _ = writeln!(
+        s,
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" \
+         font-family=\"sans-serif\" font-size=\"12\">"
+    );
+    let _ = writeln!(s, "<rect width=\"{w}\" height=\"{h}\" fill=\"#ffffff\"/>");
+    let mut y0 = 0.0;
+    if !fig.title.is_empty() {
+        let _ = writeln!(
+            s,
+            "<text class=\"title\" x=\"{}\" y=\"22\" text-anchor=\"middle\" font-size=\"16\">{}</text>",
+            px(w / 2.0),
+            esc(&fig.title)
+        );
+        y0 = TITLE_H;
+    }
+    let n = fig.panels.len().max(1) as f64;
+    let ph = (h - y0) / n;
+    for (i, p) in fig.panels.iter().enumerate() {
+        panel(&mut s, p, i, y0 + i as f64 * ph, w, ph);
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+/// The data-to-pixel map of one panel.
+struct Axes {
+    ax: f64,
+    ay: f64,
+    aw: f64,
+    ah: f64,
+    x: (f64, f64),
+    y: (f64, f64),
+    y_down: bool,
+}
+
+impl Axes {
+    fn px_x(&self, v: f64) -> f64 {
+        self.ax + (v - self.x.0) / (self.x.1 - self.x.0) * self.aw
+    }
+    fn px_y(&self, v: f64) -> f64 {
+        let f = (v - self.y.0) / (self.y.1 - self.y.0);
+        if self.y_down {
+            self.ay + f * self.ah
+        } else {
+            self.ay + self.ah - f * self.ah
+        }
+    }
+}
+
+fn panel(s: &mut String, p: &Panel, index: usize, top: f64, width: f64, height: f64) {
+    let legend_w = legend_width(p);
+    let title_h = if p.title.is_empty() { 0.0 } else { PANEL_TITLE_H };
+    let (ax, ay) = (LEFT, top + TOP + title_h);
+    let aw = (width - LEFT - legend_w).max(40.0);
+    let ah = (height - TOP - title_h - BOTTOM).max(40.0);
+    let (x, y) = ranges(p, aw, ah);
+    let a = Axes { ax, ay, aw, ah, x, y, y_down: p.y_down };
+    let _ = writeln!(s, "<g class=\"panel\">");
+    if !p.title.is_empty() {
+        let _ = writeln!(
+            s,
+            "<text class=\"panel-title\" x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"13\">{}</text>",
+            px(ax + aw / 2.0),
+            px(top + TOP + 12.0),
+            esc(&p.title)
+        );
+    }
+    grid(s, &a, p);
+    let _ = writeln!(
+        s,
+        "<clipPath id=\"area{index}\"><rect x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\"/></clipPath>",
+        px(ax),
+        px(ay),
+        px(aw),
+        px(ah)
+    );
+    let _ = writeln!(s, "<g clip-path=\"url(#area{index})\">");
+    for se in &p.series {
+        polyline(s, &a, se);
+    }
+    for (v, label) in &p.vlines {
+        let x = px(a.px_x(*v));
+        let _ = writeln!(
+            s,
+            "<line class=\"vline\" x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"#444444\" stroke-width=\"1\" \
+             stroke-dasharray=\"5 4\"/>",
+            px(ay),
+            px(ay + ah)
+        );
+        let _ = writeln!(
+            s,
+            "<text x=\"{}\" y=\"{}\" font-size=\"11\" fill=\"#444444\">{}</text>",
+            px(a.px_x(*v) + 4.0),
+            px(ay + 13.0),
+            esc(label)
+        );
+    }
+    s.push_str("</g>\n");
+    for m in &p.markers {
+        marker(s, a.px_x(m.x), a.px_y(m.y), m.shape, &m.color, "marker");
+    }
+    let _ = writeln!(
+        s,
+        "<rect class=\"plot-area\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"none\" stroke=\"#333333\"/>",
+        px(ax),
+        px(ay),
+        px(aw),
+        px(ah)
+    );
+    legend(s, p, ax + aw + 14.0, ay + 6.0);
+    s.push_str("</g>\n");
+}
+
+/// The axis ranges: the data padded by 3 %, widened on one axis for an equal aspect.
+fn ranges(p: &Panel, aw: f64, ah: f64) -> ((f64, f64), (f64, f64)) {
+    let mut xs: Vec<f64> = Vec::new();
+    let mut ys: Vec<f64> = Vec::new();
+    for se in &p.series {
+        for (x, y) in se.xs.iter().zip(&se.ys) {
+            if x.is_finite() && y.is_finite() {
+                xs.push(*x);
+                ys.push(*y);
+            }
+        }
+    }
+    for m in &p.markers {
+        xs.push(m.x);
+        ys.push(m.y);
+    }
+    xs.extend(p.vlines.iter().map(|v| v.0));
+    let mut x = padded(&xs);
+    let mut y = padded(&ys);
+    if p.equal_aspect {
+        let scale = (aw / (x.1 - x.0)).min(ah / (y.1 - y.0));
+        x = centred(x, aw / scale);
+        y = centred(y, ah / scale);
+    }
+    (x, y)
+}
+
+fn padded(vs: &[f64]) -> (f64, f64) {
+    let lo = vs.iter().copied().filter(|v| v.is_finite()).fold(f64::INFINITY, f64::min);
+    let hi = vs.iter().copied().filter(|v| v.is_finite()).fold(f64::NEG_INFINITY, f64::max);
+    if !lo.is_finite() {
+        return (0.0, 1.0);
+    }
+    if hi - lo <= 1e-12 * lo.abs().max(1.0) {
+        let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
+        return (lo - d, hi + d);
+    }
+    let pad = (hi - lo) * 0.03;
+    (lo - pad, hi + pad)
+}
+
+fn centred(r: (f64, f64), span: f64) -> (f64, f64) {
+    let mid = (r.0 + r.1) / 2.0;
+    (mid - span / 2.0, mid + span / 2.0)
+}
+
+/// Round tick values (1, 2 or 5 times a power of ten) inside the range, and their decimals.
+fn ticks(lo: f64, hi: f64, pixels: f64) -> (Vec<f64>, usize) {
+    let target = (pixels / 80.0).clamp(2.0, 10.0);
+    let raw = (hi - lo) / target;
+    let mag = libm::pow(10.0, libm::floor(libm::log10(raw)));
+    let norm = raw / mag;
+    let step = mag
+        * if norm < 1.5 {
+            1.0
+        } else if norm < 3.0 {
+            2.0
+        } else if norm < 7.0 {
+            5.0
+        } else {
+            10.0
+        };
+    let decimals = (-libm::floor(libm::log10(step) + 1e-9)).max(0.0) as usize;
+    let first = libm::ceil(lo / step - 1e-9);
+    let mut out = Vec::new();
+    let mut k = first;
+    while k * step <= hi + step * 1e-9 && out.len() < 50 {
+        out.push(k * step);
+        k += 1.0;
+    }
+    (out, decimals)
+}
+
+fn tick_text(v: f64, decimals: usize) -> String {
+    let t = format!("{:.*}", decimals, v);
+    if t.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
+        t.trim_start_matches('-').to_string()
+    } else {
+        t
+    }
+}
+
+fn grid(s: &mut String, a: &Axes, p: &Panel) {
+    let (xt, xd) = ticks(a.x.0, a.x.1, a.aw);
+    for v in xt {
+        let x = px(a.px_x(v));
+        let _ = writeln!(
+            s,
+            "<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"#e6e6e6\"/>\
+             <text class=\"xtick\" x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{}</text>",
+            px(a.ay),
+            px(a.ay + a.ah),
+            px(a.ay + a.ah + 16.0),
+            tick_text(v, xd)
+        );
+    }
+    let (yt, yd) = ticks(a.y.0, a.y.1, a.ah);
+    for v in yt {
+        let y = px(a.px_y(v));
+        let _ = writeln!(
+            s,
+            "<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"#e6e6e6\"/>\
+             <text class=\"ytick\" x=\"{}\" y=\"{y}\" text-anchor=\"end\" dominant-baseline=\"middle\">{}</text>",
+            px(a.ax),
+            px(a.ax + a.aw),
+            px(a.ax - 6.0),
+            tick_text(v, yd)
+        );
+    }
+    let _ = writeln!(
+        s,
+        "<text class=\"xlabel\" x=\"{}\" y=\"{}\" text-anchor=\"middle\" font-size=\"13\">{}</text>",
+        px(a.ax + a.aw / 2.0),
+        px(a.ay + a.ah + 36.0),
+        esc(&p.x_label)
+    );
+    let _ = writeln!(
+        s,
+        "<text class=\"ylabel\" transform=\"translate(18 {}) rotate(-90)\" text-anchor=\"middle\" \
+         font-size=\"13\">{}</text>",
+        px(a.ay + a.ah / 2.0),
+        esc(&p.y_label)
+    );
+}
+
+fn polyline(s: &mut String, a: &Axes, se: &Series) {
+    let _ = write!(
+        s,
+        "<polyline class=\"series\" data-name=\"{}\" fill=\"none\" stroke=\"{}\" stroke-width=\"{}\" \
+         stroke-linejoin=\"round\" points=\"",
+        esc(&se.label),
+        se.color,
+        se.width
+    );
+    let mut first = true;
+    for (x, y) in se.xs.iter().zip(&se.ys) {
+        if !(x.is_finite() && y.is_finite()) {
+            continue;
+        }
+        if !first {
+            s.push(' ');
+        }
+        first = false;
+        let _ = write!(s, "{},{}", px(a.px_x(*x)), px(a.px_y(*y)));
+    }
+    s.push_str("\"/>\n");
+}
+
+fn marker(s: &mut String, x: f64, y: f64, shape: Shape, color: &str, class: &str) {
+    let _ = match shape {
+        Shape::Circle => writeln!(
+            s,
+            "<circle class=\"{class}\" cx=\"{}\" cy=\"{}\" r=\"5\" fill=\"{color}\" stroke=\"#000000\"/>",
+            px(x),
+            px(y)
+        ),
+        Shape::Square => writeln!(
+            s,
+            "<rect class=\"{class}\" x=\"{}\" y=\"{}\" width=\"9\" height=\"9\" fill=\"{color}\" stroke=\"#000000\"/>",
+            px(x - 4.5),
+            px(y - 4.5)
+        ),
+    };
+}
+
+fn legend_entries(p: &Panel) -> usize {
+    p.series.iter().filter(|s| s.in_legend).count() + p.markers.len() + usize::from(p.faint_note.is_some())
+}
+
+fn legend_width(p: &Panel) -> f64 {
+    if legend_entries(p) == 0 {
+        return 24.0;
+    }
+    let longest = p
+        .series
+        .iter()
+        .filter(|s| s.in_legend)
+        .map(|s| s.label.chars().count())
+        .chain(p.markers.iter().map(|m| m.label.chars().count()))
+        .chain(p.faint_note.iter().map(|n| n.chars().count()))
+        .max()
+        .unwrap_or(0);
+    (longest as f64 * 6.6 + 52.0).clamp(90.0, 260.0)
+}
+
+fn legend(s: &mut String, p: &Panel, x: f64, y: f64) {
+    let mut row = 0.0;
+    let mut entry = |s: &mut String, label: &str| {
+        let _ = writeln!(
+            s,
+            "<text class=\"legend\" x=\"{}\" y=\"{}\" dominant-baseline=\"middle\">{}</text>",
+            px(x + 30.0),
+            px(y + row),
+            esc(label)
+        );
+        row += 18.0;
+        y + row - 18.0
+    };
+    for se in p.series.iter().filter(|s| s.in_legend) {
+        let ly = entry(s, &se.label);
+        legend_line(s, x, ly, &se.color, se.width.max(2.0));
+    }
+    if let Some(note) = &p.faint_note {
+        let ly = entry(s, note);
+        legend_line(s, x, ly, FAINT, 1.5);
+    }
+    for m in &p.markers {
+        let ly = entry(s, &m.label);
+        marker(s, x + 11.0, ly, m.shape, &m.color, "legend-marker");
+    }
+}
+
+fn legend_line(s: &mut String, x: f64, y: f64, color: &str, width: f64) {
+    let _ = writeln!(
+        s,
+        "<line x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{color}\" stroke-width=\"{width}\"/>",
+        px(x),
+        px(y),
+        px(x + 22.0),
+        px(y)
+    );
+}
+
+/// A pixel coordinate rounded to 0.1 px, without a trailing `.0`.
+fn px(v: f64) -> String {
+    let r = (v * 10.0).round() / 10.0 + 0.0;
+    if r.fract() == 0.0 {
+        format!("{}", r as i64)
+    } else {
+        format!("{r:.1}")
+    }
+}
+
+/// XML text escaping.
+fn esc(t: &str) -> String {
+    t.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;").replace('"', "&quot;")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn ticks_are_round() {
+        let (t, d) = ticks(-0.03, 1.03, 400.0);
+        assert_eq!(t, vec![0.0, 0.2, 0.4, 0.6000000000000001, 0.8, 1.0]);
+        assert_eq!(d, 1);
+        assert_eq!(tick_text(-0.0001, 1), "0.0");
+        assert_eq!(px(12.345), "12.3");
+        assert_eq!(px(-0.04), "0");
+    }
+}

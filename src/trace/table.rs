@@ -1,0 +1,261 @@
+//! trace/table: reading a CSV trace back into named numeric columns, and choosing columns by
+//! name or glob pattern.
+//!
+//! Owns: the reader side of the trace format (a header row, then rows of numbers; `nan`, `inf`
+//! and `-inf` allowed), its errors (with line and column), and the column selectors of
+//! `tensile plot` (`com.*`, `*tension*`, `string[0-3].rest`; an exact name always wins, so
+//! `robot.heading[0 0]` names that column and is not a character class).
+
+use thiserror::Error;
+
+/// A trace read back: column names and one vector of values per column.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Table {
+    /// The header row.
+    pub columns: Vec<String>,
+    /// `data[c][r]`: the value of column `c` in row `r`.
+    pub data: Vec<Vec<f64>>,
+}
+
+/// What can be wrong with a trace or a column choice.
+#[derive(Debug, Error, PartialEq)]
+pub enum TableError {
+    /// No header row, or no data row.
+    #[error("the trace is empty ({0}); a trace has a header row and at least one row of numbers")]
+    Empty(&'static str),
+    /// A cell that is not a number.
+    #[error("line {line}, column {column} (`{name}`): `{cell}` is not a number")]
+    NotNumeric {
+        /// 1-based line.
+        line: u64,
+        /// 1-based column (cell number).
+        column: usize,
+        /// The column's name.
+        name: String,
+        /// The cell's text.
+        cell: String,
+    },
+    /// A row with the wrong number of cells.
+    #[error("line {line}: {found} cells, but the header has {expected}")]
+    Ragged {
+        /// 1-based line.
+        line: u64,
+        /// Cells in the row.
+        found: usize,
+        /// Cells in the header.
+        expected: usize,
+    },
+    /// Not CSV.
+    #[error("line {line}: {message}")]
+    Csv {
+        /// 1-based line.
+        line: u64,
+        /// The reader's message.
+        message: String,
+    },
+    /// A selector that matches no column.
+    #[error("no column matches `{pattern}`{}", suggestion(.close))]
+    UnknownColumn {
+        /// The selector.
+        pattern: String,
+        /// Close column names, best first.
+        close: Vec<String>,
+    },
+    /// A bad glob pattern.
+    #[error("bad column pattern `{pattern}`: {message}")]
+    BadPattern {
+        /// The selector.
+        pattern: String,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+fn suggestion(close: &[String]) -> String {
+    if close.is_empty() {
+        "; run with a pattern such as `--y 'com.*'`, or look at the trace's header row".into()
+    } else {
+        let names: Vec<String> = close.iter().map(|c| format!("`{c}`")).collect();
+        format!("; did you mean {}?", names.join(", "))
+    }
+}
+
+impl Table {
+    /// Parses CSV text with a header row.
+    pub fn parse(text: &str) -> Result<Table, TableError> {
+        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_bytes());
+        let header = rdr.headers().map_err(|e| csv_error(&e))?.clone();
+        if header.is_empty() || (header.len() == 1 && header[0].trim().is_empty()) {
+            return Err(TableError::Empty("no header row"));
+        }
+        let columns: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
+        let mut data = vec![Vec::new(); columns.len()];
+        for rec in rdr.records() {
+            let rec = rec.map_err(|e| csv_error(&e))?;
+            let line = rec.position().map_or(0, |p| p.line());
+            if rec.len() == 1 && rec[0].trim().is_empty() {
+                continue;
+            }
+            if rec.len() != columns.len() {
+                return Err(TableError::Ragged { line, found: rec.len(), expected: columns.len() });
+            }
+            for (c, cell) in rec.iter().enumerate() {
+                let v = parse_number(cell).ok_or_else(|| TableError::NotNumeric {
+                    line,
+                    column: c + 1,
+                    name: columns[c].clone(),
+                    cell: cell.to_string(),
+                })?;
+                data[c].push(v);
+            }
+        }
+        if data[0].is_empty() {
+            return Err(TableError::Empty("a header row but no data rows"));
+        }
+        Ok(Table { columns, data })
+    }
+
+    /// The number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.first().map_or(0, Vec::len)
+    }
+
+    /// The index of the column with exactly this name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
+    }
+
+    /// The column with exactly this name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.index(name).map(|i| self.data[i].as_slice())
+    }
+
+    /// The columns one selector names: the column of that exact name, or else every column the
+    /// glob pattern matches (`*`, `?`, `[a-z]`, `[!x]`), in header order.
+    pub fn select(&self, pattern: &str) -> Result<Vec<usize>, TableError> {
+        if let Some(i) = self.index(pattern) {
+            return Ok(vec![i]);
+        }
+        let re = glob_regex(pattern)?;
+        let found: Vec<usize> = (0..self.columns.len()).filter(|&i| re.is_match(&self.columns[i])).collect();
+        if found.is_empty() {
+            return Err(TableError::UnknownColumn { pattern: pattern.to_string(), close: self.close_names(pattern) });
+        }
+        Ok(found)
+    }
+
+    /// The columns several selectors name, each once, in the selectors' order.
+    pub fn select_all(&self, patterns: &[String]) -> Result<Vec<usize>, TableError> {
+        let mut out = Vec::new();
+        for p in patterns {
+            for i in self.select(p)? {
+                if !out.contains(&i) {
+                    out.push(i);
+                }
+            }
+        }
+        Ok(out)
+    }
+
+    /// Up to three column names close to `name` (best first).
+    pub fn close_names(&self, name: &str) -> Vec<String> {
+        let mut scored: Vec<(f64, &String)> =
+            self.columns.iter().map(|c| (strsim::jaro_winkler(name, c), c)).filter(|(s, _)| *s > 0.7).collect();
+        scored.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(b.1)));
+        scored.into_iter().take(3).map(|(_, c)| c.clone()).collect()
+    }
+}
+
+fn csv_error(e: &csv::Error) -> TableError {
+    let line = e.position().map_or(0, |p| p.line());
+    TableError::Csv { line, message: e.to_string() }
+}
+
+/// A trace cell: a float, `nan`, `inf`, `-inf`.
+fn parse_number(cell: &str) -> Option<f64> {
+    let s = cell.trim();
+    match s {
+        "nan" | "NaN" => Some(f64::NAN),
+        "inf" | "+inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        _ => s.parse::<f64>().ok().filter(|v| v.is_finite()),
+    }
+}
+
+/// The anchored regex of a glob pattern.
+fn glob_regex(pattern: &str) -> Result<regex::Regex, TableError> {
+    let bad = |message: &str| TableError::BadPattern { pattern: pattern.to_string(), message: message.to_string() };
+    let mut re = String::from("^");
+    let mut chars = pattern.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match ch {
+            '*' => re.push_str(".*"),
+            '?' => re.push('.'),
+            '[' => {
+                re.push('[');
+                if chars.peek() == Some(&'!') {
+                    chars.next();
+                    re.push('^');
+                }
+                let mut closed = false;
+                for c in chars.by_ref() {
+                    if c == ']' {
+                        closed = true;
+                        break;
+                    }
+                    if c == '\\' || c == '[' || c == '^' || c == '&' || c == '~' {
+                        re.push('\\');
+                    }
+                    re.push(c);
+                }
+                if !closed {
+                    return Err(bad("`[` without a closing `]`"));
+                }
+                re.push(']');
+            }
+            c => re.push_str(&regex::escape(&c.to_string())),
+        }
+    }
+    re.push('$');
+    regex::Regex::new(&re).map_err(|e| bad(&e.to_string()))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn table() -> Table {
+        Table::parse("time,com.x,com.z,string0.tension,string12.tension,\"robot.heading[0 0]\"\n0,1,2,3,4,5\n").unwrap()
+    }
+
+    #[test]
+    fn globs_and_exact_names() {
+        let t = table();
+        assert_eq!(t.select("com.*").unwrap(), vec![1, 2]);
+        assert_eq!(t.select("*tension").unwrap(), vec![3, 4]);
+        assert_eq!(t.select("string[0-9].tension").unwrap(), vec![3]);
+        assert_eq!(t.select("string?.tension").unwrap(), vec![3]);
+        assert_eq!(t.select("robot.heading[0 0]").unwrap(), vec![5]);
+        assert_eq!(t.select("com.[!x]").unwrap(), vec![2]);
+    }
+
+    #[test]
+    fn unknown_column_suggests() {
+        let e = table().select("com.y").unwrap_err();
+        match &e {
+            TableError::UnknownColumn { close, .. } => assert!(close.contains(&"com.x".to_string())),
+            other => panic!("{other:?}"),
+        }
+        assert!(e.to_string().contains("did you mean `com."), "{e}");
+    }
+
+    #[test]
+    fn bad_cells_are_located() {
+        let e = Table::parse("time,x\n0,1\n1,abc\n").unwrap_err();
+        assert_eq!(e, TableError::NotNumeric { line: 3, column: 2, name: "x".into(), cell: "abc".into() });
+        assert!(matches!(Table::parse("time,x\n"), Err(TableError::Empty(_))));
+        assert!(matches!(Table::parse(""), Err(TableError::Empty(_))));
+        assert!(matches!(Table::parse("time,x\n0\n"), Err(TableError::Ragged { line: 2, .. })));
+        assert!(Table::parse("a\n1\nnan\n-inf\n").is_ok());
+    }
+}

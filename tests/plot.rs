@@ -1,0 +1,231 @@
+//! Plots: the SVG and PNG files are valid and show the trace's data where the axes say.
+//!
+//! Checks are independent of the renderer: a trace made here (a unit circle, x = cos t,
+//! z = sin t, with known extreme rows), the SVG parsed as XML, the data-to-pixel map recovered
+//! from the tick labels' text and positions, the PNG decoded by the `png` crate.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+use tensile::trace::plot::{standard, to_svg};
+use tensile::trace::table::Table;
+
+const ROWS: usize = 101;
+
+fn tensile(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).output().expect("run tensile")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch dir");
+    dir
+}
+
+/// Row i: t = 2π i / 100, the centre of mass on the unit circle, two rest lengths and two
+/// commanded rest lengths (inner string 0, outer string 12) that are linear in t.
+fn circle_csv() -> String {
+    let mut s = String::from("time,com.x,com.y,com.z,string0.rest,string12.rest,\"robot.strings.target[0,0]\",\"robot.strings.target[12,0]\"\n");
+    for i in 0..ROWS {
+        let t = std::f64::consts::TAU * i as f64 / (ROWS - 1) as f64;
+        let (x, z) = (t.cos(), t.sin());
+        s.push_str(&format!("{t},{x},0.4,{z},0.45,0.53,{},{}\n", 0.4 + 0.01 * t, 0.5 - 0.01 * t));
+    }
+    s
+}
+
+/// (x, y) pixel pairs of a polyline.
+fn points(node: roxmltree::Node) -> Vec<(f64, f64)> {
+    node.attribute("points")
+        .unwrap()
+        .split_whitespace()
+        .map(|p| {
+            let (x, y) = p.split_once(',').unwrap();
+            (x.parse().unwrap(), y.parse().unwrap())
+        })
+        .collect()
+}
+
+/// The linear map value → pixel of one axis, from its first and last tick labels.
+fn axis_map(panel: roxmltree::Node, class: &str, coord: &str) -> impl Fn(f64) -> f64 {
+    let ticks: Vec<(f64, f64)> = panel
+        .descendants()
+        .filter(|n| n.attribute("class") == Some(class))
+        .map(|n| (n.text().unwrap().parse::<f64>().unwrap(), n.attribute(coord).unwrap().parse::<f64>().unwrap()))
+        .collect();
+    assert!(ticks.len() >= 2, "{class}: {ticks:?}");
+    let ((v0, p0), (v1, p1)) = (ticks[0], ticks[ticks.len() - 1]);
+    let slope = (p1 - p0) / (v1 - v0);
+    move |v| p0 + (v - v0) * slope
+}
+
+fn series(doc: &roxmltree::Document) -> Vec<(String, Vec<(f64, f64)>)> {
+    doc.descendants()
+        .filter(|n| n.attribute("class") == Some("series"))
+        .map(|n| (n.attribute("data-name").unwrap().to_string(), points(n)))
+        .collect()
+}
+
+fn close(a: f64, b: f64, tol: f64) -> bool {
+    (a - b).abs() <= tol
+}
+
+#[test]
+fn trajectory_svg_puts_every_row_where_the_axes_say() {
+    let table = Table::parse(&circle_csv()).unwrap();
+    let svg = to_svg(&standard::trajectory(&table, None).unwrap());
+    let doc = roxmltree::Document::parse(&svg).expect("valid XML");
+    let lines = series(&doc);
+    assert_eq!(lines.len(), 1);
+    let pts = &lines[0].1;
+    assert_eq!(pts.len(), ROWS, "one point per trace row");
+    let panel = doc.descendants().find(|n| n.attribute("class") == Some("panel")).unwrap();
+    let (mx, mz) = (axis_map(panel, "xtick", "x"), axis_map(panel, "ytick", "y"));
+    // Tick labels carry at most a few digits, so allow 0.15 px plus the labels' rounding.
+    let tol = 0.6;
+    // Row 0 is (1, 0), row 25 (0, 1), row 50 (-1, 0), row 75 (0, -1), the last row (1, 0).
+    for (row, x, z) in [(0, 1.0, 0.0), (25, 0.0, 1.0), (50, -1.0, 0.0), (75, 0.0, -1.0), (ROWS - 1, 1.0, 0.0)] {
+        assert!(close(pts[row].0, mx(x), tol) && close(pts[row].1, mz(z), tol), "row {row}: {:?}", pts[row]);
+    }
+    // Seen from above: z grows downward.
+    assert!(mz(1.0) > mz(-1.0));
+    // Equal scale: the circle is as wide as it is tall in pixels.
+    let width = pts.iter().map(|p| p.0).fold(f64::MIN, f64::max) - pts.iter().map(|p| p.0).fold(f64::MAX, f64::min);
+    let height = pts.iter().map(|p| p.1).fold(f64::MIN, f64::max) - pts.iter().map(|p| p.1).fold(f64::MAX, f64::min);
+    assert!(close(width, height, 0.5), "width {width} px, height {height} px");
+    // Start and end markers at rows 0 and the last.
+    let start = doc.descendants().find(|n| n.tag_name().name() == "circle" && n.attribute("class") == Some("marker"));
+    let cx: f64 = start.unwrap().attribute("cx").unwrap().parse().unwrap();
+    assert!(close(cx, mx(1.0), tol));
+    assert_eq!(svg, to_svg(&standard::trajectory(&table, None).unwrap()), "deterministic");
+}
+
+#[test]
+fn sim_plots_split_phases_at_t_learn_from_the_manifest() {
+    let dir = scratch("plot_phases");
+    std::fs::write(dir.join("trace.csv"), circle_csv()).unwrap();
+    std::fs::write(dir.join("manifest.json"), r#"{"defines": {"t_learn": "3", "n": "36"}}"#).unwrap();
+    let files = tensile::cli::plot::sim_plots(&dir).unwrap();
+    assert_eq!(files, vec![dir.join("trajectory.svg"), dir.join("outputs.svg")]);
+    // Rows with t < 3: t = 2π i / 100 < 3 ⇔ i < 47.75, so rows 0..=47.
+    let learning = (0..ROWS).filter(|&i| std::f64::consts::TAU * i as f64 / 100.0 < 3.0).count();
+    assert_eq!(learning, 48);
+    let text = std::fs::read_to_string(dir.join("trajectory.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let lines = series(&doc);
+    assert_eq!(lines.iter().map(|l| l.1.len()).collect::<Vec<_>>(), vec![learning, ROWS - learning]);
+    let colors: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("series"))
+        .map(|n| n.attribute("stroke").unwrap())
+        .collect();
+    assert_ne!(colors[0], colors[1], "the phases have different colours");
+    // outputs.svg: inner and outer panels, one commanded rest length each, the switch marked.
+    let text = std::fs::read_to_string(dir.join("outputs.svg")).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    let panels: Vec<_> = doc.descendants().filter(|n| n.attribute("class") == Some("panel")).collect();
+    assert_eq!(panels.len(), 2);
+    for (p, value_at_0) in panels.iter().zip([0.4, 0.5]) {
+        let line = p.descendants().find(|n| n.attribute("class") == Some("series")).unwrap();
+        let pts = points(line);
+        assert_eq!(pts.len(), ROWS);
+        let (mt, my) = (axis_map(*p, "xtick", "x"), axis_map(*p, "ytick", "y"));
+        assert!(close(pts[0].0, mt(0.0), 0.6) && close(pts[0].1, my(value_at_0), 0.6), "{:?}", pts[0]);
+        let vline = p.descendants().find(|n| n.attribute("class") == Some("vline")).unwrap();
+        let x: f64 = vline.attribute("x1").unwrap().parse().unwrap();
+        assert!(close(x, mt(3.0), 0.6), "switch at t = 3 s: {x} px");
+    }
+    let again = tensile::cli::plot::sim_plots(&dir).unwrap();
+    assert_eq!(std::fs::read_to_string(&again[1]).unwrap(), text, "same trace, same bytes");
+}
+
+#[test]
+fn plot_command_writes_svg_and_png() {
+    let dir = scratch("plot_cli");
+    let trace = dir.join("circle.csv");
+    std::fs::write(&trace, circle_csv()).unwrap();
+    let t = trace.to_str().unwrap();
+    let o = tensile(&["plot", t, "--x", "com.x", "--y", "com.z", "--equal", "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "-q prints nothing");
+    let text = std::fs::read_to_string(dir.join("circle.svg")).expect("default output beside the trace");
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    assert_eq!(series(&doc)[0].1.len(), ROWS);
+    // Globs: com.* picks com.x, com.y, com.z against time.
+    let out = dir.join("com.svg");
+    let o = tensile(&["plot", t, "--y", "com.*", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc_text = std::fs::read_to_string(&out).unwrap();
+    let names: Vec<String> = series(&roxmltree::Document::parse(&doc_text).unwrap()).into_iter().map(|s| s.0).collect();
+    assert_eq!(names, ["com.x", "com.y", "com.z"]);
+    assert!(doc_text.contains("time (s)") && doc_text.contains("value (m)"), "axes labelled with units");
+    // PNG: signature, size, more than one colour.
+    let png_path = dir.join("com.png");
+    let o = tensile(&["plot", t, "--y", "com.x", "com.z", "-o", png_path.to_str().unwrap(), "--size", "640x480"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let bytes = std::fs::read(&png_path).unwrap();
+    assert_eq!(&bytes[..8], b"\x89PNG\r\n\x1a\n");
+    let decoder = png::Decoder::new(std::io::Cursor::new(bytes));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!((info.width, info.height), (640, 480));
+    let px = info.color_type.samples();
+    let mut colours: Vec<&[u8]> = buf[..info.buffer_size()].chunks(px).collect();
+    colours.sort();
+    colours.dedup();
+    assert!(colours.len() > 10, "{} colours", colours.len());
+}
+
+#[test]
+fn bad_plot_input_is_a_clean_error() {
+    let dir = scratch("plot_bad");
+    let good = dir.join("good.csv");
+    std::fs::write(&good, circle_csv()).unwrap();
+    let g = good.to_str().unwrap();
+    let cases: Vec<(Vec<String>, i32, &str)> = vec![
+        (vec!["plot".into(), dir.join("none.csv").display().to_string()], 1, "none.csv"),
+        (vec!["plot".into(), g.into(), "--y".into(), "com.q".into()], 2, "did you mean `com."),
+        (vec!["plot".into(), g.into(), "-o".into(), dir.join("x.pdf").display().to_string()], 2, ".svg or .png"),
+        (vec!["plot".into(), g.into(), "--x".into(), "com.*".into()], 2, "matches 3 columns"),
+        (vec!["plot".into(), g.into()], 2, "choose some with --y"),
+    ];
+    let empty = dir.join("empty.csv");
+    std::fs::write(&empty, "time,com.x\n").unwrap();
+    let bad = dir.join("bad.csv");
+    std::fs::write(&bad, "time,com.x\n0,1\n0.1,oops\n").unwrap();
+    let more = [
+        (vec!["plot".into(), empty.display().to_string()], 1, "empty"),
+        (vec!["plot".into(), bad.display().to_string()], 1, "line 3, column 2 (`com.x`): `oops` is not a number"),
+    ];
+    for (args, code, needle) in cases.into_iter().chain(more) {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = tensile(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+        assert!(err.contains(needle) && !err.contains("panicked"), "{args:?}: {err}");
+    }
+    assert!(!dir.join("x.pdf").exists());
+}
+
+#[test]
+fn sim_plot_of_a_short_run_has_one_point_per_row() {
+    let dir = scratch("plot_sim");
+    let o = tensile(&["sim", "--duration", "0.5", "--plot", "-q", "-o", dir.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let trace = Table::parse(&std::fs::read_to_string(dir.join("trace.csv")).unwrap()).unwrap();
+    let doc_text = std::fs::read_to_string(dir.join("trajectory.svg")).unwrap();
+    let lines = series(&roxmltree::Document::parse(&doc_text).unwrap());
+    assert_eq!(lines.iter().map(|l| l.1.len()).sum::<usize>(), trace.rows());
+    let doc_text = std::fs::read_to_string(dir.join("outputs.svg")).unwrap();
+    let lines = series(&roxmltree::Document::parse(&doc_text).unwrap());
+    let targets = trace.columns.iter().filter(|c| c.starts_with("robot.strings.target[")).count();
+    assert_eq!(targets, 36);
+    assert_eq!(lines.len(), targets);
+    assert!(lines.iter().all(|l| l.1.len() == trace.rows()));
+    assert!(doc_text.contains("inner strings 0–11") && doc_text.contains("outer strings 12–35"));
+}
