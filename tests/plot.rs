@@ -192,13 +192,16 @@ fn bad_plot_input_is_a_clean_error() {
         (vec!["plot".into(), g.into(), "--y".into(), "com.q".into()], 2, "did you mean `com."),
         (vec!["plot".into(), g.into(), "-o".into(), dir.join("x.pdf").display().to_string()], 2, ".svg or .png"),
         (vec!["plot".into(), g.into(), "--x".into(), "com.*".into()], 2, "matches 3 columns"),
-        (vec!["plot".into(), g.into()], 2, "choose some with --y"),
     ];
     let empty = dir.join("empty.csv");
     std::fs::write(&empty, "time,com.x\n").unwrap();
     let bad = dir.join("bad.csv");
     std::fs::write(&bad, "time,com.x\n0,1\n0.1,oops\n").unwrap();
+    let wide = dir.join("wide.csv");
+    let names: Vec<String> = (0..10).map(|i| format!("string{i}.tension")).collect();
+    std::fs::write(&wide, format!("time,{}\n0{}\n", names.join(","), ",1".repeat(10))).unwrap();
     let more = [
+        (vec!["plot".into(), wide.display().to_string()], 2, "choose some with --y"),
         (vec!["plot".into(), empty.display().to_string()], 1, "empty"),
         (vec!["plot".into(), bad.display().to_string()], 1, "line 3, column 2 (`com.x`): `oops` is not a number"),
     ];
@@ -228,4 +231,28 @@ fn sim_plot_of_a_short_run_has_one_point_per_row() {
     assert_eq!(lines.len(), targets);
     assert!(lines.iter().all(|l| l.1.len() == trace.rows()));
     assert!(doc_text.contains("inner strings 0–11") && doc_text.contains("outer strings 12–35"));
+}
+
+#[test]
+fn passive_outputs_and_phase_split_of_a_column_plot() {
+    // Without controller columns, outputs.svg shows the strings' rest lengths.
+    let csv: String =
+        circle_csv().lines().map(|l| l.split(',').take(6).collect::<Vec<_>>().join(",")).collect::<Vec<_>>().join("\n");
+    let table = Table::parse(&csv).unwrap();
+    let fig = standard::outputs(&table, None).unwrap();
+    assert!(fig.title.contains("rest lengths"), "{}", fig.title);
+    let doc_text = to_svg(&fig);
+    let lines = series(&roxmltree::Document::parse(&doc_text).unwrap());
+    assert_eq!(lines.iter().map(|l| l.0.as_str()).collect::<Vec<_>>(), ["string 0", "string 12"]);
+    // `tensile plot --x com.x --y com.z --phase-at 3`: rows before t = 3 s, then the rest.
+    let opts = standard::ColumnPlot {
+        x: table.index("com.x").unwrap(),
+        ys: vec![table.index("com.z").unwrap()],
+        phase_at: Some(3.0),
+        size: (800, 600),
+        ..Default::default()
+    };
+    let svg = to_svg(&standard::columns(&table, &opts).unwrap());
+    let lines = series(&roxmltree::Document::parse(&svg).unwrap());
+    assert_eq!(lines.iter().map(|l| l.1.len()).collect::<Vec<_>>(), vec![48, ROWS - 48]);
 }
