@@ -36,8 +36,10 @@ pub fn to_svg(fig: &Figure) -> String {
     }
     let n = fig.panels.len().max(1) as f64;
     let ph = (h - y0) / n;
+    // One legend width for all panels, so their time axes line up.
+    let legend_w = fig.panels.iter().map(legend_width).fold(0.0, f64::max);
     for (i, p) in fig.panels.iter().enumerate() {
-        panel(&mut s, p, i, y0 + i as f64 * ph, w, ph);
+        panel(&mut s, p, i, (y0 + i as f64 * ph, ph), w, legend_w);
     }
     s.push_str("</svg>\n");
     s
@@ -68,8 +70,7 @@ impl Axes {
     }
 }
 
-fn panel(s: &mut String, p: &Panel, index: usize, top: f64, width: f64, height: f64) {
-    let legend_w = legend_width(p);
+fn panel(s: &mut String, p: &Panel, index: usize, (top, height): (f64, f64), width: f64, legend_w: f64) {
     let title_h = if p.title.is_empty() { 0.0 } else { PANEL_TITLE_H };
     let (ax, ay) = (LEFT, top + TOP + title_h);
     let aw = (width - LEFT - legend_w).max(40.0);
