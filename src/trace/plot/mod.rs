@@ -143,15 +143,17 @@ pub fn unit_of(column: &str) -> Option<&'static str> {
         Some("N")
     } else if last.contains("vel") || last.contains("speed") {
         Some("m/s")
-    } else if matches!(last, "rest" | "length" | "target" | "height") {
-        Some("m")
-    } else if (lower.starts_with("com.") || lower.starts_with("payload.") || lower.starts_with("node"))
-        && matches!(last, "x" | "y" | "z")
-    {
+    } else if matches!(last, "rest" | "length" | "target" | "height") || is_position(&lower, last) {
         Some("m")
     } else {
         None
     }
+}
+
+/// `com.x`, `payload.z`, `node3.y`: a position coordinate.
+fn is_position(lower: &str, last: &str) -> bool {
+    (lower.starts_with("com.") || lower.starts_with("payload.") || lower.starts_with("node"))
+        && matches!(last, "x" | "y" | "z")
 }
 
 /// An axis label: the column name with its unit, `com.x (m)`.
