@@ -100,7 +100,7 @@ fn panel(s: &mut String, p: &Panel, index: usize, (top, height): (f64, f64), wid
     for se in &p.series {
         polyline(s, &a, se);
     }
-    for (v, label) in &p.vlines {
+    for (v, label) in p.vlines.iter().filter(|v| v.0.is_finite()) {
         let x = px(a.px_x(*v));
         let _ = writeln!(
             s,
@@ -118,7 +118,7 @@ fn panel(s: &mut String, p: &Panel, index: usize, (top, height): (f64, f64), wid
         );
     }
     s.push_str("</g>\n");
-    for m in &p.markers {
+    for m in p.markers.iter().filter(|m| m.x.is_finite() && m.y.is_finite()) {
         marker(s, a.px_x(m.x), a.px_y(m.y), m.shape, &m.color, "marker");
     }
     let _ = writeln!(
