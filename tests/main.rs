@@ -10,6 +10,7 @@ mod lang_model;
 mod lang_objects;
 mod lang_runtime;
 mod lang_vm;
+mod plot;
 mod robot;
 mod ui;
 mod view;

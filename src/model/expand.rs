@@ -399,8 +399,12 @@ fn repeat(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
     let Ok(n) = n.trim().parse::<usize>() else { return Ok(None) };
     let once: Vec<String> = braces(item, span)?.into_iter().map(|(text, _)| text).collect();
     if n.saturating_mul(once.len()) > MAX_EXPANSION {
-        return Err(Diagnostic::error("E204", format!("repetition {{{s}}} expands to more than {MAX_EXPANSION} names"), span)
-            .label("too many names"));
+        return Err(Diagnostic::error(
+            "E204",
+            format!("repetition {{{s}}} expands to more than {MAX_EXPANSION} names"),
+            span,
+        )
+        .label("too many names"));
     }
     Ok(Some((0..n).flat_map(|_| once.iter().cloned()).collect()))
 }
