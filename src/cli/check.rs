@@ -57,7 +57,9 @@ pub fn check(a: &CheckArgs, color: bool) -> anyhow::Result<i32> {
             failed += 1;
             continue;
         };
-        eprintln!("{}: ok ({})", f.display(), summary(&net));
+        if !super::quiet() {
+            eprintln!("{}: ok ({})", f.display(), summary(&net));
+        }
         if !a.display.is_empty() {
             display(&net, program, &a.display)?;
         }

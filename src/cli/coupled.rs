@@ -54,6 +54,10 @@ pub struct Outcome {
     pub summary: Summary,
     /// Why it stopped early, with its time.
     pub failure: Option<(SimError, f64)>,
+    /// The controller file then every file it included or imported.
+    pub files: Vec<std::path::PathBuf>,
+    /// The controller's resolved defines, sorted by name.
+    pub defines: Vec<(String, String)>,
 }
 
 /// Loads a controller and runs it on the model for `duration` s. Errors before the first
@@ -105,7 +109,10 @@ pub fn run_controller(
     let steps = (duration / c.plant.dt()).round() as usize;
     let mut row = Vec::new();
     let mut failure = None;
+    let label = controller.file_name().map_or(String::new(), |n| n.to_string_lossy().into_owned());
+    let mut progress = super::progress::Progress::new(label, steps, c.plant.dt());
     for n in 0..=steps {
+        progress.step(n);
         record(&c, &port_ids, &commands, &extra, &mut row);
         trace.push(&row);
         tracker.observe(&c.plant);
@@ -120,7 +127,9 @@ pub fn run_controller(
             break;
         }
     }
-    Ok(Outcome { trace, summary: tracker.summary(&c.plant), failure })
+    drop(progress);
+    let (files, defines) = (super::manifest::loaded_files(&map), net.defines.clone());
+    Ok(Outcome { trace, summary: tracker.summary(&c.plant), failure, files, defines })
 }
 
 /// Runs a controller on the model and writes the output folder.
@@ -136,11 +145,15 @@ pub fn sim_controller(
     let out = run_controller(controller, model, &opts, args.duration, seed, &args.monitor, color)?;
     let summary = &out.summary;
     write_outputs(&args.out, &out.trace, summary, out.failure.is_some())?;
+    write_manifest(args, model, &out)?;
     if let Some((e, t)) = out.failure {
         eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
         return Err(anyhow::Error::new(e).context(format!("the simulation stopped at t = {t:.3} s")));
     }
     finish_outputs(args)?;
+    if super::quiet() {
+        return Ok(());
+    }
     eprintln!(
         "sim: {} on {}: {:.1} s, {:.2} m at {:.3} m/s (heading error {}, path {:.2} m, PP share {:.0}%), motors {:.0} J, wrote {}",
         controller.display(),
@@ -197,4 +210,20 @@ fn write_outputs(dir: &Path, trace: &CsvTrace, summary: &Summary, partial: bool)
     write_atomic(&dir.join(t), trace.as_bytes()).with_context(|| format!("cannot write {}", dir.join(t).display()))?;
     write_atomic(&dir.join(s), json.as_bytes()).with_context(|| format!("cannot write {}", dir.join(s).display()))?;
     Ok(())
+}
+
+/// `manifest.json` of a controller run (the `-p` overrides split as the run split them).
+fn write_manifest(args: &SimArgs, model: &ModelFile, out: &Outcome) -> anyhow::Result<()> {
+    let (model_params, controller) = split_params(&super::robot::shipped(&args.model), &args.params);
+    let info = super::manifest::RunInfo {
+        model_path: &args.model,
+        model,
+        controller_files: &out.files,
+        scenario: args.scenario.as_deref(),
+        defines: &out.defines,
+        params: super::manifest::Params { model: model_params, controller },
+        seed: Some(args.seed.unwrap_or(super::run::DEFAULT_SEED)),
+        duration: args.duration,
+    };
+    super::manifest::write(&args.out, &info)
 }

@@ -1,12 +1,14 @@
 //! cli/experiments: `tensile experiments`: the thesis' experiments, run and written up.
 //!
-//! Owns: the table of experiments (controller, terrain, duration, overrides, the thesis'
-//! figure to compare with), running each through the same coupled path as `tensile sim`,
-//! and RESULTS.md: one row per experiment with our figures beside the thesis', printed on
-//! stdout as it is written. Every experiment uses the same motor limits (stated in the
-//! output), because the rolling speed is set by them and the thesis does not give them.
+//! Owns: running every scenario of `cdn/scenarios/` that has an `[experiment]` table (in its
+//! `order`) through the same coupled path as `tensile sim`, each into its own folder with
+//! trace.csv, summary.json and manifest.json, and RESULTS.md: one row per experiment with our
+//! figures beside the thesis', printed on stdout as it is written. Every experiment sets the
+//! same motor limits [`MOTORS`] in its `[params]` (checked here, stated in the output),
+//! because the rolling speed is set by them and the thesis does not give them.
 
 use super::coupled::{describe_terrain, run_controller};
+use super::scenario::Scenario;
 use crate::physics::ModelFile;
 use crate::source::SourceMap;
 use std::fmt::Write as _;
@@ -15,23 +17,8 @@ use std::path::{Path, PathBuf};
 /// Motor limits of every experiment (the thesis states none; see RESULTS.md).
 pub const MOTORS: &[&str] = &["motors.max_velocity=0.5", "motors.max_acceleration=5"];
 
-/// One experiment.
-pub struct Experiment {
-    /// Short name (also the output folder).
-    pub name: &'static str,
-    /// The controller file.
-    pub controller: &'static str,
-    /// `--terrain` spec.
-    pub terrain: &'static str,
-    /// Simulated seconds.
-    pub duration: f64,
-    /// Extra model or controller overrides.
-    pub params: &'static [&'static str],
-    /// Defines.
-    pub defines: &'static [&'static str],
-    /// The thesis' figure for it.
-    pub thesis: &'static str,
-}
+/// Where the experiments' scenarios are.
+pub const SCENARIOS: &str = "cdn/scenarios";
 
 /// When the learning controllers hand over to the CPG (their `t_learn` default).
 pub const T_LEARN: f64 = 50.0;
@@ -51,127 +38,6 @@ fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
     Some(((end.1 - start.1).powi(2) + (end.2 - start.2).powi(2)).sqrt())
 }
 
-/// The experiments of thesis section 6 and 7.
-pub const EXPERIMENTS: &[Experiment] = &[
-    Experiment {
-        name: "reactive-flat",
-        controller: "cdn/controllers/reactive.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "up to 1 m/s (6.3)",
-    },
-    Experiment {
-        name: "reactive-uphill8",
-        controller: "cdn/controllers/reactive.cdn",
-        terrain: "slope:8",
-        duration: 60.0,
-        params: &[],
-        defines: &["hx=-1"],
-        thesis: "handles 8° slopes (6.3)",
-    },
-    Experiment {
-        name: "reactive-bumps",
-        controller: "cdn/controllers/reactive.cdn",
-        terrain: "bumps",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "handles bumpy terrain (6.3)",
-    },
-    Experiment {
-        name: "reactive-random",
-        controller: "cdn/controllers/reactive.cdn",
-        terrain: "random:1",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "rough terrain (5.2, Fig. 45)",
-    },
-    Experiment {
-        name: "ik1-flat",
-        controller: "cdn/controllers/ik1.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "up to 0.57 m/s (6.4.1)",
-    },
-    Experiment {
-        name: "ik2-flat",
-        controller: "cdn/controllers/ik2.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "not reported (6.4.2)",
-    },
-    Experiment {
-        name: "gyroscopic-flat",
-        controller: "cdn/controllers/gyroscopic.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &["payload.anchor_radius=0.05"],
-        defines: &[],
-        thesis: "53 m in 60 s, 0.88 m/s (6.5)",
-    },
-    Experiment {
-        name: "awo-cpg-60",
-        controller: "cdn/controllers/awo_cpg.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "much shorter than reactive (6.6.1)",
-    },
-    Experiment {
-        name: "awo-cpg-90",
-        controller: "cdn/controllers/awo_cpg.cdn",
-        terrain: "flat",
-        duration: 90.0,
-        params: &[],
-        defines: &[],
-        thesis: "50 s learning + 40 s CPG (Fig. 38)",
-    },
-    Experiment {
-        name: "hopf-cpg-60",
-        controller: "cdn/controllers/hopf_cpg.cdn",
-        terrain: "flat",
-        duration: 60.0,
-        params: &[],
-        defines: &[],
-        thesis: "Fig. 44 (6.8)",
-    },
-    Experiment {
-        name: "hopf-cpg-90",
-        controller: "cdn/controllers/hopf_cpg.cdn",
-        terrain: "flat",
-        duration: 90.0,
-        params: &[],
-        defines: &[],
-        thesis: "56.8 m, open loop (Fig. 41)",
-    },
-    Experiment {
-        name: "hopf-height-90",
-        controller: "cdn/controllers/hopf_cpg.cdn",
-        terrain: "flat",
-        duration: 90.0,
-        params: &[],
-        defines: &["height_feedback=1"],
-        thesis: "74.3 m, height feedback (Fig. 42)",
-    },
-    Experiment {
-        name: "hybrid-90",
-        controller: "cdn/controllers/hybrid.cdn",
-        terrain: "flat",
-        duration: 90.0,
-        params: &[],
-        defines: &[],
-        thesis: "the straightest path (Fig. 43)",
-    },
-];
-
 /// Arguments of `tensile experiments`.
 #[derive(clap::Args, Debug)]
 pub struct ExperimentsArgs {
@@ -184,79 +50,119 @@ pub struct ExperimentsArgs {
     /// Folder for each experiment's trace.csv and summary.json.
     #[arg(long, default_value = "out/experiments")]
     pub out_dir: PathBuf,
-    /// The model file.
+    /// The model file (when given, it replaces the scenarios' `model`).
     #[arg(long, default_value = super::robot::DEFAULT_MODEL)]
     pub model: PathBuf,
+    /// The folder of scenario files.
+    #[arg(long, default_value = SCENARIOS)]
+    pub scenarios: PathBuf,
 }
 
-fn model_for(path: &Path, e: &Experiment) -> anyhow::Result<ModelFile> {
-    let (mut model_params, _) =
-        super::coupled::split_params(path, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-    model_params.extend(MOTORS.iter().map(|s| s.to_string()));
+/// The model file of an experiment: `--model` when given, else the scenario's.
+fn model_path(a: &ExperimentsArgs, s: &Scenario) -> PathBuf {
+    match &s.model {
+        Some(m) if !super::explicit("model") => PathBuf::from(m),
+        _ => a.model.clone(),
+    }
+}
+
+/// The shared rule: every experiment sets exactly the motor limits [`MOTORS`].
+fn check_motors(s: &Scenario) -> anyhow::Result<()> {
+    let key = |p: &str| p.split('=').next().unwrap_or("").trim().to_string();
+    for m in MOTORS {
+        if !s.params.iter().any(|p| p == m) {
+            anyhow::bail!(
+                "{}: every experiment sets the shared motor limits ({}); its [params] give {}",
+                s.path.display(),
+                MOTORS.join(", "),
+                s.params
+                    .iter()
+                    .find(|p| key(p) == key(m))
+                    .map_or("none for `".to_string() + &key(m) + "`", |p| format!("`{p}`"))
+            );
+        }
+    }
+    Ok(())
+}
+
+fn load_model(path: &Path, params: &[String], terrain: Option<&str>, name: &str) -> anyhow::Result<ModelFile> {
     let mut map = SourceMap::new();
-    crate::physics::load_model(&mut map, &super::robot::shipped(path), &model_params, Some(e.terrain)).map_err(|d| {
+    crate::physics::load_model(&mut map, &super::robot::shipped(path), params, terrain).map_err(|d| {
         eprint!("{}", crate::diagnostic::render(&map, &d.0, false));
-        anyhow::anyhow!("the model does not load for {}", e.name)
+        anyhow::anyhow!("the model does not load for {name}")
     })
 }
 
-/// One table row, or the reason there is none.
-fn run_one(a: &ExperimentsArgs, e: &Experiment) -> anyhow::Result<String> {
-    if !Path::new(e.controller).exists() {
-        return Ok(format!(
-            "| {} | `{}` | {} | {} s | not available | | | | | {} |",
-            e.name, e.controller, e.terrain, e.duration, e.thesis
-        ));
+/// Runs one experiment into `OUT_DIR/NAME/` and returns its table row.
+fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<String> {
+    check_motors(s)?;
+    let thesis = s.experiment.as_ref().map_or("", |e| e.thesis.as_str());
+    let controller = s.controller.clone().unwrap_or_else(|| super::robot::DEFAULT_CONTROLLER.to_string());
+    let duration = s.duration.unwrap_or(60.0);
+    let mp = model_path(a, s);
+    let (mut model_params, ctl_params) = super::coupled::split_params(&super::robot::shipped(&mp), &s.params);
+    let manifest_params = super::manifest::Params { model: model_params.clone(), controller: ctl_params.clone() };
+    if let Some(seed) = s.seed {
+        model_params.push(format!("terrain.random.seed={seed}"));
     }
-    let model = model_for(&a.model, e)?;
-    let (_, ctl_params) =
-        super::coupled::split_params(&a.model, &e.params.iter().map(|s| s.to_string()).collect::<Vec<_>>());
-    let opts = super::ModelOpts { defines: e.defines.iter().map(|s| s.to_string()).collect(), params: ctl_params }
-        .load_options()?;
-    let out = run_controller(Path::new(e.controller), &model, &opts, e.duration, super::run::DEFAULT_SEED, &[], false)?;
-    let dir = a.out_dir.join(e.name);
+    let model = load_model(&mp, &model_params, s.terrain.as_deref(), &s.name)?;
+    let opts = super::ModelOpts { defines: s.defines.clone(), params: ctl_params }.load_options()?;
+    let seed = s.seed.unwrap_or(super::run::DEFAULT_SEED);
+    let path = super::robot::shipped(Path::new(&controller));
+    let out = run_controller(&path, &model, &opts, duration, seed, &s.monitor, false)?;
+    let dir = a.out_dir.join(&s.name);
     let json = serde_json::to_string_pretty(&out.summary)? + "\n";
     crate::trace::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
     crate::trace::write_atomic(&dir.join("trace.csv"), out.trace.as_bytes())?;
-    let s = &out.summary;
-    let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
-    let learning = e.controller.contains("cpg") || e.controller.contains("hybrid");
-    let cpg = if learning && e.duration > T_LEARN {
-        displacement_after(&out.trace, T_LEARN).map(|d| format!("{d:.1} m")).unwrap_or_default()
-    } else {
-        String::new()
+    let info = super::manifest::RunInfo {
+        model_path: &mp,
+        model: &model,
+        controller_files: &out.files,
+        scenario: Some(&s.path),
+        defines: &out.defines,
+        params: manifest_params,
+        seed: Some(seed),
+        duration,
     };
+    super::manifest::write(&dir, &info)?;
+    let m = &out.summary;
+    let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
+    let switch = s.experiment.as_ref().and_then(|e| e.switch).filter(|t| duration > *t);
+    let cpg = switch.and_then(|t| displacement_after(&out.trace, t)).map(|d| format!("{d:.1} m")).unwrap_or_default();
     Ok(format!(
         "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {} | {:.0}% | {} |",
-        e.name,
-        e.controller.trim_start_matches("cdn/controllers/"),
+        s.name,
+        controller.trim_start_matches("cdn/controllers/"),
         describe_terrain(&model),
-        e.duration,
-        s.distance,
-        s.mean_speed,
-        super::coupled::degrees(s.heading_error_deg),
-        s.pp_share * 100.0,
-        e.thesis
+        duration,
+        m.distance,
+        m.mean_speed,
+        super::coupled::degrees(m.heading_error_deg),
+        m.pp_share * 100.0,
+        thesis
     ))
 }
 
 /// Runs `tensile experiments`.
 pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
+    let scenarios = super::scenario::experiments(&super::robot::shipped(&a.scenarios), super::use_color("auto"))?;
     let mut text = String::new();
     let _ = writeln!(text, "# Results: the thesis' experiments in tensile\n");
     let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model.display(), super::run::DEFAULT_SEED, MOTORS.join(", "));
     let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | after {T_LEARN} s (CPG alone) | mean speed | heading error | PP share | thesis |");
     let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|");
     print!("{text}");
-    for e in EXPERIMENTS.iter().filter(|e| a.only.as_deref().is_none_or(|o| e.name.contains(o))) {
-        let row = run_one(a, e)?;
+    for s in scenarios.iter().filter(|s| a.only.as_deref().is_none_or(|o| s.name.contains(o))) {
+        let row = run_one(a, s)?;
         println!("{row}");
         let _ = writeln!(text, "{row}");
     }
     text.push_str(NOTES);
     print!("{NOTES}");
     crate::trace::write_atomic(&a.output, text.as_bytes())?;
-    eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display());
+    if !super::quiet() {
+        eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display());
+    }
     Ok(0)
 }
 

@@ -107,7 +107,9 @@ pub fn test(a: &TestArgs, color: bool) -> anyhow::Result<i32> {
         match one(f, a, named, color)? {
             Outcome::Pass(msg) => {
                 passed += 1;
-                eprintln!("ok    {} ({msg})", f.display());
+                if !super::quiet() {
+                    eprintln!("ok    {} ({msg})", f.display());
+                }
             }
             Outcome::Fail(lines) => {
                 failed += 1;
@@ -119,7 +121,9 @@ pub fn test(a: &TestArgs, color: bool) -> anyhow::Result<i32> {
             Outcome::Skip => skipped += 1,
         }
     }
-    eprintln!("tensile test: {passed} passed, {failed} failed, {skipped} without expectations");
+    if failed > 0 || !super::quiet() {
+        eprintln!("tensile test: {passed} passed, {failed} failed, {skipped} without expectations");
+    }
     if failed > 0 {
         return Err(Reported(failed).into());
     }

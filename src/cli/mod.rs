@@ -11,13 +11,16 @@ mod check;
 pub mod coupled;
 pub mod experiments;
 mod golden;
+pub mod manifest;
 pub mod plot;
+pub mod progress;
 pub mod robot;
 pub mod run;
+pub mod scenario;
 mod select;
 pub mod view;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
 use std::io::IsTerminal;
 
 /// tensile: Codyn-style dynamical-system networks, integrated by RK4, coupled to a tensegrity robot.
@@ -112,10 +115,24 @@ pub fn quiet() -> bool {
     QUIET.load(std::sync::atomic::Ordering::Relaxed)
 }
 
+static MATCHES: std::sync::OnceLock<clap::ArgMatches> = std::sync::OnceLock::new();
+
+/// Whether the subcommand's option `id` (its field name) was given on the command line, as
+/// opposed to left at its default (a scenario's value then applies).
+pub fn explicit(id: &str) -> bool {
+    let sub = MATCHES.get().and_then(|m| m.subcommand()).map(|(_, m)| m);
+    sub.and_then(|m| m.try_get_raw(id).ok().flatten().and(m.value_source(id)))
+        == Some(clap::parser::ValueSource::CommandLine)
+}
+
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    let cli = match Cli::try_parse() {
-        Ok(c) => c,
+    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
+    let cli = match parsed {
+        Ok((c, m)) => {
+            let _ = MATCHES.set(m);
+            c
+        }
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();

@@ -47,9 +47,10 @@ pub struct PortsArgs {
 }
 
 /// Arguments of `tensile sim`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Clone)]
 pub struct SimArgs {
-    /// The controller network (default: cdn/controllers/reactive.cdn).
+    /// The controller network (default: cdn/controllers/reactive.cdn), or a scenario file
+    /// (`cdn/scenarios/NAME.toml`; options given here override its values).
     pub controller: Option<PathBuf>,
     /// Run the passive robot (no controller; the motors hold their rest lengths).
     #[arg(long, conflicts_with = "controller")]
@@ -86,6 +87,9 @@ pub struct SimArgs {
     /// Also write the 3D replay page (view.html) into the output folder.
     #[arg(long)]
     pub view: bool,
+    /// The scenario file the options came from (set by `sim`, not an option).
+    #[arg(skip)]
+    pub scenario: Option<PathBuf>,
 }
 
 /// Loads a model, printing located diagnostics on stderr when it is invalid.
@@ -119,8 +123,24 @@ pub fn ports_text(model: &ModelFile) -> String {
     out
 }
 
-/// `tensile sim`.
+/// `tensile sim`: a scenario file is first turned into the options it stands for.
 pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
+    match &args.controller {
+        Some(p) if super::scenario::is_scenario(p) => {
+            let mut map = SourceMap::new();
+            match super::scenario::load(&mut map, p) {
+                Ok(s) => sim_args(&super::scenario::apply(&s, args)),
+                Err(ds) => {
+                    eprint!("{}", render(&map, &ds, super::use_color("auto")));
+                    Err(super::Reported(ds.len()).into())
+                }
+            }
+        }
+        _ => sim_args(args),
+    }
+}
+
+fn sim_args(args: &SimArgs) -> anyhow::Result<()> {
     if !(args.duration.is_finite() && (0.0..=MAX_DURATION).contains(&args.duration)) {
         bail!("--duration must be between 0 and {MAX_DURATION} s, got {}", args.duration);
     }
@@ -138,9 +158,16 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
         return super::coupled::sim_controller(args, &controller, &model, controller_params, color);
     }
     let mut plant = physics::Plant::new(&model)?;
-    let (trace, s) = crate::sim::run_passive(&mut plant, args.duration)?;
+    let steps = (args.duration / plant.dt()).round().max(0.0) as usize;
+    let mut progress = super::progress::Progress::new("passive", steps, plant.dt());
+    let (trace, s) = crate::sim::run_passive_with(&mut plant, args.duration, |n| progress.step(n))?;
+    drop(progress);
     let path = args.out.join("trace.csv");
     trace.write_to(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    passive_manifest(args, &model)?;
+    if super::quiet() {
+        return Ok(());
+    }
     eprintln!(
         "sim: {:.3} s on {} ({} steps), com moved {:.3} m, final max body speed {:.2e} m/s, wrote {}",
         s.time,
@@ -151,4 +178,19 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
         path.display()
     );
     Ok(())
+}
+
+fn passive_manifest(args: &SimArgs, model: &ModelFile) -> anyhow::Result<()> {
+    let (params, _) = super::coupled::split_params(&shipped(&args.model), &args.params);
+    let info = super::manifest::RunInfo {
+        model_path: &args.model,
+        model,
+        controller_files: &[],
+        scenario: args.scenario.as_deref(),
+        defines: &[],
+        params: super::manifest::Params { model: params, controller: Vec::new() },
+        seed: args.seed,
+        duration: args.duration,
+    };
+    super::manifest::write(&args.out, &info)
 }

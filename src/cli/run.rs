@@ -163,7 +163,7 @@ pub fn run(a: &RunArgs, color: bool) -> anyhow::Result<i32> {
     match simulate(&net, program, method, a.seed, range, &cols) {
         Ok(trace) => {
             trace.write_to(&a.output)?;
-            if a.output.as_os_str() != "-" {
+            if a.output.as_os_str() != "-" && !super::quiet() {
                 eprintln!(
                     "tensile: {} steps of {} from t={} ({}, seed {}), {} columns written to {}",
                     range.steps,

@@ -45,6 +45,8 @@ pub struct Builder<'m> {
     pub(super) inputs: Vec<crate::model::network::FileInput>,
     /// States given on the headers of the edges being replayed (`edge ... state "s"`).
     pub(super) edge_states: Vec<Vec<String>>,
+    /// The last value given to each define (command-line defines included), by name.
+    pub(super) resolved: BTreeMap<String, String>,
 }
 
 impl Scope for Builder<'_> {
@@ -69,6 +71,8 @@ impl Scope for Builder<'_> {
 impl<'m> Builder<'m> {
     /// A builder with command-line defines (they win over the file's).
     pub fn new(map: &'m mut SourceMap, locked: Vec<(String, String)>) -> Self {
+        // The first `-D` of a name is the one that counts (see `define`).
+        let resolved = locked.iter().rev().cloned().collect();
         Builder {
             map,
             tree: Tree::new(),
@@ -86,6 +90,7 @@ impl<'m> Builder<'m> {
             net_doc: Vec::new(),
             inputs: Vec::new(),
             edge_states: Vec::new(),
+            resolved,
         }
     }
 
@@ -302,6 +307,7 @@ impl<'m> Builder<'m> {
         if self.locked.iter().any(|(n, _)| *n == name.text) || (d.op == DefineOp::Default && exists) {
             return;
         }
+        self.resolved.insert(name.text.clone(), value.clone());
         self.frames.last_mut().expect("a frame").push((name.text, value));
     }
 

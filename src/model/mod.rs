@@ -64,12 +64,14 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let mut errors = std::mem::take(&mut b.errors);
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
     let inputs = std::mem::take(&mut b.inputs);
+    let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
     apply_params(map, &mut tree, &opts.params, &mut errors);
     if !errors.is_empty() {
         return Err(errors);
     }
     let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
     net.inputs = inputs;
+    net.defines = defines;
     Ok(net)
 }
 

@@ -269,6 +269,8 @@ pub struct Network {
     pub blocks: Vec<Block>,
     /// File inputs (`Expr::Input(k, column)`); sampled at the step's start time, held within a step.
     pub inputs: Vec<FileInput>,
+    /// Every define's final value (the file's last assignment, or the `-D` one), sorted by name.
+    pub defines: Vec<(String, String)>,
 }
 
 impl Network {

@@ -35,6 +35,12 @@ pub mod terrain_arg;
 pub mod validate;
 
 pub use load::{load_model, load_model_str};
+
+/// The rapier3d version the plant is built on (Cargo.toml pins it; a test checks Cargo.lock).
+pub const RAPIER_VERSION: &str = "0.36.1";
+
+/// The rapier3d features enabled (its defaults and Cargo.toml's `enhanced-determinism`).
+pub const RAPIER_FEATURES: &[&str] = &["dim3", "enhanced-determinism", "f32", "std"];
 pub use model_file::ModelFile;
 pub use plant::{Plant, PlantError};
 pub use ports::{Direction, PortError, PortId, PortInfo};

@@ -1,0 +1,325 @@
+//! cli/scenario: scenario files (`cdn/scenarios/NAME.toml`), one run described as data.
+//!
+//! Owns: reading a scenario (controller or `passive`, model, terrain, duration, seed,
+//! monitor, `[defines]`, `[params]`, `[outputs]`, and for `tensile experiments` an
+//! `[experiment]` table with the thesis' figure), its located E7xx diagnostics, and merging it
+//! with the `tensile sim` options (an option given on the command line wins). Paths inside a
+//! scenario are relative to the repository root, resolved like the shipped defaults.
+//!
+//! E701 TOML syntax, E702 unknown key, E703 wrong type of value, E704 a named file does not
+//! exist, E705 a value out of range, E706 a controller together with `passive = true`.
+
+use super::robot::{shipped, SimArgs, MAX_DURATION};
+use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::source::{FileId, SourceMap, Span};
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+use toml::Spanned;
+
+/// A scenario, read and checked.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Scenario {
+    /// The scenario file.
+    pub path: PathBuf,
+    /// Its name: the file stem (also an experiment's output folder).
+    pub name: String,
+    /// A one-line title.
+    pub title: Option<String>,
+    /// The controller, as written (relative to the repository root).
+    pub controller: Option<String>,
+    /// Run the passive robot.
+    pub passive: bool,
+    /// The model file, as written.
+    pub model: Option<String>,
+    /// `--terrain` spec.
+    pub terrain: Option<String>,
+    /// Simulated seconds.
+    pub duration: Option<f64>,
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Extra recorded variables (`-m`).
+    pub monitor: Vec<String>,
+    /// Defines as `NAME=VALUE` (sorted by name).
+    pub defines: Vec<String>,
+    /// Model and controller overrides as `KEY=VALUE` (sorted by key).
+    pub params: Vec<String>,
+    /// Output folder.
+    pub out: Option<PathBuf>,
+    /// Write the plots.
+    pub plot: bool,
+    /// Write the replay page.
+    pub view: bool,
+    /// The `[experiment]` table, when `tensile experiments` runs this scenario.
+    pub experiment: Option<ExperimentInfo>,
+}
+
+/// What `tensile experiments` needs beyond the run itself.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ExperimentInfo {
+    /// Position in RESULTS.md (ascending, then by name).
+    pub order: i64,
+    /// The thesis' figure to compare with.
+    pub thesis: String,
+    /// When learning hands over to the CPG: the "after the switch" distance is measured from it.
+    pub switch: Option<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct Raw {
+    title: Option<String>,
+    controller: Option<Spanned<String>>,
+    passive: Option<Spanned<bool>>,
+    model: Option<Spanned<String>>,
+    terrain: Option<String>,
+    duration: Option<Spanned<f64>>,
+    seed: Option<u64>,
+    monitor: Option<Vec<String>>,
+    defines: Option<Spanned<toml::Table>>,
+    params: Option<Spanned<toml::Table>>,
+    outputs: Option<RawOutputs>,
+    experiment: Option<RawExperiment>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawOutputs {
+    dir: Option<String>,
+    plot: Option<bool>,
+    view: Option<bool>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawExperiment {
+    order: i64,
+    thesis: String,
+    switch: Option<f64>,
+}
+
+/// The keys of each table, for hints.
+const KEYS: &[&str] = &[
+    "title",
+    "controller",
+    "passive",
+    "model",
+    "terrain",
+    "duration",
+    "seed",
+    "monitor",
+    "defines",
+    "params",
+    "outputs",
+    "experiment",
+    "dir",
+    "plot",
+    "view",
+    "order",
+    "thesis",
+    "switch",
+];
+
+/// Whether a path names a scenario file (by its `.toml` extension).
+pub fn is_scenario(path: &Path) -> bool {
+    path.extension().is_some_and(|e| e == "toml")
+}
+
+/// Reads and checks the scenario at `path` (registered in `map` for diagnostics).
+pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic>> {
+    let text = std::fs::read_to_string(path).map_err(|e| {
+        vec![Diagnostic::error("E704", format!("cannot read scenario `{}`: {e}", path.display()), Span::DUMMY)
+            .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]
+    })?;
+    let file = map.add(path.display().to_string(), path, text.clone());
+    let raw: Raw = toml::from_str(&text).map_err(|e| vec![toml_error(file, &e)])?;
+    let mut errors = Vec::new();
+    let s = resolve(file, path, raw, &mut errors);
+    if errors.is_empty() {
+        Ok(s)
+    } else {
+        Err(errors)
+    }
+}
+
+fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) -> Scenario {
+    let span = |r: std::ops::Range<usize>| Span::new(file, r.start, r.end);
+    let mut exists = |v: &Spanned<String>, what: &str| {
+        if !shipped(Path::new(v.get_ref())).is_file() {
+            errors.push(
+                Diagnostic::error("E704", format!("{what} `{}` does not exist", v.get_ref()), span(v.span()))
+                    .label("no such file")
+                    .hint(
+                        "paths in a scenario are relative to the repository root, e.g. `cdn/controllers/reactive.cdn`",
+                    ),
+            );
+        }
+    };
+    if let Some(c) = &raw.controller {
+        exists(c, "the controller");
+    }
+    if let Some(m) = &raw.model {
+        exists(m, "the model file");
+    }
+    if let (Some(c), Some(p)) = (&raw.controller, &raw.passive) {
+        if *p.get_ref() {
+            errors.push(
+                Diagnostic::error(
+                    "E706",
+                    "a scenario cannot have both a controller and `passive = true`",
+                    span(p.span()),
+                )
+                .with_label(span(c.span()), "the controller")
+                .hint("remove one of the two"),
+            );
+        }
+    }
+    if let Some(d) = &raw.duration {
+        if !(d.get_ref().is_finite() && (0.0..=MAX_DURATION).contains(d.get_ref())) {
+            errors.push(
+                Diagnostic::error("E705", format!("duration must be between 0 and {MAX_DURATION} s"), span(d.span()))
+                    .label("out of range"),
+            );
+        }
+    }
+    let defines = raw.defines.map(|t| flatten(file, t, errors)).unwrap_or_default();
+    let params = raw.params.map(|t| flatten(file, t, errors)).unwrap_or_default();
+    let outputs = raw.outputs.unwrap_or(RawOutputs { dir: None, plot: None, view: None });
+    Scenario {
+        path: path.to_path_buf(),
+        name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        title: raw.title,
+        controller: raw.controller.map(Spanned::into_inner),
+        passive: raw.passive.is_some_and(|p| p.into_inner()),
+        model: raw.model.map(Spanned::into_inner),
+        terrain: raw.terrain,
+        duration: raw.duration.map(Spanned::into_inner),
+        seed: raw.seed,
+        monitor: raw.monitor.unwrap_or_default(),
+        defines,
+        params,
+        out: outputs.dir.map(PathBuf::from),
+        plot: outputs.plot.unwrap_or(false),
+        view: outputs.view.unwrap_or(false),
+        experiment: raw.experiment.map(|e| ExperimentInfo { order: e.order, thesis: e.thesis, switch: e.switch }),
+    }
+}
+
+/// `[params]` / `[defines]` as `key=value` strings, nested tables joined with dots.
+fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) -> Vec<String> {
+    let span = t.span();
+    let mut out = Vec::new();
+    let mut stack: Vec<(String, toml::Value)> =
+        t.into_inner().into_iter().rev().map(|(k, v)| (k, v)).collect::<Vec<_>>();
+    while let Some((key, v)) = stack.pop() {
+        match v {
+            toml::Value::Table(sub) => stack.extend(sub.into_iter().rev().map(|(k, v)| (format!("{key}.{k}"), v))),
+            toml::Value::String(s) => out.push(format!("{key}={s}")),
+            toml::Value::Integer(i) => out.push(format!("{key}={i}")),
+            toml::Value::Float(x) => out.push(format!("{key}={x}")),
+            toml::Value::Boolean(b) => out.push(format!("{key}={b}")),
+            other => errors.push(
+                Diagnostic::error(
+                    "E703",
+                    format!("`{key}` must be a number, a string or a boolean"),
+                    Span::new(file, span.start, span.end),
+                )
+                .label(format!("`{key}` is {}", other.type_str()))
+                .hint("write e.g. `strings.k = 800` or `\"reactive.w\" = \"4\"`"),
+            ),
+        }
+    }
+    out
+}
+
+fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
+    let r = e.span().unwrap_or(0..0);
+    let span = Span::new(file, r.start, r.end);
+    let msg = e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; ");
+    if let Some(rest) = msg.strip_prefix("unknown field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        let expected: Vec<&str> =
+            rest.split_once("expected").map(|x| x.1).unwrap_or("").split('`').skip(1).step_by(2).collect();
+        let hint = did_you_mean(field, expected.iter().copied())
+            .or_else(|| did_you_mean(field, KEYS.iter().copied()))
+            .unwrap_or_else(|| {
+                format!(
+                    "the keys here are {}",
+                    expected.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
+                )
+            });
+        return Diagnostic::error("E702", format!("unknown key `{field}`"), span)
+            .label("not a scenario key")
+            .hint(hint);
+    }
+    if let Some(rest) = msg.strip_prefix("missing field `") {
+        let field = rest.split('`').next().unwrap_or("");
+        return Diagnostic::error("E703", format!("missing key `{field}`"), span)
+            .label("in this table")
+            .hint(format!("add `{field} = ...`"));
+    }
+    if ["invalid type", "invalid value"].iter().any(|p| msg.starts_with(p)) {
+        let msg = msg.replace("expected f64", "expected a number").replace("expected u64", "expected a whole number");
+        return Diagnostic::error("E703", format!("wrong value: {msg}"), span).label("here");
+    }
+    Diagnostic::error("E701", format!("TOML syntax error: {msg}"), span)
+        .label("here")
+        .hint("scenario files are TOML: `key = value` lines under `[table]` headers")
+}
+
+/// `NAME=VALUE` lists merged by name: the scenario's first, those of the command line replacing
+/// any of the same name.
+fn merge(scenario: &[String], cli: &[String]) -> Vec<String> {
+    let name = |s: &String| s.split('=').next().unwrap_or("").trim().to_string();
+    let given: Vec<String> = cli.iter().map(name).collect();
+    scenario.iter().filter(|s| !given.contains(&name(s))).chain(cli).cloned().collect()
+}
+
+/// The `tensile sim` options of a scenario run: the scenario's values, with every option given
+/// on the command line winning (`-D`/`-p` per name; `-m` added).
+pub fn apply(s: &Scenario, args: &SimArgs) -> SimArgs {
+    let mut a = args.clone();
+    a.controller = s.controller.as_ref().map(|c| shipped(Path::new(c)));
+    a.passive = args.passive || s.passive;
+    if let (false, Some(m)) = (super::explicit("model"), &s.model) {
+        a.model = PathBuf::from(m);
+    }
+    if let (false, Some(d)) = (super::explicit("duration"), s.duration) {
+        a.duration = d;
+    }
+    if let (false, Some(o)) = (super::explicit("out"), &s.out) {
+        a.out = o.clone();
+    }
+    a.terrain = args.terrain.clone().or_else(|| s.terrain.clone());
+    a.seed = args.seed.or(s.seed);
+    a.defines = merge(&s.defines, &args.defines);
+    a.params = merge(&s.params, &args.params);
+    a.monitor = s.monitor.iter().chain(&args.monitor).cloned().collect();
+    a.plot = args.plot || s.plot;
+    a.view = args.view || s.view;
+    a.scenario = Some(s.path.clone());
+    a
+}
+
+/// Every scenario with an `[experiment]` table in `dir`, in RESULTS.md order.
+pub fn experiments(dir: &Path, color: bool) -> anyhow::Result<Vec<Scenario>> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| anyhow::anyhow!("cannot read the scenarios in {}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| is_scenario(p))
+        .collect();
+    paths.sort();
+    let mut out = Vec::new();
+    for p in paths {
+        let mut map = SourceMap::new();
+        match load(&mut map, &p) {
+            Ok(s) if s.experiment.is_some() => out.push(s),
+            Ok(_) => {}
+            Err(ds) => {
+                eprint!("{}", crate::diagnostic::render(&map, &ds, color));
+                return Err(super::Reported(ds.len()).into());
+            }
+        }
+    }
+    out.sort_by_key(|s| (s.experiment.as_ref().map_or(0, |e| e.order), s.name.clone()));
+    Ok(out)
+}
