@@ -9,5 +9,6 @@ mod lang_model;
 mod lang_objects;
 mod lang_runtime;
 mod lang_vm;
+mod repro;
 mod robot;
 mod ui;

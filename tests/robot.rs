@@ -640,6 +640,7 @@ fn cli_sim_writes_a_passive_trace() {
         params: vec!["strings.k=900".into()],
         seed: Some(3),
         out: dir.clone(),
+        ..SimArgs::default()
     };
     sim(&args("bumps")).unwrap();
     let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();

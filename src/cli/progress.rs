@@ -53,16 +53,13 @@ impl Progress {
         let factor = sim / wall.as_secs_f64().max(1e-9);
         if let Some(bar) = &self.bar {
             bar.set_position(n as u64);
-            bar.set_message(format!(
-                "{sim:.1} / {:.1} s simulated, {factor:.0}x real time",
-                self.steps as f64 * self.dt
-            ));
+            bar.set_message(format!("{sim:.1}/{:.1} s, {factor:.0}x real time", self.steps as f64 * self.dt));
         }
     }
 
     fn make_bar(&self) -> ProgressBar {
         let bar = ProgressBar::with_draw_target(Some(self.steps as u64), ProgressDrawTarget::stderr());
-        let style = ProgressStyle::with_template("{prefix} [{bar:30}] {msg} (eta {eta})")
+        let style = ProgressStyle::with_template("{prefix} [{bar:24}] {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
             .progress_chars("=> ");
         bar.set_style(style);

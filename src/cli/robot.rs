@@ -47,7 +47,7 @@ pub struct PortsArgs {
 }
 
 /// Arguments of `tensile sim`.
-#[derive(clap::Args, Debug, Clone)]
+#[derive(clap::Args, Debug, Clone, Default)]
 pub struct SimArgs {
     /// The controller network (default: cdn/controllers/reactive.cdn), or a scenario file
     /// (`cdn/scenarios/NAME.toml`; options given here override its values).

@@ -6,8 +6,9 @@
 //! with the `tensile sim` options (an option given on the command line wins). Paths inside a
 //! scenario are relative to the repository root, resolved like the shipped defaults.
 //!
-//! E701 TOML syntax, E702 unknown key, E703 wrong type of value, E704 a named file does not
-//! exist, E705 a value out of range, E706 a controller together with `passive = true`.
+//! E701 TOML syntax, E702 unknown key, E703 a value of the wrong type or a missing key,
+//! E704 a named file does not exist, E705 a value out of range, E706 a controller together
+//! with `passive = true`.
 
 use super::robot::{shipped, SimArgs, MAX_DURATION};
 use crate::diagnostic::{did_you_mean, Diagnostic};
@@ -168,6 +169,7 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
                     "a scenario cannot have both a controller and `passive = true`",
                     span(p.span()),
                 )
+                .label("the passive robot")
                 .with_label(span(c.span()), "the controller")
                 .hint("remove one of the two"),
             );
@@ -259,7 +261,9 @@ fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
     }
     if ["invalid type", "invalid value"].iter().any(|p| msg.starts_with(p)) {
         let msg = msg.replace("expected f64", "expected a number").replace("expected u64", "expected a whole number");
-        return Diagnostic::error("E703", format!("wrong value: {msg}"), span).label("here");
+        return Diagnostic::error("E703", format!("wrong value: {msg}"), span)
+            .label("here")
+            .hint("cdn/scenarios/reactive-flat.toml shows every key with a value of its type");
     }
     Diagnostic::error("E701", format!("TOML syntax error: {msg}"), span)
         .label("here")
