@@ -49,7 +49,8 @@ pub enum Command {
     Test(golden::TestArgs),
     /// List the named input and output ports of a robot model.
     Ports(robot::PortsArgs),
-    /// Simulate the robot driven by a controller network; write trace.csv and summary.json.
+    /// Simulate the robot driven by a controller network or a scenario file (`cdn/scenarios/*.toml`);
+    /// write trace.csv, summary.json and manifest.json.
     Sim(robot::SimArgs),
     /// Run the thesis' experiments (every controller, the terrains) and write RESULTS.md.
     Experiments(experiments::ExperimentsArgs),
