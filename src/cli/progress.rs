@@ -35,7 +35,7 @@ impl Progress {
     /// Step `n` of the run is done.
     #[inline]
     pub fn step(&mut self, n: usize) {
-        if self.enabled && n % EVERY == 0 {
+        if self.enabled && n.is_multiple_of(EVERY) {
             self.update(n);
         }
     }

@@ -210,8 +210,7 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
 fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) -> Vec<String> {
     let span = t.span();
     let mut out = Vec::new();
-    let mut stack: Vec<(String, toml::Value)> =
-        t.into_inner().into_iter().rev().map(|(k, v)| (k, v)).collect::<Vec<_>>();
+    let mut stack: Vec<(String, toml::Value)> = t.into_inner().into_iter().rev().collect::<Vec<_>>();
     while let Some((key, v)) = stack.pop() {
         match v {
             toml::Value::Table(sub) => stack.extend(sub.into_iter().rev().map(|(k, v)| (format!("{key}.{k}"), v))),
