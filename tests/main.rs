@@ -11,6 +11,7 @@ mod lang_objects;
 mod lang_runtime;
 mod lang_vm;
 mod plot;
+mod repro;
 mod robot;
 mod ui;
 mod view;
