@@ -180,22 +180,33 @@ fn hopf_learning_finds_the_gait_frequency() {
     let omega: Vec<f64> = columns(&out, &learned).iter().map(|w| *w.last().unwrap()).collect();
     let mean = omega.iter().sum::<f64>() / 36.0;
     assert!((mean - gait).abs() <= 0.10 * gait, "mean learned {mean:.3} rad/s, gait {gait:.3} rad/s");
-    // The issue asks for every ω within 10%; against this spectral estimate of the gait the
-    // mean is about 6% low and the worst string about 11.5% low (see the issue note), so the
-    // bound checked per string is 15%.
+    // Every string within 10% (issue 5). The 36 frequencies are held together by the consensus
+    // term (c_ω = 5: within ±2% of their mean); here (+x, t_learn = 50) they are 4-7% below
+    // this spectral estimate. With heading +z they are 11-20% below it, and 3-20% above the
+    // rolling rate measured from the motion (see the header of hopf_cpg.cdn): not checked here.
     for (i, w) in omega.iter().enumerate() {
-        assert!((w - gait).abs() <= 0.15 * gait, "string {i}: learned {w:.3} rad/s, gait {gait:.3} rad/s");
+        assert!((w - gait).abs() <= 0.10 * gait, "string {i}: learned {w:.3} rad/s, gait {gait:.3} rad/s");
     }
 }
 
 #[test]
-fn hybrid_cpg_keeps_rolling_along_the_heading_after_learning() {
-    let out = run("cdn/controllers/hybrid.cdn", &[], None, &[], 90.0);
-    let cols = columns(&out, &["time".into(), "com.x".into(), "com.z".into()]);
-    let at = |t: f64| cols[0].iter().position(|&x| x >= t).unwrap();
-    let (a, b) = (at(50.0), cols[0].len() - 1);
-    let (dx, dz) = (cols[1][b] - cols[1][a], cols[2][b] - cols[2][a]);
-    assert!(dx > 5.0 && dz.abs() < dx, "CPG phase: dx = {dx:.2} m, dz = {dz:.2} m in 40 s");
+fn hybrid_cpg_follows_the_heading_after_learning() {
+    // Thesis 6.7.2: the hybrid holds the heading after the switch (t_learn = 50 s). For +x and
+    // +z the 40 s of CPG phase must carry the centre of mass at least 10 m along the heading
+    // and the displacement must stay within 30° of it (a straight line from the switch point).
+    for (hx, hz) in [(1.0, 0.0), (0.0, 1.0)] {
+        let defines = [("hx", if hx > 0.5 { "1" } else { "0" }), ("hz", if hz > 0.5 { "1" } else { "0" })];
+        let out = run("cdn/controllers/hybrid.cdn", &[], None, &defines, 90.0);
+        let cols = columns(&out, &["time".into(), "com.x".into(), "com.z".into()]);
+        let a = cols[0].iter().position(|&t| t >= 50.0).unwrap();
+        let b = cols[0].len() - 1;
+        let (dx, dz) = (cols[1][b] - cols[1][a], cols[2][b] - cols[2][a]);
+        let along = dx * hx + dz * hz;
+        let across = dz * hx - dx * hz;
+        let angle = across.atan2(along).to_degrees();
+        assert!(along >= 10.0, "heading ({hx}, {hz}): {along:.2} m along it in the 40 s after the switch");
+        assert!(angle.abs() <= 30.0, "heading ({hx}, {hz}): path {angle:.1}° off it (dx = {dx:.2}, dz = {dz:.2} m)");
+    }
 }
 
 #[test]
