@@ -181,20 +181,22 @@ const NOTES: &str = r#"
   diagonal second-order term (the thesis gives no Hessian) adds nothing measurable.
 - Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
   spin-up and the wobble of the torque-driven roll.
-- CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait (mean about 6%
-  low against the commands' spectral peak, worst string about 12% low). The Hopf CPG then
-  keeps rolling on its own: about 19 m in the 40 s after the switch (open loop; thesis 56.8 m
-  over the whole 90 s protocol, our total 55 m), with a learned phase coupling between the
+- CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait: with heading
+  +x every ω ends 4-7% below the commands' spectral peak (a consensus term keeps the 36 within
+  about 2% of their mean); with heading +z they end 11-20% low against a peak that itself jumps
+  between 1.4 and 2.4 rad/s from one 20 s window to the next. The Hopf CPG then
+  keeps rolling on its own: about 18 m in the 40 s after the switch (open loop; thesis 56.8 m
+  over the whole 90 s protocol, our total 45 m), with a learned phase coupling between the
   oscillators (6.11), a gain on the learned amplitude and a slower frequency after the switch
-  (stated in the file); like the thesis' open loop it does not hold the heading (with heading
-  +z it rolled 127° off). The height feedback (here a phase lock to each string's height,
-  since the printed -k h halved the distance) gives about the same (thesis 74.3 m). The AWO
-  CPG, with the same three changes (its phases coupled by the learned 6.11 terms), rolls about
-  19 m after the switch (each change alone: under 6 m). The hybrid
-  (6.22-6.23, on the Hopf CPG) rolls about 18 m straight along +x after the switch, the
-  straightest path, as in the thesis, but with heading +z it rolled backwards: its
-  correction is active most of the time, so it is largely the reactive rule passed through
-  the oscillators.
+  (stated in the file); like the thesis' open loop it does not hold the heading (it curves:
+  19.5° heading error over the run). The height feedback (here a phase lock to each string's
+  height, since the printed -k h halved the distance) gives about the same (thesis 74.3 m). The
+  AWO CPG, with the same three changes (its phases coupled by the learned 6.11 terms), rolls
+  about 19 m after the switch (each change alone: under 6 m). The hybrid (6.22-6.23, on the Hopf
+  CPG) rolls 23 m after the switch and 63.6 m in all, the straightest and longest CPG path, as
+  in the thesis: a heading coupling of the inner oscillators to the reactive rule's heading
+  signal d_i = v · v_i holds any heading (42 of 42 runs over switch times 45-55 s and six
+  headings kept within 30° of it); the ξ correction of 6.23 alone did not (8 of 28).
 - The slope descends toward +x; `reactive-uphill8` heads up it (heading -x).
 - The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
   and damping models differ, so figures agree in kind (which controllers roll, how straight)
