@@ -1,27 +1,7 @@
 //! The `tensile` command line as a user drives it: exit codes, streams, options, goldens.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
-
-fn tensile(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).output().expect("run tensile")
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-/// A fresh scratch folder under target/.
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
+use crate::common::{scratch, stderr, stdout, tensile};
+use std::process::Command;
 
 #[test]
 fn check_exit_codes() {

@@ -1,5 +1,6 @@
 //! The one integration-test binary: declares the test modules.
 mod cli;
+mod common;
 mod controllers;
 mod docs;
 mod examples;

@@ -4,27 +4,11 @@
 //! z = sin t, with known extreme rows), the SVG parsed as XML, the data-to-pixel map recovered
 //! from the tick labels' text and positions, the PNG decoded by the `png` crate.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use crate::common::{scratch, stderr, tensile};
 use tensile::trace::plot::{standard, to_svg};
 use tensile::trace::table::Table;
 
 const ROWS: usize = 101;
-
-fn tensile(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).output().expect("run tensile")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
 
 /// Row i: t = 2π i / 100, the centre of mass on the unit circle, two rest lengths and two
 /// commanded rest lengths (inner string 0, outer string 12) that are linear in t.

@@ -1,25 +1,11 @@
 //! Reproducibility: manifest.json against values computed here, scenario files against the
 //! same run given by flags, `-q`, atomic output files, located scenario diagnostics.
 
+use crate::common::{scratch, stderr, tensile};
 use serde_json::Value;
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-
-fn tensile(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).output().expect("run tensile")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
 
 fn sha256(path: &str) -> String {
     let bytes = std::fs::read(path).unwrap();
@@ -292,15 +278,7 @@ fn bad_scenarios_give_located_diagnostics() {
         assert!(got.contains(&format!("[{code}]")), "{}:\n{got}", rel.display());
         assert!(got.contains(&format!("{}:{at} ]", rel.display())), "{} at {at}:\n{got}", rel.display());
         let golden = rel.with_extension("stderr");
-        if bless {
-            std::fs::write(&golden, &got).unwrap();
-        } else if std::fs::read_to_string(&golden).ok().as_deref() != Some(got.as_str()) {
-            failed.push(format!("{}:\n{got}", rel.display()));
-        }
+        crate::common::compare_golden(&golden, &got, bless, rel, &mut failed);
     }
-    assert!(
-        failed.is_empty(),
-        "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}",
-        failed.join("\n")
-    );
+    crate::common::assert_goldens_match(&failed);
 }

@@ -710,17 +710,9 @@ fn bad_model_files_give_golden_diagnostics() {
         let got = ui_render(rel);
         assert!(got.contains("] Error:"), "{} gave no error:\n{got}", rel.display());
         let golden = case.with_extension("stderr");
-        if bless {
-            std::fs::write(&golden, &got).unwrap();
-        } else if std::fs::read_to_string(&golden).ok().as_deref() != Some(got.as_str()) {
-            failed.push(format!("{}:\n{got}", rel.display()));
-        }
+        crate::common::compare_golden(&golden, &got, bless, rel, &mut failed);
     }
-    assert!(
-        failed.is_empty(),
-        "diagnostics differ from the goldens (TENSILE_BLESS=1 regenerates):\n{}",
-        failed.join("\n")
-    );
+    crate::common::assert_goldens_match(&failed);
 }
 
 // ---------- bad input never panics ----------

@@ -1,25 +1,11 @@
 //! The 3D replay page: scene.json against the model file, the embedded frames against the
 //! trace, errors for broken folders, and the page itself played in a headless Chromium.
 
+use crate::common::{scratch, stderr, tensile};
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
-
-fn tensile(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).output().expect("run tensile")
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn scratch(name: &str) -> PathBuf {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).expect("scratch dir");
-    dir
-}
 
 /// Runs `tensile sim` with `args` into a fresh folder.
 fn sim(name: &str, args: &[&str]) -> PathBuf {
