@@ -282,3 +282,76 @@ fn bad_scenarios_give_located_diagnostics() {
     }
     crate::common::assert_goldens_match(&failed);
 }
+
+fn names_in(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> =
+        std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    names.sort();
+    names
+}
+
+#[test]
+fn a_reused_output_folder_never_mixes_two_runs() {
+    let dir = scratch("repro_reuse");
+    sim(&["--duration", "0.5", "--plot", "--view"], &dir);
+    assert!(dir.join("view.html").is_file() && dir.join("trajectory.svg").is_file());
+    std::fs::write(dir.join("notes.txt"), "mine").unwrap();
+    sim(&["--duration", "0.2"], &dir);
+    // The plots and the page of the first run are gone; the user's own file stays.
+    assert_eq!(names_in(&dir), ["manifest.json", "notes.txt", "scene.json", "summary.json", "trace.csv"]);
+    let rows = std::fs::read_to_string(dir.join("trace.csv")).unwrap().lines().count();
+    assert_eq!(rows, 1 + 13, "0.2 s at 60 Hz: rows at t = 0 and after each of 12 steps");
+}
+
+#[test]
+fn passive_runs_write_a_summary() {
+    let dir = scratch("repro_passive_summary");
+    sim(&["--passive", "--duration", "1"], &dir);
+    let s: Value = serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(s["duration"].as_f64(), Some(1.0));
+    // The resting robot goes nowhere.
+    assert!(s["distance"].as_f64().unwrap() < 0.01, "{s}");
+}
+
+#[test]
+fn a_misspelled_define_is_warned_about_with_the_nearest_name() {
+    let dir = scratch("repro_typo_define");
+    let o = sim(&["cdn/controllers/hopf_cpg.cdn", "--duration", "0.1", "-D", "t_lern=3"], &dir);
+    assert!(stderr(&o).contains("-D t_lern is not a define") && stderr(&o).contains("did you mean `t_learn`?"));
+    let o = sim(&["cdn/controllers/hopf_cpg.cdn", "--duration", "0.1", "-D", "t_learn=3"], &dir);
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+}
+
+#[test]
+fn bad_output_folder_and_negative_duration_are_usage_errors() {
+    let dir = scratch("repro_bad_out");
+    let file = dir.join("afile");
+    std::fs::write(&file, "x").unwrap();
+    let o = tensile(&["sim", "--duration", "0.1", "-o", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("is a file"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
+    let o = tensile(&["sim", "--duration", "-1", "-o", dir.to_str().unwrap()]);
+    assert!(stderr(&o).contains("--duration must be between 0 and"), "{}", stderr(&o));
+}
+
+#[test]
+fn scenario_paths_are_found_beside_the_scenario_and_shipped_paths_from_anywhere() {
+    let dir = scratch("repro_own_scenario");
+    std::fs::copy("cdn/controllers/reactive.cdn", dir.join("mine.cdn")).unwrap();
+    let text = std::fs::read_to_string("cdn/controllers/reactive.cdn").unwrap();
+    assert!(text.contains("include"), "reactive.cdn includes the robot library");
+    std::fs::write(dir.join("s.toml"), "controller = \"mine.cdn\"\nduration = 0.2\n").unwrap();
+    // Run from another folder: the scenario's controller is beside it, its include is shipped.
+    let elsewhere = scratch("repro_elsewhere");
+    let run = |args: &[&str]| {
+        Command::new(env!("CARGO_BIN_EXE_tensile")).args(args).current_dir(&elsewhere).output().unwrap()
+    };
+    let o = run(&["sim", dir.join("s.toml").to_str().unwrap(), "-o", "a"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["sim", "cdn/scenarios/reactive-flat.toml", "--duration", "0.2", "-o", "b"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["sim", "cdn/controllers/hybrid.cdn", "--duration", "0.2", "-o", "c"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(elsewhere.join("c/trace.csv").is_file());
+}

@@ -35,6 +35,7 @@ pub fn load_and_compile(
         Ok(n) => n,
         Err(ds) => return report(map, &ds, color),
     };
+    super::warn_unused_defines(&net);
     match compile::compile(&net) {
         Ok(p) => Ok(Some((net, p))),
         Err(ds) => report(map, &ds, color),

@@ -79,6 +79,7 @@ pub fn run_controller(
             return Err(super::Reported(ds.len()).into());
         }
     };
+    super::warn_unused_defines(&net);
     let monitored = super::run::columns(&net, monitor)?;
     let plant = Plant::new(model)?;
     let mut c = match Coupled::new(net.clone(), plant, seed) {
@@ -206,12 +207,42 @@ fn record(c: &Coupled, ports: &[crate::physics::PortId], commands: &[VarId], ext
     row.extend(commands.iter().chain(extra).map(|v| c.runner.value(*v)));
 }
 
+/// Every file a `tensile sim` may leave in its output folder.
+pub const OUTPUT_FILES: &[&str] = &[
+    "trace.csv",
+    "trace.partial.csv",
+    "summary.json",
+    "summary.partial.json",
+    "manifest.json",
+    "scene.json",
+    "trajectory.svg",
+    "outputs.svg",
+    "view.html",
+];
+
+/// Removes the files an earlier run left in `dir`, so that the folder never mixes two runs
+/// (called only once the new run's results are ready to be written).
+pub fn clear_outputs(dir: &Path) -> anyhow::Result<()> {
+    for name in OUTPUT_FILES {
+        let path = dir.join(name);
+        if path.is_file() {
+            std::fs::remove_file(&path).with_context(|| format!("cannot remove the old {}", path.display()))?;
+        }
+    }
+    Ok(())
+}
+
+/// Writes a run's figures as pretty JSON, atomically.
+pub fn write_summary(path: &Path, summary: &Summary) -> anyhow::Result<()> {
+    let json = serde_json::to_string_pretty(summary)? + "\n";
+    write_atomic(path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
+}
+
 fn write_outputs(dir: &Path, trace: &CsvTrace, summary: &Summary, partial: bool) -> anyhow::Result<()> {
     let (t, s) = if partial { ("trace.partial.csv", "summary.partial.json") } else { ("trace.csv", "summary.json") };
-    let json = serde_json::to_string_pretty(summary)? + "\n";
+    clear_outputs(dir)?;
     write_atomic(&dir.join(t), trace.as_bytes()).with_context(|| format!("cannot write {}", dir.join(t).display()))?;
-    write_atomic(&dir.join(s), json.as_bytes()).with_context(|| format!("cannot write {}", dir.join(s).display()))?;
-    Ok(())
+    write_summary(&dir.join(s), summary)
 }
 
 /// `manifest.json` of a controller run (the `-p` overrides split as the run split them).

@@ -159,6 +159,23 @@ pub struct UsageError(pub String);
 #[error("{0} error(s) reported")]
 pub struct Reported(pub usize);
 
+/// Warns on stderr about each `-D` that the network neither declares nor uses (a likely
+/// typo that would silently run the defaults), suggesting the nearest define.
+pub fn warn_unused_defines(net: &crate::model::network::Network) {
+    for name in &net.unused_defines {
+        let nearest = net
+            .defines
+            .iter()
+            .map(|(n, _)| n)
+            .filter(|n| !net.unused_defines.contains(n))
+            .map(|n| (strsim::jaro_winkler(name, n), n))
+            .filter(|(score, _)| *score > 0.8)
+            .max_by(|a, b| a.0.total_cmp(&b.0));
+        let hint = nearest.map(|(_, n)| format!("; did you mean `{n}`?")).unwrap_or_default();
+        eprintln!("warning: -D {name} is not a define of this network (nothing declares or uses it){hint}");
+    }
+}
+
 /// Whether diagnostics on stderr get colours.
 pub fn use_color(flag: &str) -> bool {
     match flag {

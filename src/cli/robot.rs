@@ -69,7 +69,7 @@ pub struct SimArgs {
     #[arg(long, value_name = "SPEC")]
     pub terrain: Option<String>,
     /// Simulated duration in seconds.
-    #[arg(long, default_value_t = 60.0)]
+    #[arg(long, default_value_t = 60.0, allow_negative_numbers = true)]
     pub duration: f64,
     /// Override a model key (`-p strings.k=800`) or a controller variable
     /// (`-p reactive.w=4`); keys under a table of the model file go to the model (repeatable).
@@ -128,7 +128,7 @@ pub fn sim(args: &SimArgs) -> anyhow::Result<()> {
     match &args.controller {
         Some(p) if super::scenario::is_scenario(p) => {
             let mut map = SourceMap::new();
-            match super::scenario::load(&mut map, p) {
+            match super::scenario::load(&mut map, &shipped(p)) {
                 Ok(s) => sim_args(&super::scenario::apply(&s, args)),
                 Err(ds) => {
                     eprint!("{}", render(&map, &ds, super::use_color("auto")));
@@ -144,6 +144,13 @@ fn sim_args(args: &SimArgs) -> anyhow::Result<()> {
     if !(args.duration.is_finite() && (0.0..=MAX_DURATION).contains(&args.duration)) {
         bail!("--duration must be between 0 and {MAX_DURATION} s, got {}", args.duration);
     }
+    if args.out.exists() && !args.out.is_dir() {
+        return Err(super::UsageError(format!(
+            "the output folder `{}` is a file; give -o a folder (it is created when missing)",
+            args.out.display()
+        ))
+        .into());
+    }
     let (mut params, controller_params) = super::coupled::split_params(&shipped(&args.model), &args.params);
     if args.passive && !controller_params.is_empty() {
         bail!("unknown model key(s) for the passive robot: {}", controller_params.join(", "));
@@ -153,17 +160,23 @@ fn sim_args(args: &SimArgs) -> anyhow::Result<()> {
     }
     let model = load(&args.model, &params, args.terrain.as_deref())?;
     if !args.passive {
-        let controller = args.controller.clone().unwrap_or_else(|| shipped(Path::new(DEFAULT_CONTROLLER)));
+        let controller = shipped(args.controller.as_deref().unwrap_or(Path::new(DEFAULT_CONTROLLER)));
         let color = std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none();
         return super::coupled::sim_controller(args, &controller, &model, controller_params, color);
     }
     let mut plant = physics::Plant::new(&model)?;
     let steps = (args.duration / plant.dt()).round().max(0.0) as usize;
     let mut progress = super::progress::Progress::new("passive", steps, plant.dt());
-    let (trace, s) = crate::sim::run_passive_with(&mut plant, args.duration, |n| progress.step(n))?;
+    let mut tracker = crate::sim::summary::Tracker::new(&plant)?;
+    let (trace, s) = crate::sim::run_passive_with(&mut plant, args.duration, |n, p| {
+        tracker.observe(p);
+        progress.step(n);
+    })?;
     drop(progress);
+    super::coupled::clear_outputs(&args.out)?;
     let path = args.out.join("trace.csv");
     trace.write_to(&path).with_context(|| format!("cannot write {}", path.display()))?;
+    super::coupled::write_summary(&args.out.join("summary.json"), &tracker.summary(&plant))?;
     super::view::write_scene(&args.out, &model, "passive robot", trace.as_bytes())?;
     passive_manifest(args, &model)?;
     super::coupled::finish_outputs(args)?;

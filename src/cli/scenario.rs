@@ -120,6 +120,17 @@ const KEYS: &[&str] = &[
     "switch",
 ];
 
+/// A path written in the scenario at `scenario`: beside the scenario when it exists there,
+/// else relative to the repository (the current folder, then tensile's source tree).
+pub fn locate(scenario: &Path, p: &str) -> PathBuf {
+    let beside = scenario.parent().unwrap_or(Path::new("")).join(p);
+    if Path::new(p).is_relative() && beside.is_file() {
+        beside
+    } else {
+        shipped(Path::new(p))
+    }
+}
+
 /// Whether a path names a scenario file (by its `.toml` extension).
 pub fn is_scenario(path: &Path) -> bool {
     path.extension().is_some_and(|e| e == "toml")
@@ -145,12 +156,12 @@ pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic
 fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) -> Scenario {
     let span = |r: std::ops::Range<usize>| Span::new(file, r.start, r.end);
     let mut exists = |v: &Spanned<String>, what: &str| {
-        if !shipped(Path::new(v.get_ref())).is_file() {
+        if !locate(path, v.get_ref()).is_file() {
             errors.push(
                 Diagnostic::error("E704", format!("{what} `{}` does not exist", v.get_ref()), span(v.span()))
                     .label("no such file")
                     .hint(
-                        "paths in a scenario are relative to the repository root, e.g. `cdn/controllers/reactive.cdn`",
+                        "paths in a scenario are relative to its own folder or to the repository root, e.g. `cdn/controllers/reactive.cdn`",
                     ),
             );
         }
@@ -281,10 +292,10 @@ fn merge(scenario: &[String], cli: &[String]) -> Vec<String> {
 /// on the command line winning (`-D`/`-p` per name; `-m` added).
 pub fn apply(s: &Scenario, args: &SimArgs) -> SimArgs {
     let mut a = args.clone();
-    a.controller = s.controller.as_ref().map(|c| shipped(Path::new(c)));
+    a.controller = s.controller.as_ref().map(|c| locate(&s.path, c));
     a.passive = args.passive || s.passive;
     if let (false, Some(m)) = (super::explicit("model"), &s.model) {
-        a.model = PathBuf::from(m);
+        a.model = locate(&s.path, m);
     }
     if let (false, Some(d)) = (super::explicit("duration"), s.duration) {
         a.duration = d;

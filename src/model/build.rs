@@ -47,10 +47,15 @@ pub struct Builder<'m> {
     pub(super) edge_states: Vec<Vec<String>>,
     /// The last value given to each define (command-line defines included), by name.
     pub(super) resolved: BTreeMap<String, String>,
+    /// Names the files declare in `defines` blocks.
+    pub(super) declared: std::collections::BTreeSet<String>,
+    /// Names looked up by `@name` references and generators.
+    pub(super) used: std::cell::RefCell<std::collections::BTreeSet<String>>,
 }
 
 impl Scope for Builder<'_> {
     fn define(&self, name: &str) -> Option<String> {
+        self.used.borrow_mut().insert(name.to_string());
         if let Some((_, v)) = self.locked.iter().find(|(n, _)| n == name) {
             return Some(v.clone());
         }
@@ -91,6 +96,8 @@ impl<'m> Builder<'m> {
             inputs: Vec::new(),
             edge_states: Vec::new(),
             resolved,
+            declared: Default::default(),
+            used: Default::default(),
         }
     }
 
@@ -303,12 +310,26 @@ impl<'m> Builder<'m> {
                 }
             },
         };
+        self.declared.insert(name.text.clone());
         let exists = self.define(&name.text).is_some();
         if self.locked.iter().any(|(n, _)| *n == name.text) || (d.op == DefineOp::Default && exists) {
             return;
         }
         self.resolved.insert(name.text.clone(), value.clone());
         self.frames.last_mut().expect("a frame").push((name.text, value));
+    }
+
+    /// The command-line defines that no file declares and nothing refers to (likely typos).
+    pub fn unused_defines(&self) -> Vec<String> {
+        let used = self.used.borrow();
+        let mut names: Vec<String> = self
+            .locked
+            .iter()
+            .map(|(n, _)| n.clone())
+            .filter(|n| !self.declared.contains(n) && !used.contains(n))
+            .collect();
+        names.dedup();
+        names
     }
 
     fn var_stmt(&mut self, s: &VarStmt, t: Target, doc: &[String], span: Span) {

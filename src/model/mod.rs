@@ -65,6 +65,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
     let inputs = std::mem::take(&mut b.inputs);
     let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
+    let unused_defines = b.unused_defines();
     apply_params(map, &mut tree, &opts.params, &mut errors);
     if !errors.is_empty() {
         return Err(errors);
@@ -72,6 +73,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
     net.inputs = inputs;
     net.defines = defines;
+    net.unused_defines = unused_defines;
     Ok(net)
 }
 

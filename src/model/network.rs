@@ -271,6 +271,8 @@ pub struct Network {
     pub inputs: Vec<FileInput>,
     /// Every define's final value (the file's last assignment, or the `-D` one), sorted by name.
     pub defines: Vec<(String, String)>,
+    /// `-D` names that no file declares and nothing refers to (likely typos; the CLI warns).
+    pub unused_defines: Vec<String>,
 }
 
 impl Network {

@@ -48,14 +48,15 @@ pub fn trace_columns(plant: &Plant) -> Vec<String> {
 /// Steps the plant for `duration` s (rounded to whole controller steps), recording the
 /// outputs at t = 0 and after every step.
 pub fn run_passive(plant: &mut Plant, duration: f64) -> Result<(CsvTrace, RunSummary), PlantError> {
-    run_passive_with(plant, duration, |_| {})
+    run_passive_with(plant, duration, |_, _| {})
 }
 
-/// [`run_passive`], calling `each(n)` after step `n` (1-based), e.g. for a progress display.
+/// [`run_passive`], calling `each(n, plant)` at t = 0 (n = 0) and after step `n`, e.g. for a
+/// progress display or the run's figures.
 pub fn run_passive_with(
     plant: &mut Plant,
     duration: f64,
-    mut each: impl FnMut(usize),
+    mut each: impl FnMut(usize, &Plant),
 ) -> Result<(CsvTrace, RunSummary), PlantError> {
     let steps = (duration / plant.dt()).round().max(0.0) as usize;
     let mut trace = CsvTrace::new(trace_columns(plant));
@@ -64,10 +65,11 @@ pub fn run_passive_with(
     let speed = plant.bind("bodies.max_speed", Direction::Output)?;
     let com_start = vec3(plant.output(com));
     trace.push(&plant.outputs()[..n_out]);
+    each(0, plant);
     for n in 1..=steps {
         plant.step()?;
         trace.push(&plant.outputs()[..n_out]);
-        each(n);
+        each(n, plant);
     }
     let summary = RunSummary {
         steps,
