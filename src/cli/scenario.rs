@@ -143,6 +143,10 @@ pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic
             .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]
     })?;
     let file = map.add(path.display().to_string(), path, text.clone());
+    let unknown = unknown_keys(file, &text);
+    if !unknown.is_empty() {
+        return Err(unknown);
+    }
     let raw: Raw = toml::from_str(&text).map_err(|e| vec![toml_error(file, &e)])?;
     let mut errors = Vec::new();
     let s = resolve(file, path, raw, &mut errors);
@@ -241,6 +245,57 @@ fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) 
         }
     }
     out
+}
+
+/// Every unknown key of a scenario at once (serde stops at the first), each located at its
+/// first `key =` line (or `[key]` header) in the text; empty when the text is not TOML.
+fn unknown_keys(file: FileId, text: &str) -> Vec<Diagnostic> {
+    let Ok(table) = text.parse::<toml::Table>() else { return Vec::new() };
+    let tables: &[(&str, &[&str])] =
+        &[("outputs", &["dir", "plot", "view"]), ("experiment", &["order", "thesis", "switch"])];
+    let top = &KEYS[..12];
+    let mut bad: Vec<(Option<&str>, String, Vec<&str>)> = Vec::new();
+    for (k, v) in &table {
+        if !top.contains(&k.as_str()) {
+            bad.push((None, k.clone(), top.to_vec()));
+        } else if let (Some((name, keys)), Some(t)) = (tables.iter().find(|(n, _)| n == k), v.as_table()) {
+            bad.extend(t.keys().filter(|x| !keys.contains(&x.as_str())).map(|x| (Some(*name), x.clone(), keys.to_vec())));
+        }
+    }
+    let mut found: Vec<Diagnostic> = bad
+        .into_iter()
+        .map(|(within, key, keys)| {
+            let span = key_span(file, text, within, &key);
+            let hint = did_you_mean(&key, keys.iter().copied()).unwrap_or_else(|| {
+                format!("the keys here are {}", keys.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", "))
+            });
+            Diagnostic::error("E702", format!("unknown key `{key}`"), span).label("not a scenario key").hint(hint)
+        })
+        .collect();
+    found.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
+    found
+}
+
+/// The place of `key` (a `key =` line, or a `[key]` header) in the table `within` (None: the
+/// top level), found line by line.
+fn key_span(file: FileId, text: &str, within: Option<&str>, key: &str) -> Span {
+    let mut table: Option<String> = None;
+    let mut at = 0;
+    for line in text.split_inclusive('\n') {
+        let t = line.trim();
+        let indent = line.len() - line.trim_start().len();
+        if let Some(h) = t.strip_prefix('[').and_then(|h| h.split(']').next()) {
+            let h = h.trim().to_string();
+            if within.is_none() && h == key {
+                return Span::new(file, at + indent, at + indent + t.len());
+            }
+            table = Some(h);
+        } else if table.as_deref() == within && t.split('=').next().is_some_and(|k| k.trim() == key) {
+            return Span::new(file, at + indent, at + indent + key.len());
+        }
+        at += line.len();
+    }
+    Span::new(file, 0, 0)
 }
 
 fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
