@@ -42,6 +42,18 @@ fn reactive_climbs_the_eight_degree_slope() {
 }
 
 #[test]
+fn ik1_rolls_at_half_a_metre_per_second_along_two_headings() {
+    // Thesis 6.4.1: up to 0.57 m/s. 0.4 m/s over 60 s is 24 m, along the heading within 20°.
+    for (hx, hz) in [("1", "0"), ("0", "1")] {
+        let s = run("cdn/controllers/ik1.cdn", FAST, None, &[("hx", hx), ("hz", hz)], 60.0).summary;
+        let (dx, dz) = (s.com_end[0] - s.com_start[0], s.com_end[2] - s.com_start[2]);
+        let along = if hx == "1" { dx } else { dz };
+        assert!(along >= 24.0, "heading ({hx}, {hz}): {along:.1} m along it in 60 s");
+        assert!(s.heading_error_deg < 20.0, "heading ({hx}, {hz}): error {:.1}°", s.heading_error_deg);
+    }
+}
+
+#[test]
 fn changing_the_heading_turns_the_path() {
     let s = run("cdn/controllers/reactive.cdn", FAST, None, &[("hx", "0"), ("hz", "1")], 20.0).summary;
     let (dx, dz) = (s.com_end[0] - s.com_start[0], s.com_end[2] - s.com_start[2]);

@@ -259,7 +259,9 @@ fn unknown_keys(file: FileId, text: &str) -> Vec<Diagnostic> {
         if !top.contains(&k.as_str()) {
             bad.push((None, k.clone(), top.to_vec()));
         } else if let (Some((name, keys)), Some(t)) = (tables.iter().find(|(n, _)| n == k), v.as_table()) {
-            bad.extend(t.keys().filter(|x| !keys.contains(&x.as_str())).map(|x| (Some(*name), x.clone(), keys.to_vec())));
+            bad.extend(
+                t.keys().filter(|x| !keys.contains(&x.as_str())).map(|x| (Some(*name), x.clone(), keys.to_vec())),
+            );
         }
     }
     let mut found: Vec<Diagnostic> = bad
