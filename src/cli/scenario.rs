@@ -4,11 +4,12 @@
 //! monitor, `[defines]`, `[params]`, `[outputs]`, and for `tensile experiments` an
 //! `[experiment]` table with the thesis' figure), its located E7xx diagnostics, and merging it
 //! with the `tensile sim` options (an option given on the command line wins). Paths inside a
-//! scenario are relative to the repository root, resolved like the shipped defaults.
+//! scenario are taken beside the scenario file when they exist there, else relative to the
+//! repository root, resolved like the shipped defaults.
 //!
 //! E701 TOML syntax, E702 unknown key, E703 a value of the wrong type or a missing key,
 //! E704 a named file does not exist, E705 a value out of range, E706 a controller together
-//! with `passive = true`.
+//! with `passive = true`, E707 a model override or terrain the model rejects.
 
 use super::robot::{shipped, SimArgs, MAX_DURATION};
 use crate::diagnostic::{did_you_mean, Diagnostic};
@@ -151,6 +152,10 @@ pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic
     let mut errors = Vec::new();
     let s = resolve(file, path, raw, &mut errors);
     if errors.is_empty() {
+        check_model_overrides(file, &text, &s, &mut errors);
+        errors.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
+    }
+    if errors.is_empty() {
         Ok(s)
     } else {
         Err(errors)
@@ -245,6 +250,33 @@ fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) 
         }
     }
     out
+}
+
+/// Tries each model override of `[params]` and the terrain on the scenario's model, so that
+/// a rejected one is reported at its line in the scenario (E707) rather than on the command line.
+fn check_model_overrides(file: FileId, text: &str, s: &Scenario, errors: &mut Vec<Diagnostic>) {
+    let model = locate(&s.path, s.model.as_deref().unwrap_or(super::robot::DEFAULT_MODEL));
+    let (model_params, _) = super::coupled::split_params(&model, &s.params);
+    let mut reject = |what: String, span: Span, override_: &[String], terrain: Option<&str>| {
+        let mut map = SourceMap::new();
+        if let Err(crate::diagnostic::Diagnostics(ds)) =
+            crate::physics::load_model(&mut map, &model, override_, terrain)
+        {
+            let first = &ds[0];
+            let mut d =
+                Diagnostic::error("E707", format!("{what}: {}", first.message), span).label("rejected by the model");
+            d.hint = first.hint.clone();
+            errors.push(d);
+        }
+    };
+    for p in &model_params {
+        let key = p.split('=').next().unwrap_or("");
+        let span = key_span(file, text, Some("params"), key);
+        reject(format!("the model override `{p}`"), span, std::slice::from_ref(p), None);
+    }
+    if let Some(t) = &s.terrain {
+        reject(format!("the terrain `{t}`"), key_span(file, text, None, "terrain"), &[], Some(t));
+    }
 }
 
 /// Every unknown key of a scenario at once (serde stops at the first), each located at its
