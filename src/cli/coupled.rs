@@ -147,7 +147,11 @@ pub fn sim_controller(
     let summary = &out.summary;
     write_outputs(&args.out, &out.trace, summary, out.failure.is_some())?;
     write_manifest(args, model, &out)?;
-    let title = controller.file_name().map_or_else(|| controller.display().to_string(), |n| n.to_string_lossy().into());
+    let mut title: String =
+        controller.file_name().map_or_else(|| controller.display().to_string(), |n| n.to_string_lossy().into());
+    if let Some(stem) = args.scenario.as_ref().and_then(|p| p.file_stem()) {
+        title = format!("{} ({title})", stem.to_string_lossy());
+    }
     super::view::write_scene(&args.out, model, &title, out.trace.as_bytes())?;
     if let Some((e, t)) = out.failure {
         eprintln!("note: the rows up to the failure are in {}", args.out.join("trace.partial.csv").display());
