@@ -5,7 +5,7 @@
 //! from the tick labels' text and positions, the PNG decoded by the `png` crate.
 
 use crate::common::{scratch, stderr, tensile};
-use tensile::trace::plot::{standard, to_svg};
+use tensile::trace::plot::{outputs, standard, to_svg, Figure, Panel, Series};
 use tensile::trace::table::Table;
 
 const ROWS: usize = 101;
@@ -223,7 +223,7 @@ fn passive_outputs_and_phase_split_of_a_column_plot() {
     let csv: String =
         circle_csv().lines().map(|l| l.split(',').take(6).collect::<Vec<_>>().join(",")).collect::<Vec<_>>().join("\n");
     let table = Table::parse(&csv).unwrap();
-    let fig = standard::outputs(&table, None).unwrap();
+    let fig = outputs::outputs(&table, None, None).unwrap();
     assert!(fig.title.contains("rest lengths"), "{}", fig.title);
     let doc_text = to_svg(&fig);
     let lines = series(&roxmltree::Document::parse(&doc_text).unwrap());
@@ -239,4 +239,238 @@ fn passive_outputs_and_phase_split_of_a_column_plot() {
     let svg = to_svg(&standard::columns(&table, &opts).unwrap());
     let lines = series(&roxmltree::Document::parse(&svg).unwrap());
     assert_eq!(lines.iter().map(|l| l.1.len()).collect::<Vec<_>>(), vec![48, ROWS - 48]);
+}
+
+/// A trace with the plant columns of a real run (nodes, rest lengths, tensions) and `extra`
+/// controller columns; row r, column k of the extras holds 0.3 + 0.01 k + 0.001 r.
+fn plant_csv(extra: &[String]) -> String {
+    let mut cols: Vec<String> =
+        ["time", "com.x", "com.y", "com.z", "payload.x", "payload.vx"].map(String::from).to_vec();
+    cols.extend((0..12).flat_map(|i| ["x", "y", "z"].map(|c| format!("node{i}.{c}"))));
+    cols.extend((0..36).map(|i| format!("string{i}.rest")));
+    cols.extend((0..36).map(|i| format!("string{i}.tension")));
+    cols.extend(["contact.face", "strut0.wx", "bodies.max_speed"].map(String::from));
+    let plant = cols.len();
+    cols.extend(extra.iter().cloned());
+    let header: Vec<String> = cols.iter().map(|c| format!("\"{c}\"")).collect();
+    let mut s = header.join(",") + "\n";
+    for r in 0..20 {
+        let mut row: Vec<String> = vec![format!("{}", r as f64 * 0.05)];
+        // Plant values: node coordinates 5 m away from anything a command would be; rest lengths 0.45 + 0.001 i.
+        for c in &cols[1..plant] {
+            let v = match c.strip_prefix("string").and_then(|x| x.strip_suffix(".rest")) {
+                Some(i) => 0.45 + 0.001 * i.parse::<f64>().unwrap(),
+                None => 5.0,
+            };
+            row.push(format!("{v}"));
+        }
+        row.extend((0..extra.len()).map(|k| format!("{}", 0.3 + 0.01 * k as f64 + 0.001 * r as f64)));
+        s.push_str(&(row.join(",") + "\n"));
+    }
+    s
+}
+
+fn panels<'a>(doc: &'a roxmltree::Document) -> Vec<roxmltree::Node<'a, 'a>> {
+    doc.descendants().filter(|n| n.attribute("class") == Some("panel")).collect()
+}
+
+fn texts(node: roxmltree::Node, class: &str) -> Vec<String> {
+    node.descendants().filter(|n| n.attribute("class") == Some(class)).map(|n| n.text().unwrap().to_string()).collect()
+}
+
+/// The value at the first point of the series `name` of a panel, read back through the tick labels.
+fn first_value(panel: roxmltree::Node, name: &str) -> f64 {
+    let line = panel.descendants().find(|n| n.attribute("data-name") == Some(name)).unwrap_or_else(|| panic!("{name}"));
+    let y = points(line)[0].1;
+    let my = axis_map(panel, "ytick", "y");
+    let (y0, y1) = (my(0.0), my(1.0));
+    (y - y0) / (y1 - y0)
+}
+
+/// Extra controller columns, the panel titles, and each expected series with the extra column it shows.
+type Case = (Vec<String>, Vec<&'static str>, Vec<(String, usize)>);
+
+#[test]
+fn outputs_plot_the_commands_of_whichever_port_the_controller_drives() {
+    let inner: Vec<String> = (0..12).map(|i| format!("robot.inner.target[{i} 0]")).collect();
+    let outer: Vec<String> = (0..24).map(|i| format!("robot.outer.target[{i} 0]")).collect();
+    let heading: Vec<String> = (0..3).map(|i| format!("robot.heading[0 {i}]")).collect();
+    let torque: Vec<String> = (0..3).map(|i| format!("robot.payload.torque[0 {i}]")).collect();
+    let mut both = inner.clone();
+    both.extend(outer.clone());
+    let cases: Vec<Case> = vec![
+        (inner.clone(), vec!["inner strings 0–11"], (0..12).map(|i| (format!("string {i}"), i)).collect()),
+        (outer.clone(), vec!["outer strings 12–35"], (0..24).map(|i| (format!("string {}", 12 + i), i)).collect()),
+        (
+            both,
+            vec!["inner strings 0–11", "outer strings 12–35"],
+            (0..36).map(|i| (format!("string {i}"), i)).collect(),
+        ),
+        (
+            [heading.clone(), torque.clone()].concat(),
+            vec!["robot.payload.torque", "robot.heading"],
+            (0..3).map(|i| (torque[i].clone(), 3 + i)).chain((0..3).map(|i| (heading[i].clone(), i))).collect(),
+        ),
+    ];
+    for (extra, titles, expect) in cases {
+        let table = Table::parse(&plant_csv(&extra)).unwrap();
+        let svg = to_svg(&outputs::outputs(&table, None, None).unwrap());
+        let doc = roxmltree::Document::parse(&svg).unwrap();
+        let names: Vec<String> = series(&doc).into_iter().map(|s| s.0).collect();
+        assert!(names.iter().all(|n| !n.starts_with("node") && !n.contains(".rest")), "{names:?}");
+        assert_eq!(names.len(), expect.len(), "{names:?}");
+        let ps = panels(&doc);
+        let got: Vec<String> = ps.iter().flat_map(|p| texts(*p, "panel-title")).collect();
+        assert_eq!(got, titles);
+        for (name, k) in &expect {
+            let p = ps.iter().find(|p| p.descendants().any(|n| n.attribute("data-name") == Some(name))).unwrap();
+            let v = first_value(*p, name);
+            assert!(close(v, 0.3 + 0.01 * *k as f64, 0.003), "{name}: {v}");
+        }
+        if titles[0] == "robot.payload.torque" {
+            assert!(texts(ps[0], "ylabel")[0].contains("N·m"), "torque has its unit");
+        }
+    }
+    // No controller columns: the plant's 36 rest lengths, 0.45 + 0.001 i.
+    let table = Table::parse(&plant_csv(&[])).unwrap();
+    let fig = outputs::outputs(&table, None, None).unwrap();
+    assert!(fig.title.starts_with("Passive run"), "{}", fig.title);
+    let svg = to_svg(&fig);
+    let doc = roxmltree::Document::parse(&svg).unwrap();
+    assert_eq!(series(&doc).len(), 36);
+    let ps = panels(&doc);
+    assert!(close(first_value(ps[0], "string 0"), 0.45, 0.001));
+    assert!(close(first_value(ps[1], "string 35"), 0.485, 0.001));
+}
+
+#[test]
+fn passive_and_inner_target_runs_plot_rest_lengths_with_the_motor_range() {
+    let model = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/models/icosahedron.toml")).unwrap();
+    let motors: toml::Value = toml::from_str::<toml::Value>(&model).unwrap()["motors"].clone();
+    let range = (motors["min_rest"].as_float().unwrap(), motors["max_rest"].as_float().unwrap());
+    let dir = scratch("plot_ports");
+    let cdn = dir.join("inner.cdn");
+    let lib = concat!(env!("CARGO_MANIFEST_DIR"), "/cdn/lib/robot.cdn");
+    let body = "node \"robot\" { node \"inner\" { target = \"zeros(12, 1) + 0.45 + 0.5 * robot.time\" | out } }";
+    std::fs::write(&cdn, format!("include \"{lib}\"\n{body}\n")).unwrap();
+    let (passive, driven) = (dir.join("passive"), dir.join("inner"));
+    let runs = [
+        vec!["sim", "--passive", "--duration", "0.2", "--plot", "-q", "-o", passive.to_str().unwrap()],
+        vec!["sim", cdn.to_str().unwrap(), "--duration", "0.2", "--plot", "-q", "-o", driven.to_str().unwrap()],
+    ];
+    for (args, out, ylabel, n) in
+        [(&runs[0], &passive, "rest length (m)", 36), (&runs[1], &driven, "commanded rest length (m)", 12)]
+    {
+        let o = tensile(args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let scene: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("scene.json")).unwrap()).unwrap();
+        assert_eq!(scene["rest_range"], serde_json::json!([range.0, range.1]), "scene.json has the model's range");
+        let text = std::fs::read_to_string(out.join("outputs.svg")).unwrap();
+        let doc = roxmltree::Document::parse(&text).unwrap();
+        let names: Vec<String> = series(&doc).into_iter().map(|s| s.0).collect();
+        assert_eq!(names.len(), n, "{names:?}");
+        assert!(names.iter().all(|s| s.starts_with("string ")), "{names:?}");
+        let trace = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).unwrap()).unwrap();
+        let want = if n == 36 { trace.column("string0.rest") } else { trace.column("robot.inner.target[0,0]") };
+        for p in panels(&doc) {
+            assert_eq!(texts(p, "ylabel"), [ylabel]);
+            // The band's edges sit at min_rest and max_rest on the panel's axis, and the legend says so.
+            let my = axis_map(p, "ytick", "y");
+            let edges: Vec<f64> = p
+                .descendants()
+                .filter(|e| e.attribute("class") == Some("band-edge"))
+                .map(|e| e.attribute("y1").unwrap().parse().unwrap())
+                .collect();
+            assert_eq!(edges.len(), 2);
+            assert!(close(edges[0], my(range.0), 0.6) && close(edges[1], my(range.1), 0.6), "{edges:?}");
+            assert!(texts(p, "legend").iter().any(|l| l == "motor range 0.2–0.8 m"));
+        }
+        let first = first_value(panels(&doc)[0], "string 0");
+        assert!(close(first, want.unwrap()[0], 0.002), "{first} against {:?}", &want.unwrap()[..2]);
+        let title = texts(
+            roxmltree::Document::parse(&std::fs::read_to_string(out.join("trajectory.svg")).unwrap()).unwrap().root(),
+            "title",
+        );
+        assert!(title[0].contains("on flat, 0.2 s"), "{title:?}");
+    }
+}
+
+/// Legend texts and their (x, y) positions.
+fn legend_rows(doc: &roxmltree::Document) -> Vec<(String, f64, f64)> {
+    doc.descendants()
+        .filter(|n| n.attribute("class") == Some("legend"))
+        .map(|n| {
+            let at = |a: &str| n.attribute(a).unwrap().parse::<f64>().unwrap();
+            (n.text().unwrap().to_string(), at("x"), at("y"))
+        })
+        .collect()
+}
+
+/// Every legend row lies on the canvas, its text (at 7.2 px a character) included.
+fn assert_legend_inside(doc: &roxmltree::Document, (w, h): (f64, f64)) {
+    for (text, x, y) in legend_rows(doc) {
+        let right = x + 7.2 * text.chars().count() as f64;
+        assert!(x >= 0.0 && right <= w && (0.0..=h - 9.0).contains(&y), "`{text}` at ({x}, {y}), right {right}");
+    }
+}
+
+#[test]
+fn many_series_fold_into_one_grey_legend_entry_inside_the_canvas() {
+    let dir = scratch("plot_many");
+    let trace = dir.join("rest.csv");
+    std::fs::write(&trace, plant_csv(&[])).unwrap();
+    let out = dir.join("rest.svg");
+    let o = tensile(&["plot", trace.to_str().unwrap(), "--y", "string*.rest", "-o", out.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    let doc = roxmltree::Document::parse(&text).unwrap();
+    assert_eq!(series(&doc).len(), 36, "every series is drawn");
+    let rows: Vec<String> = legend_rows(&doc).into_iter().map(|r| r.0).collect();
+    assert_eq!(rows, ["string0.rest", "string1.rest", "string2.rest", "33 more"]);
+    // The coloured lines have different colours; the other 33 share the grey.
+    let mut strokes: Vec<&str> = doc
+        .descendants()
+        .filter(|n| n.attribute("class") == Some("series"))
+        .map(|n| n.attribute("stroke").unwrap())
+        .collect();
+    strokes.sort();
+    let grey = strokes.iter().filter(|&&c| strokes.iter().filter(|&&d| d == c).count() > 1).count();
+    strokes.dedup();
+    assert_eq!((strokes.len(), grey), (4, 33), "{strokes:?}");
+    assert_legend_inside(&doc, (900.0, 600.0));
+    // A single series needs no legend.
+    let one = dir.join("one.svg");
+    let o = tensile(&["plot", trace.to_str().unwrap(), "--y", "com.z", "-o", one.to_str().unwrap(), "-q"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(legend_rows(&roxmltree::Document::parse(&std::fs::read_to_string(&one).unwrap()).unwrap()).is_empty());
+}
+
+#[test]
+fn a_legend_taller_than_its_panel_is_folded_and_long_labels_are_cut() {
+    // 30 legend entries, one with a 90-character label, in a 300 px tall figure.
+    let mut series: Vec<Series> =
+        (0..30).map(|i| Series::new(format!("s{i}"), vec![0.0, 1.0], vec![0.0, i as f64], "#1f77b4")).collect();
+    series[0].label = "x".repeat(90);
+    let panel = Panel { series, ..Panel::default() };
+    let fig = Figure { title: "t".into(), width: 640, height: 300, panels: vec![panel] };
+    let doc_text = to_svg(&fig);
+    let doc = roxmltree::Document::parse(&doc_text).unwrap();
+    let rows = legend_rows(&doc);
+    let area = doc.descendants().find(|n| n.attribute("class") == Some("plot-area")).unwrap();
+    let at = |a: &str| area.attribute(a).unwrap().parse::<f64>().unwrap();
+    let bottom = at("y") + at("height");
+    assert!(rows.iter().all(|r| r.2 <= bottom), "every row beside the axes: {rows:?}");
+    let last = &rows[rows.len() - 1].0;
+    let folded: usize = last.strip_prefix("… and ").and_then(|r| r.strip_suffix(" more")).unwrap().parse().unwrap();
+    assert_eq!(rows.len() - 1 + folded, 30, "shown rows and folded ones: {last}");
+    assert!(rows[0].0.ends_with('…') && rows[0].0.chars().count() < 40, "{}", rows[0].0);
+    assert_legend_inside(&doc, (640.0, 300.0));
+}
+
+#[test]
+fn plot_help_gives_the_equal_scale_top_view_example() {
+    let o = tensile(&["plot", "--help"]);
+    let help = crate::common::stdout(&o);
+    assert!(help.contains("--x com.x --y com.z --equal") && help.contains("trajectory.svg"), "{help}");
 }

@@ -95,7 +95,8 @@ pub enum Command {
     #[command(after_help = concat!(
         "Examples:\n",
         "  tensile plot out/trace.csv --x time --y 'string*.rest' -o rest.svg\n",
-        "  tensile plot out/trace.csv --x com.x --y com.z -o path.png   # top view",
+        "  tensile plot out/trace.csv --x com.x --y com.z --equal -o path.png\n",
+        "    (z upward; `tensile sim --plot` writes trajectory.svg, the top view with z downward)",
     ))]
     Plot(plot::PlotArgs),
     /// Write a self-contained 3D replay page (view.html) for a `tensile sim` output folder.

@@ -1,11 +1,12 @@
 //! cli/plot: `tensile plot` and the standard plots of `tensile sim --plot`.
 //!
-//! Owns: reading the trace and the run's manifest.json (for the learning/CPG switch time,
-//! the controller's `t_learn` define), choosing the output format from the extension, and
+//! Owns: reading the trace, the run's manifest.json (the learning/CPG switch time, the
+//! controller's `t_learn` define; terrain and duration for the title) and scene.json (the
+//! motor range `rest_range`, what ran), choosing the output format from the extension, and
 //! writing the files atomically. The drawing is `tensile::trace::plot`.
 
 use super::UsageError;
-use crate::trace::plot::{self, standard, Figure};
+use crate::trace::plot::{self, outputs, standard, Figure};
 use crate::trace::table::Table;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
@@ -35,7 +36,8 @@ pub struct PlotArgs {
     /// change of colour (blue to red) in other plots.
     #[arg(long, value_name = "T")]
     pub phase_at: Option<f64>,
-    /// Equal scale on both axes (for x against z positions).
+    /// Equal scale on both axes (for x against z positions: `--x com.x --y com.z --equal`
+    /// draws z upward; `tensile sim --plot`'s trajectory.svg is the top view, z downward).
     #[arg(long)]
     pub equal: bool,
     /// Size in px, WIDTHxHEIGHT.
@@ -134,30 +136,56 @@ fn write_figure(fig: &Figure, out: &Path, format: Format) -> anyhow::Result<()> 
     Ok(())
 }
 
+/// A JSON file of the output folder, if it is there and parses.
+fn json_in(dir: &Path, name: &str) -> Option<serde_json::Value> {
+    serde_json::from_str(&std::fs::read_to_string(dir.join(name)).ok()?).ok()
+}
+
 /// The learning-to-CPG switch time of a run: the `t_learn` define in `DIR/manifest.json`.
-fn phase_from_manifest(dir: &Path) -> Option<f64> {
-    let text = std::fs::read_to_string(dir.join("manifest.json")).ok()?;
-    let json: serde_json::Value = serde_json::from_str(&text).ok()?;
-    let v = json.get("defines")?.get("t_learn")?;
-    match v {
+fn phase_from_manifest(manifest: Option<&serde_json::Value>) -> Option<f64> {
+    match manifest?.get("defines")?.get("t_learn")? {
         serde_json::Value::String(s) => s.trim().parse().ok(),
         serde_json::Value::Number(n) => n.as_f64(),
         _ => None,
     }
 }
 
+/// The motors' `[min_rest, max_rest]` from `DIR/scene.json` (`rest_range`).
+fn rest_range(scene: Option<&serde_json::Value>) -> Option<(f64, f64)> {
+    let r = scene?.get("rest_range")?.as_array()?;
+    match r[..] {
+        [ref lo, ref hi] => Some((lo.as_f64()?, hi.as_f64()?)),
+        _ => None,
+    }
+}
+
+/// What ran, for the trajectory's title: `reactive.cdn on flat, 10 s` (the parts that are known).
+fn run_name(manifest: Option<&serde_json::Value>, scene: Option<&serde_json::Value>) -> Option<String> {
+    let what = scene.and_then(|s| s.get("title")?.as_str().map(str::to_string));
+    let terrain = manifest.and_then(|m| m.get("terrain")?.as_str().map(|t| format!("on {t}")));
+    let duration = manifest.and_then(|m| m.get("duration")?.as_f64()).map(|d| format!("{} s", standard::num(d)));
+    let head: Vec<String> = [what, terrain].into_iter().flatten().collect();
+    let parts: Vec<String> = [(!head.is_empty()).then(|| head.join(" ")), duration].into_iter().flatten().collect();
+    (!parts.is_empty()).then(|| parts.join(", "))
+}
+
 /// The standard plots of a `tensile sim` output folder; returns the files written.
 ///
-/// `trajectory.svg`: the centre of mass seen from above; `outputs.svg`: the commanded rest
-/// lengths over time (a passive run: the strings' rest lengths). The learning and CPG phases
-/// are split at the controller's `t_learn` when manifest.json has it.
+/// `trajectory.svg`: the centre of mass seen from above; `outputs.svg`: the controller's commands
+/// over time (a passive run: the strings' rest lengths), the motor range from scene.json shaded.
+/// The learning and CPG phases are split at the controller's `t_learn` when manifest.json has it.
 pub fn sim_plots(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
     let table = read_table(&dir.join("trace.csv"))?;
-    let phase = phase_from_manifest(dir);
+    let (manifest, scene) = (json_in(dir, "manifest.json"), json_in(dir, "scene.json"));
+    let phase = phase_from_manifest(manifest.as_ref());
     let in_dir = |e: plot::PlotError| anyhow::anyhow!("{}: {e}", dir.join("trace.csv").display());
+    let mut trajectory = standard::trajectory(&table, phase).map_err(in_dir)?;
+    if let Some(name) = run_name(manifest.as_ref(), scene.as_ref()) {
+        trajectory.title = format!("{}: {name}", trajectory.title);
+    }
     let figures = [
-        ("trajectory.svg", standard::trajectory(&table, phase).map_err(in_dir)?),
-        ("outputs.svg", standard::outputs(&table, phase).map_err(in_dir)?),
+        ("trajectory.svg", trajectory),
+        ("outputs.svg", outputs::outputs(&table, phase, rest_range(scene.as_ref())).map_err(in_dir)?),
     ];
     let mut written = Vec::new();
     for (name, fig) in &figures {

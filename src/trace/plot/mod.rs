@@ -4,10 +4,11 @@
 //! its SVG rendering (`svg.rs`: deterministic text, one `<polyline class="series">` point per
 //! finite row, coordinates rounded to 0.1 px), PNG rasterisation of that SVG (`png.rs`: resvg
 //! with the Ubuntu Light font from the `epaint_default_fonts` crate, so no system font
-//! library is used), the units derived from column names (`unit_of`), and the standard plots
-//! of a `tensile sim` run (`standard.rs`). Data in, text or bytes out: no files are read or
+//! library is used), the units derived from column names (`unit_of`), the standard plots
+//! of a `tensile sim` run (`standard.rs`, `outputs.rs`) and the free column plot. Data in, text or bytes out: no files are read or
 //! written here.
 
+pub mod outputs;
 mod png;
 pub mod standard;
 mod svg;
@@ -105,6 +106,19 @@ pub struct Panel {
     pub y_down: bool,
     /// Legend lines for groups of faint series (text only, grey sample).
     pub faint_note: Option<String>,
+    /// A shaded horizontal band with dashed edges (the motor range), listed in the legend.
+    pub band: Option<Band>,
+}
+
+/// A range of y values drawn as a shaded band with dashed edges (always inside the axes).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Band {
+    /// Lower edge in data units.
+    pub lo: f64,
+    /// Upper edge in data units.
+    pub hi: f64,
+    /// Legend text.
+    pub label: String,
 }
 
 /// A picture: a title and panels stacked top to bottom.

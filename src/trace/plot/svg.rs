@@ -3,9 +3,11 @@
 //! Layout per panel: the axes (`<rect class="plot-area">`), tick labels (`<text class="xtick">`
 //! at the tick's x, `<text class="ytick">` at the tick's y, so a reader can recover the data to
 //! pixel map), one `<polyline class="series">` per series with one point per finite (x, y)
-//! pair, rounded to 0.1 px, markers, dashed vertical lines, and a legend right of the axes.
+//! pair, rounded to 0.1 px, markers, dashed vertical lines, a shaded band (`<rect
+//! class="band">` between two `<line class="band-edge">`), and a legend right of the axes that
+//! never leaves its panel (labels cut to `LABEL_MAX` characters, surplus rows folded into one).
 
-use super::{Figure, Panel, Series, Shape, FAINT};
+use super::{Band, Figure, Panel, Series, Shape, FAINT};
 use std::fmt::Write;
 
 const TITLE_H: f64 = 34.0;
@@ -13,6 +15,14 @@ const PANEL_TITLE_H: f64 = 20.0;
 const LEFT: f64 = 74.0;
 const BOTTOM: f64 = 46.0;
 const TOP: f64 = 10.0;
+/// Legend row height, px.
+const ROW: f64 = 18.0;
+/// Longest legend label, characters (longer ones end in `…`).
+const LABEL_MAX: usize = 30;
+/// Width of a legend character at 12 px, generous (DejaVu Sans; Ubuntu Light is narrower).
+const CHAR_W: f64 = 7.2;
+/// Band fill and edge colour.
+const BAND: &str = "#2ca02c";
 
 /// The SVG text of a figure (the same figure gives the same bytes).
 pub fn to_svg(fig: &Figure) -> String {
@@ -97,6 +107,9 @@ fn panel(s: &mut String, p: &Panel, index: usize, (top, height): (f64, f64), wid
         px(ah)
     );
     let _ = writeln!(s, "<g clip-path=\"url(#area{index})\">");
+    if let Some(b) = &p.band {
+        band(s, &a, b);
+    }
     for se in &p.series {
         polyline(s, &a, se);
     }
@@ -129,8 +142,32 @@ fn panel(s: &mut String, p: &Panel, index: usize, (top, height): (f64, f64), wid
         px(aw),
         px(ah)
     );
-    legend(s, p, ax + aw + 14.0, ay + 6.0);
+    legend(s, p, ax + aw + 14.0, ay + 6.0, ah - 6.0);
     s.push_str("</g>\n");
+}
+
+/// The band: a light fill and dashed edges at its two values.
+fn band(s: &mut String, a: &Axes, b: &Band) {
+    let (y_lo, y_hi) = (a.px_y(b.lo), a.px_y(b.hi));
+    let _ = writeln!(
+        s,
+        "<rect class=\"band\" x=\"{}\" y=\"{}\" width=\"{}\" height=\"{}\" fill=\"{BAND}\" fill-opacity=\"0.08\"/>",
+        px(a.ax),
+        px(y_lo.min(y_hi)),
+        px(a.aw),
+        px((y_lo - y_hi).abs())
+    );
+    for (v, y) in [(b.lo, y_lo), (b.hi, y_hi)] {
+        let _ = writeln!(
+            s,
+            "<line class=\"band-edge\" data-value=\"{v}\" x1=\"{}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"{BAND}\" \
+             stroke-width=\"1.2\" stroke-dasharray=\"6 3\"/>",
+            px(a.ax),
+            px(y),
+            px(a.ax + a.aw),
+            px(y)
+        );
+    }
 }
 
 /// The axis ranges: the data padded by 3 %, widened on one axis for an equal aspect.
@@ -150,6 +187,7 @@ fn ranges(p: &Panel, aw: f64, ah: f64) -> ((f64, f64), (f64, f64)) {
         ys.push(m.y);
     }
     xs.extend(p.vlines.iter().map(|v| v.0));
+    ys.extend(p.band.iter().flat_map(|b| [b.lo, b.hi]));
     let mut x = padded(&xs);
     let mut y = padded(&ys);
     if p.equal_aspect {
@@ -298,50 +336,82 @@ fn marker(s: &mut String, x: f64, y: f64, shape: Shape, color: &str, class: &str
     };
 }
 
-fn legend_entries(p: &Panel) -> usize {
-    p.series.iter().filter(|s| s.in_legend).count() + p.markers.len() + usize::from(p.faint_note.is_some())
+/// One legend row.
+enum Entry<'a> {
+    Line(&'a str, &'a str, f64),
+    Band(&'a str),
+    Marker(&'a super::Marker),
+}
+
+fn legend_entries(p: &Panel) -> Vec<Entry<'_>> {
+    let mut out: Vec<Entry> =
+        p.series.iter().filter(|s| s.in_legend).map(|s| Entry::Line(&s.label, &s.color, s.width.max(2.0))).collect();
+    out.extend(p.faint_note.iter().map(|n| Entry::Line(n, FAINT, 1.5)));
+    out.extend(p.band.iter().map(|b| Entry::Band(&b.label)));
+    out.extend(p.markers.iter().map(Entry::Marker));
+    out
+}
+
+fn entry_label<'a>(e: &Entry<'a>) -> &'a str {
+    match e {
+        Entry::Line(l, ..) | Entry::Band(l) => l,
+        Entry::Marker(m) => &m.label,
+    }
+}
+
+/// A label cut to `LABEL_MAX` characters.
+fn fit(label: &str) -> String {
+    if label.chars().count() <= LABEL_MAX {
+        label.to_string()
+    } else {
+        label.chars().take(LABEL_MAX - 1).chain(['…']).collect()
+    }
 }
 
 fn legend_width(p: &Panel) -> f64 {
-    if legend_entries(p) == 0 {
+    let entries = legend_entries(p);
+    if entries.is_empty() {
         return 24.0;
     }
-    let longest = p
-        .series
-        .iter()
-        .filter(|s| s.in_legend)
-        .map(|s| s.label.chars().count())
-        .chain(p.markers.iter().map(|m| m.label.chars().count()))
-        .chain(p.faint_note.iter().map(|n| n.chars().count()))
-        .max()
-        .unwrap_or(0);
-    (longest as f64 * 6.6 + 52.0).clamp(90.0, 260.0)
+    let longest = entries.iter().map(|e| entry_label(e).chars().count().min(LABEL_MAX)).max().unwrap_or(0);
+    (longest as f64 * CHAR_W + 52.0).clamp(90.0, LABEL_MAX as f64 * CHAR_W + 52.0)
 }
 
-fn legend(s: &mut String, p: &Panel, x: f64, y: f64) {
-    let mut row = 0.0;
-    let mut entry = |s: &mut String, label: &str| {
+/// The legend from (x, y) down, at most `height` px tall: rows that do not fit become one
+/// `… and N more` row.
+fn legend(s: &mut String, p: &Panel, x: f64, y: f64, height: f64) {
+    let entries = legend_entries(p);
+    let fits = ((height / ROW).floor() as usize).max(1);
+    let shown = if entries.len() > fits { fits - 1 } else { entries.len() };
+    let text = |s: &mut String, label: &str, row: usize| {
+        let ly = y + row as f64 * ROW;
         let _ = writeln!(
             s,
             "<text class=\"legend\" x=\"{}\" y=\"{}\" dominant-baseline=\"middle\">{}</text>",
             px(x + 30.0),
-            px(y + row),
-            esc(label)
+            px(ly),
+            esc(&fit(label))
         );
-        row += 18.0;
-        y + row - 18.0
+        ly
     };
-    for se in p.series.iter().filter(|s| s.in_legend) {
-        let ly = entry(s, &se.label);
-        legend_line(s, x, ly, &se.color, se.width.max(2.0));
+    for (row, e) in entries[..shown].iter().enumerate() {
+        let ly = text(s, entry_label(e), row);
+        match e {
+            Entry::Line(_, color, width) => legend_line(s, x, ly, color, *width),
+            Entry::Band(_) => {
+                let _ = writeln!(
+                    s,
+                    "<rect x=\"{}\" y=\"{}\" width=\"22\" height=\"10\" fill=\"{BAND}\" fill-opacity=\"0.15\" \
+                     stroke=\"{BAND}\" stroke-dasharray=\"4 2\"/>",
+                    px(x),
+                    px(ly - 5.0)
+                );
+            }
+            Entry::Marker(m) => marker(s, x + 11.0, ly, m.shape, &m.color, "legend-marker"),
+        }
     }
-    if let Some(note) = &p.faint_note {
-        let ly = entry(s, note);
-        legend_line(s, x, ly, FAINT, 1.5);
-    }
-    for m in &p.markers {
-        let ly = entry(s, &m.label);
-        marker(s, x + 11.0, ly, m.shape, &m.color, "legend-marker");
+    if shown < entries.len() {
+        text(s, &format!("… and {} more", entries.len() - shown), shown);
     }
 }
 

@@ -1,8 +1,8 @@
 //! trace/view/scene: `scene.json`, the robot's topology and world of a run, as plain data.
 //!
 //! Owns: building the [`Scene`] from a model file (strut pairs, string ends, radii, gravity,
-//! the terrain's height function sampled on a grid around the run's path, box obstacles)
-//! and its JSON form, which `tensile sim` writes and `tensile view` reads back.
+//! the terrain's height function sampled on a grid around the run's path, box obstacles, the
+//! motors' rest-length range) and its JSON form, which `tensile sim` writes and `tensile view` reads back.
 
 use crate::physics::geometry::{self, Anchor};
 use crate::physics::terrain::Terrain;
@@ -47,6 +47,10 @@ pub struct Scene {
     pub anchor_radius: f64,
     /// The ground.
     pub terrain: TerrainGrid,
+    /// The motors' rest-length range `[min_rest, max_rest]`, m: the plant clamps string targets
+    /// into it (absent from files written before it was added).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rest_range: Option<[f64; 2]>,
 }
 
 /// The ground: heights sampled on a regular grid (flat ground is a grid of zeros).
@@ -117,6 +121,7 @@ impl Scene {
             payload_radius: model.payload.radius,
             anchor_radius: model.payload.anchor_radius,
             terrain: grid(model, path),
+            rest_range: Some([model.motors.min_rest, model.motors.max_rest]),
         }
     }
 
