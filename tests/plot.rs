@@ -147,6 +147,14 @@ fn plot_command_writes_svg_and_png() {
     let names: Vec<String> = series(&roxmltree::Document::parse(&doc_text).unwrap()).into_iter().map(|s| s.0).collect();
     assert_eq!(names, ["com.x", "com.y", "com.z"]);
     assert!(doc_text.contains("time (s)") && doc_text.contains("value (m)"), "axes labelled with units");
+    // A trace written after `--y` (which takes several values) is still the trace.
+    let out2 = dir.join("com2.svg");
+    let o = tensile(&["plot", "--y", "com.*", t, "-o", out2.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&out2).unwrap(), doc_text.as_bytes());
+    let o = tensile(&["plot", "--y", "com.*"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("no trace given"), "{}", stderr(&o));
     // PNG: signature, size, more than one colour.
     let png_path = dir.join("com.png");
     let o = tensile(&["plot", t, "--y", "com.x", "com.z", "-o", png_path.to_str().unwrap(), "--size", "640x480"]);

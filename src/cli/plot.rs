@@ -15,10 +15,11 @@ use std::path::{Path, PathBuf};
 const DEFAULT_Y_MAX: usize = 8;
 
 /// Arguments of `tensile plot`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Debug, Clone)]
 pub struct PlotArgs {
     /// The trace (CSV with a header row).
-    pub trace: PathBuf,
+    #[arg(required_unless_present = "y")]
+    pub trace: Option<PathBuf>,
     /// The horizontal column.
     #[arg(long, default_value = "time", value_name = "COLUMN")]
     pub x: String,
@@ -76,13 +77,32 @@ pub fn read_table(path: &Path) -> anyhow::Result<Table> {
     Table::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
 }
 
+/// The trace and the `--y` patterns. `--y` takes several values, so in `--y com.x run/trace.csv`
+/// it swallows the trace: a last `--y` value naming an existing `.csv` file is taken as the trace.
+fn trace_and_columns(args: &PlotArgs) -> anyhow::Result<(PathBuf, Vec<String>)> {
+    if let Some(t) = &args.trace {
+        return Ok((t.clone(), args.y.clone()));
+    }
+    let mut y = args.y.clone();
+    match y.pop() {
+        Some(last) if last.ends_with(".csv") && Path::new(&last).is_file() => Ok((PathBuf::from(last), y)),
+        _ => Err(UsageError(
+            "no trace given: `tensile plot TRACE.csv --y PATTERN...` (put the trace before --y, or end --y with --)"
+                .into(),
+        )
+        .into()),
+    }
+}
+
 /// `tensile plot`.
 pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
-    let out = args.out.clone().unwrap_or_else(|| args.trace.with_extension("svg"));
+    let (trace, y) = trace_and_columns(args)?;
+    let args = &PlotArgs { trace: Some(trace.clone()), y, ..args.clone() };
+    let out = args.out.clone().unwrap_or_else(|| trace.with_extension("svg"));
     let format = format_of(&out)?;
     let size = parse_size(&args.size)?;
-    let table = read_table(&args.trace)?;
-    let here = |e: crate::trace::table::TableError| UsageError(format!("{}: {e}", args.trace.display()));
+    let table = read_table(&trace)?;
+    let here = |e: crate::trace::table::TableError| UsageError(format!("{}: {e}", trace.display()));
     let x = table.select(&args.x).map_err(here)?;
     if x.len() != 1 {
         let names: Vec<&str> = x.iter().map(|&i| table.columns[i].as_str()).collect();
@@ -103,7 +123,7 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
         equal_aspect: args.equal,
         size,
     };
-    let fig = standard::columns(&table, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", args.trace.display()))?;
+    let fig = standard::columns(&table, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", trace.display()))?;
     write_figure(&fig, &out, format)
 }
 

@@ -8,7 +8,8 @@
 //!
 //! `scene.json` (see [`scene::Scene`]): `{format: "tensile-scene 1", title, up: "y", gravity,
 //! nodes: 12, struts: [[a, b]; 6], strings: [[a, b]; 36] (node indices, -1 the payload; inner
-//! strings first), strut_radius, payload_radius, anchor_radius, terrain: {description, x0, z0,
+//! strings first), strut_radius, payload_radius, anchor_radius, rest_range: [min, max] (m, the
+//! motors; optional), terrain: {description, x0, z0,
 //! cell, nx, nz, heights (mm, row-major along x), boxes: [{center, half_extents, yaw_deg}]}}`.
 //!
 //! The embedded frames (`<script type="application/json" id="frames">`): `{t: [s], nodes:
