@@ -176,13 +176,13 @@ const NOTES: &str = r#"
 - Reactive: 50 m in 60 s (0.83 m/s, thesis up to 1 m/s); it climbs the 8° slope (12.7 m in
   60 s uphill) and crosses bumps and random relief.
 - IK (6.4): IK1 rolls 30 m in 60 s (0.51 m/s; 31.5 m on average over four headings, worst
-  27 m) against the thesis' up to 0.57 m/s; IK2 about 14 m. The Jacobian estimated by finite
+  27 m) against the thesis' up to 0.57 m/s; IK2 about 20 m (26 m on average over the four
+  headings), with the same parameters. The Jacobian estimated by finite
   differences (6.7) needs an excitation dither and a least-squares fit to be usable (with the
   literal one-step 6.7 the robot barely moves: 4 m), and IK1's update runs with a leak towards
   the mid-range rest length (a 67 ms filter towards ℓ0 + (α/β) Jᵀ Δp; as a near-pure
   integrator its commands outran the motors and the robot rocked back and forth). IK2's
-  diagonal second-order term (the thesis gives no Hessian) adds nothing measurable; it keeps
-  the earlier parameters.
+  diagonal second-order term (the thesis gives no Hessian) adds nothing measurable.
 - Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
   spin-up and the wobble of the torque-driven roll.
 - CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait: with heading

@@ -319,19 +319,6 @@ impl<'m> Builder<'m> {
         self.frames.last_mut().expect("a frame").push((name.text, value));
     }
 
-    /// The command-line defines that no file declares and nothing refers to (likely typos).
-    pub fn unused_defines(&self) -> Vec<String> {
-        let used = self.used.borrow();
-        let mut names: Vec<String> = self
-            .locked
-            .iter()
-            .map(|(n, _)| n.clone())
-            .filter(|n| !self.declared.contains(n) && !used.contains(n))
-            .collect();
-        names.dedup();
-        names
-    }
-
     fn var_stmt(&mut self, s: &VarStmt, t: Target, doc: &[String], span: Span) {
         let Some(names) = self.expand(&s.target) else { return };
         let generated = names.len() > 1;

@@ -65,7 +65,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
     let inputs = std::mem::take(&mut b.inputs);
     let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
-    let unused_defines = b.unused_defines();
+    let unused_defines = unused_defines(&b);
     apply_params(map, &mut tree, &opts.params, &mut errors);
     if !errors.is_empty() {
         return Err(errors);
@@ -75,6 +75,15 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     net.defines = defines;
     net.unused_defines = unused_defines;
     Ok(net)
+}
+
+/// The command-line defines that no file declares and nothing refers to (likely typos).
+fn unused_defines(b: &build::Builder) -> Vec<String> {
+    let used = b.used.borrow();
+    let mut names: Vec<String> =
+        b.locked.iter().map(|(n, _)| n.clone()).filter(|n| !b.declared.contains(n) && !used.contains(n)).collect();
+    names.dedup();
+    names
 }
 
 fn apply_params(map: &mut SourceMap, tree: &mut tree::Tree, params: &[(String, String)], errors: &mut Vec<Diagnostic>) {
