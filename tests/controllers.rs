@@ -3,6 +3,7 @@
 
 use std::path::Path;
 use tensile::cli::coupled::{run_controller, Outcome};
+use tensile::cli::experiments::displacement_after;
 use tensile::model::LoadOptions;
 use tensile::source::SourceMap;
 
@@ -224,19 +225,13 @@ fn hybrid_cpg_follows_the_heading_after_learning() {
 #[test]
 fn hopf_cpg_keeps_rolling_after_learning() {
     let out = run("cdn/controllers/hopf_cpg.cdn", &[], None, &[], 90.0);
-    let cols = columns(&out, &["time".into(), "com.x".into(), "com.z".into()]);
-    let a = cols[0].iter().position(|&t| t >= 50.0).unwrap();
-    let b = cols[0].len() - 1;
-    let d = ((cols[1][b] - cols[1][a]).powi(2) + (cols[2][b] - cols[2][a]).powi(2)).sqrt();
+    let d = displacement_after(&out.trace, 50.0).expect("rows after 50 s");
     assert!(d > 10.0, "the CPG alone moved the robot {d:.2} m in the 40 s after learning");
 }
 
 #[test]
 fn awo_cpg_keeps_rolling_after_learning() {
     let out = run("cdn/controllers/awo_cpg.cdn", &[], None, &[], 90.0);
-    let cols = columns(&out, &["time".into(), "com.x".into(), "com.z".into()]);
-    let a = cols[0].iter().position(|&t| t >= 50.0).unwrap();
-    let b = cols[0].len() - 1;
-    let d = ((cols[1][b] - cols[1][a]).powi(2) + (cols[2][b] - cols[2][a]).powi(2)).sqrt();
+    let d = displacement_after(&out.trace, 50.0).expect("rows after 50 s");
     assert!(d > 10.0, "the AWO CPG alone moved the robot {d:.2} m in the 40 s after learning");
 }

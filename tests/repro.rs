@@ -113,10 +113,11 @@ fn identical_runs_write_identical_manifests_and_no_temporary_files() {
     assert_eq!(ma, mb);
     assert_eq!(std::fs::read(a.join("trace.csv")).unwrap(), std::fs::read(b.join("trace.csv")).unwrap());
     for dir in [&a, &b] {
-        let mut names: Vec<String> =
-            std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
-        names.sort();
-        assert_eq!(names, ["manifest.json", "scene.json", "summary.json", "trace.csv"], "no temporary file left");
+        assert_eq!(
+            names_in(dir),
+            ["manifest.json", "scene.json", "summary.json", "trace.csv"],
+            "no temporary file left"
+        );
     }
 }
 

@@ -24,7 +24,7 @@ pub const SCENARIOS: &str = "cdn/scenarios";
 pub const T_LEARN: f64 = 50.0;
 
 /// Horizontal displacement of the centre of mass from `t0` to the end of a trace.
-fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
+pub fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
     let mut rd = csv::Reader::from_reader(trace.as_bytes());
     let header: Vec<String> = rd.headers().ok()?.iter().map(String::from).collect();
     let (ix, iz) = (header.iter().position(|h| h == "com.x")?, header.iter().position(|h| h == "com.z")?);

@@ -164,15 +164,8 @@ pub struct Reported(pub usize);
 /// typo that would silently run the defaults), suggesting the nearest define.
 pub fn warn_unused_defines(net: &crate::model::network::Network) {
     for name in &net.unused_defines {
-        let nearest = net
-            .defines
-            .iter()
-            .map(|(n, _)| n)
-            .filter(|n| !net.unused_defines.contains(n))
-            .map(|n| (strsim::jaro_winkler(name, n), n))
-            .filter(|(score, _)| *score > 0.8)
-            .max_by(|a, b| a.0.total_cmp(&b.0));
-        let hint = nearest.map(|(_, n)| format!("; did you mean `{n}`?")).unwrap_or_default();
+        let known = net.defines.iter().map(|(n, _)| n.as_str()).filter(|n| !net.unused_defines.iter().any(|u| u == n));
+        let hint = crate::diagnostic::did_you_mean(name, known).map(|h| format!("; {h}")).unwrap_or_default();
         eprintln!("warning: -D {name} is not a define of this network (nothing declares or uses it){hint}");
     }
 }

@@ -99,7 +99,7 @@ struct RawExperiment {
     switch: Option<f64>,
 }
 
-/// The keys of each table, for hints.
+/// The keys of a scenario's top level, of its `[outputs]` and of its `[experiment]` table.
 const KEYS: &[&str] = &[
     "title",
     "controller",
@@ -113,13 +113,9 @@ const KEYS: &[&str] = &[
     "params",
     "outputs",
     "experiment",
-    "dir",
-    "plot",
-    "view",
-    "order",
-    "thesis",
-    "switch",
 ];
+const OUTPUT_KEYS: &[&str] = &["dir", "plot", "view"];
+const EXPERIMENT_KEYS: &[&str] = &["order", "thesis", "switch"];
 
 /// A path written in the scenario at `scenario`: beside the scenario when it exists there,
 /// else relative to the repository (the current folder, then tensile's source tree).
@@ -283,9 +279,8 @@ fn check_model_overrides(file: FileId, text: &str, s: &Scenario, errors: &mut Ve
 /// first `key =` line (or `[key]` header) in the text; empty when the text is not TOML.
 fn unknown_keys(file: FileId, text: &str) -> Vec<Diagnostic> {
     let Ok(table) = text.parse::<toml::Table>() else { return Vec::new() };
-    let tables: &[(&str, &[&str])] =
-        &[("outputs", &["dir", "plot", "view"]), ("experiment", &["order", "thesis", "switch"])];
-    let top = &KEYS[..12];
+    let tables: &[(&str, &[&str])] = &[("outputs", OUTPUT_KEYS), ("experiment", EXPERIMENT_KEYS)];
+    let top = KEYS;
     let mut bad: Vec<(Option<&str>, String, Vec<&str>)> = Vec::new();
     for (k, v) in &table {
         if !top.contains(&k.as_str()) {
@@ -336,22 +331,7 @@ fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
     let r = e.span().unwrap_or(0..0);
     let span = Span::new(file, r.start, r.end);
     let msg = e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; ");
-    if let Some(rest) = msg.strip_prefix("unknown field `") {
-        let field = rest.split('`').next().unwrap_or("");
-        let expected: Vec<&str> =
-            rest.split_once("expected").map(|x| x.1).unwrap_or("").split('`').skip(1).step_by(2).collect();
-        let hint = did_you_mean(field, expected.iter().copied())
-            .or_else(|| did_you_mean(field, KEYS.iter().copied()))
-            .unwrap_or_else(|| {
-                format!(
-                    "the keys here are {}",
-                    expected.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ")
-                )
-            });
-        return Diagnostic::error("E702", format!("unknown key `{field}`"), span)
-            .label("not a scenario key")
-            .hint(hint);
-    }
+    // Unknown keys never get here: `unknown_keys` reports them all first.
     if let Some(rest) = msg.strip_prefix("missing field `") {
         let field = rest.split('`').next().unwrap_or("");
         return Diagnostic::error("E703", format!("missing key `{field}`"), span)

@@ -82,6 +82,7 @@ fn unused_defines(b: &build::Builder) -> Vec<String> {
     let used = b.used.borrow();
     let mut names: Vec<String> =
         b.locked.iter().map(|(n, _)| n.clone()).filter(|n| !b.declared.contains(n) && !used.contains(n)).collect();
+    names.sort();
     names.dedup();
     names
 }

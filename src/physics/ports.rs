@@ -141,14 +141,12 @@ impl PortTable {
         meaning: &str,
         c: Cols,
     ) -> PortId {
-        let offset = match dir {
-            Direction::Output => self.out_len,
-            Direction::Input => self.in_len,
+        let len = match dir {
+            Direction::Output => &mut self.out_len,
+            Direction::Input => &mut self.in_len,
         };
-        match dir {
-            Direction::Output => self.out_len += rows * cols,
-            Direction::Input => self.in_len += rows * cols,
-        }
+        let offset = *len;
+        *len += rows * cols;
         self.push(name, dir, rows, cols, unit, meaning, offset, None, c)
     }
 
