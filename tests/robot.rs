@@ -666,6 +666,15 @@ fn quick_plant_benchmark_reports_both_terrains() {
     assert!(!r.contains("NaN"), "{r}");
 }
 
+#[test]
+fn replaying_a_controllers_commands_reproduces_its_run_bit_for_bit() {
+    // The coupled benchmark's baseline: the plant fed the commands the reactive controller
+    // sent must end in exactly the coupled run's state (its times are not checked here).
+    let r = tensile::cli::bench::coupled_bench(true).unwrap();
+    assert!(r.contains("bit-identical to the coupled run"), "{r}");
+    assert!(r.contains("ratio coupled/replay") && !r.contains("NaN"), "{r}");
+}
+
 // ---------- golden diagnostics of bad model files ----------
 
 /// Renders the diagnostics of `tests/ui_model/NAME.toml`, or of `NAME.args` (a model path

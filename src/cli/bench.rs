@@ -1,8 +1,10 @@
 //! cli/bench: `tensile bench`, dispatching to the language, plant and coupled benchmarks.
 //!
 //! The coupled benchmark runs the reactive controller on the robot (60 simulated s, flat)
-//! against the passive plant alone, interleaved in one process, and reports both times, the
-//! controller's share of the coupled run and the real-time factor.
+//! against the plant alone, interleaved in one process: the plant at rest, and the plant
+//! replaying the commands the controller sent (the same trajectory bit for bit, so the same
+//! physics work without the controller). It reports the times, the controller's share of the
+//! coupled run and the real-time factors.
 
 use std::path::Path;
 use std::time::Instant;
@@ -32,9 +34,39 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-/// The reactive controller on the plant against the passive plant alone.
+/// The reactive controller on the plant against the plant alone: at rest (no inputs) and
+/// replaying the commands the controller sent (the same trajectory, bit for bit, without the
+/// controller). The goal is stated against the replay, which does the same physics work.
 pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
     let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 7) };
+    let (model, net) = bench_inputs()?;
+    let steps = (secs / crate::physics::Plant::new(&model)?.dt()).round() as usize;
+    let (commands, coupled_end) = record_commands(&net, &model, steps)?;
+    let mut t = Times { rest: f64::INFINITY, replay: f64::INFINITY, coupled: f64::INFINITY, in_plant: 0.0 };
+    let mut replay_end = Vec::new();
+    for _ in 0..reps {
+        t.rest = t.rest.min(time_rest(&model, steps)?);
+        let (secs, end) = time_replay(&model, &commands)?;
+        t.replay = t.replay.min(secs);
+        replay_end = end;
+        let (total, plant) = time_coupled(&net, &model, steps)?;
+        if total < t.coupled {
+            (t.coupled, t.in_plant) = (total, plant);
+        }
+    }
+    let same = bits(&coupled_end) == bits(&replay_end);
+    Ok(report(secs, reps, &t, same))
+}
+
+struct Times {
+    rest: f64,
+    replay: f64,
+    coupled: f64,
+    in_plant: f64,
+}
+
+/// The default model and the reactive controller.
+fn bench_inputs() -> anyhow::Result<(crate::physics::ModelFile, crate::model::network::Network)> {
     let mut map = crate::source::SourceMap::new();
     let model = crate::physics::load_model(&mut map, Path::new(super::robot::DEFAULT_MODEL), &[], None)
         .map_err(|_| anyhow::anyhow!("the model does not load"))?;
@@ -42,36 +74,98 @@ pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
     let mut map = crate::source::SourceMap::new();
     let net = crate::model::load_str(&mut map, super::robot::DEFAULT_CONTROLLER, &text, &Default::default())
         .map_err(|_| anyhow::anyhow!("the controller does not load"))?;
-    let (mut passive, mut coupled, mut in_plant) = (f64::INFINITY, f64::INFINITY, 0.0);
-    for _ in 0..reps {
-        let mut plant = crate::physics::Plant::new(&model)?;
-        let steps = (secs / plant.dt()).round() as usize;
-        let t0 = Instant::now();
-        for _ in 0..steps {
+    Ok((model, net))
+}
+
+/// One step's plant inputs: (port, values) for every bound command port.
+type Commands = Vec<(crate::physics::PortId, Vec<f64>)>;
+
+/// The commands of an untimed coupled run, step 0 (written at setup) to `steps`, and the
+/// plant's final outputs.
+fn record_commands(
+    net: &crate::model::network::Network,
+    model: &crate::physics::ModelFile,
+    steps: usize,
+) -> anyhow::Result<(Vec<Commands>, Vec<f64>)> {
+    let mut c = crate::sim::couple::Coupled::new(net.clone(), crate::physics::Plant::new(model)?, 1)?;
+    let snapshot = |c: &crate::sim::couple::Coupled| -> Commands {
+        let w = &c.bindings.writes;
+        w.iter().map(|b| (b.id, b.vars.iter().map(|v| c.runner.value(*v)).collect())).collect()
+    };
+    let mut out = vec![snapshot(&c)];
+    for _ in 0..steps {
+        c.step()?;
+        out.push(snapshot(&c));
+    }
+    Ok((out, plant_outputs(&c.plant)))
+}
+
+/// Every output value of the plant (its state as the controller sees it).
+fn plant_outputs(p: &crate::physics::Plant) -> Vec<f64> {
+    p.outputs().to_vec()
+}
+
+fn bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+/// The plant resting on its initial inputs.
+fn time_rest(model: &crate::physics::ModelFile, steps: usize) -> anyhow::Result<f64> {
+    let mut plant = crate::physics::Plant::new(model)?;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        plant.step()?;
+    }
+    Ok(t0.elapsed().as_secs_f64())
+}
+
+/// The plant fed the recorded commands, held as in the coupled run; its time and final outputs.
+fn time_replay(model: &crate::physics::ModelFile, commands: &[Commands]) -> anyhow::Result<(f64, Vec<f64>)> {
+    let mut plant = crate::physics::Plant::new(model)?;
+    let t0 = Instant::now();
+    for (n, step) in commands.iter().enumerate() {
+        if n > 0 {
             plant.step()?;
         }
-        passive = passive.min(t0.elapsed().as_secs_f64());
-        let mut c = crate::sim::couple::Coupled::new(net.clone(), crate::physics::Plant::new(&model)?, 1)?;
-        let mut plant_time = std::time::Duration::ZERO;
-        let t0 = Instant::now();
-        for _ in 0..steps {
-            plant_time += c.step_timed()?;
-        }
-        let total = t0.elapsed().as_secs_f64();
-        if total < coupled {
-            coupled = total;
-            in_plant = plant_time.as_secs_f64();
+        for (id, values) in step {
+            plant.write_input(*id, values)?;
         }
     }
-    Ok(format!(
+    Ok((t0.elapsed().as_secs_f64(), plant_outputs(&plant)))
+}
+
+/// The coupled run: its total time and the time spent in the plant's step.
+fn time_coupled(
+    net: &crate::model::network::Network,
+    model: &crate::physics::ModelFile,
+    steps: usize,
+) -> anyhow::Result<(f64, f64)> {
+    let mut c = crate::sim::couple::Coupled::new(net.clone(), crate::physics::Plant::new(model)?, 1)?;
+    let mut plant_time = std::time::Duration::ZERO;
+    let t0 = Instant::now();
+    for _ in 0..steps {
+        plant_time += c.step_timed()?;
+    }
+    Ok((t0.elapsed().as_secs_f64(), plant_time.as_secs_f64()))
+}
+
+fn report(secs: f64, reps: usize, t: &Times, same: bool) -> String {
+    let same = if same { "bit-identical to the coupled run" } else { "DIFFERS from the coupled run" };
+    format!(
         "coupled benchmark: reactive controller on the robot, flat, {secs} simulated s, no trace, fastest of {reps} interleaved run(s)\n  \
-         passive plant:        {passive:8.3} s   {:7.0}x real time\n  \
-         controller + plant:   {coupled:8.3} s   {:7.0}x real time\n  \
-         ratio coupled/passive: {:6.2}x   (controller, binding and exchange: {:.1}% of the coupled run; the plant's share {:.1}%)\n",
-        secs / passive,
-        secs / coupled,
-        coupled / passive,
-        100.0 * (coupled - in_plant) / coupled,
-        100.0 * in_plant / coupled
-    ))
+         plant at rest:         {:8.3} s   {:7.0}x real time\n  \
+         plant replaying:       {:8.3} s   {:7.0}x real time   (the controller's recorded commands; final state {same})\n  \
+         controller + plant:    {:8.3} s   {:7.0}x real time\n  \
+         ratio coupled/replay:  {:6.2}x   (goal <= 1.3x; controller, binding and exchange: {:.1}% of the coupled run)\n  \
+         ratio coupled/rest:    {:6.2}x   (a rolling plant against a resting one)\n",
+        t.rest,
+        secs / t.rest,
+        t.replay,
+        secs / t.replay,
+        t.coupled,
+        secs / t.coupled,
+        t.coupled / t.replay,
+        100.0 * (t.coupled - t.in_plant) / t.coupled,
+        t.coupled / t.rest,
+    )
 }
