@@ -1,6 +1,7 @@
 //! Controllers driving the robot: behaviour on longer runs (release mode), determinism, the
 //! order of reads and writes, coupled goldens and binding errors.
 
+use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::path::Path;
 use tensile::cli::coupled::{run_controller, Outcome};
 use tensile::cli::experiments::displacement_after;
@@ -149,57 +150,91 @@ fn columns(out: &Outcome, names: &[String]) -> Vec<Vec<f64>> {
     cols
 }
 
-/// The pulsation (rad/s) with the most power in the summed, normalised spectra of the signals
-/// (a plain DFT on a grid: the gait frequency of the commands, measured independently of
-/// the oscillators).
-fn dominant_pulsation(signals: &[Vec<f64>], dt: f64) -> f64 {
-    let grid: Vec<f64> = (0..=300).map(|k| 0.5 + k as f64 * 0.01).collect();
-    let mut power = vec![0.0; grid.len()];
-    for s in signals {
-        let mean = s.iter().sum::<f64>() / s.len() as f64;
-        let spec: Vec<f64> = grid
-            .iter()
-            .map(|w| {
-                let (mut re, mut im) = (0.0, 0.0);
-                for (n, x) in s.iter().enumerate() {
-                    let ph = w * n as f64 * dt;
-                    re += (x - mean) * ph.cos();
-                    im += (x - mean) * ph.sin();
-                }
-                re * re + im * im
-            })
-            .collect();
-        let total: f64 = spec.iter().sum::<f64>().max(1e-300);
-        power.iter_mut().zip(&spec).for_each(|(p, q)| *p += q / total);
+/// The node positions of every row (12 x 3 per row) and the centre of mass (x, z).
+fn body_frames(out: &Outcome) -> (Vec<f64>, Vec<Vec<Vector3<f64>>>, Vec<[f64; 2]>) {
+    let mut names = vec!["time".to_string(), "com.x".into(), "com.z".into()];
+    names.extend((0..12).flat_map(|k| ["x", "y", "z"].map(|a| format!("node{k}.{a}"))));
+    let c = columns(out, &names);
+    let rows = c[0].len();
+    let nodes = (0..rows)
+        .map(|r| (0..12).map(|k| Vector3::new(c[3 + 3 * k][r], c[4 + 3 * k][r], c[5 + 3 * k][r])).collect())
+        .collect();
+    let com = (0..rows).map(|r| [c[1][r], c[2][r]]).collect();
+    (c[0].clone(), nodes, com)
+}
+
+/// The rotation (axis times angle, rad) that best carries the point set `p` onto `q`
+/// (Kabsch: least squares over the centred points).
+fn rotation_between(p: &[Vector3<f64>], q: &[Vector3<f64>]) -> Vector3<f64> {
+    let (cp, cq) = (p.iter().sum::<Vector3<f64>>() / 12.0, q.iter().sum::<Vector3<f64>>() / 12.0);
+    let h: Matrix3<f64> = p.iter().zip(q).map(|(a, b)| (a - cp) * (b - cq).transpose()).sum();
+    let svd = h.svd(true, true);
+    let (u, vt) = (svd.u.unwrap(), svd.v_t.unwrap());
+    let d = (vt.transpose() * u.transpose()).determinant().signum();
+    let r = vt.transpose() * Matrix3::from_diagonal(&Vector3::new(1.0, 1.0, d)) * u.transpose();
+    Rotation3::from_matrix_unchecked(r).scaled_axis()
+}
+
+/// The rolling gait's pulsation (rad/s) over [from, to], measured from the motion alone: the
+/// body's rotation (from the 12 node positions, frame to frame) about the horizontal axis
+/// across the direction of travel, summed over the frames in which the robot rolls and
+/// divided by their time (a stall pauses the gait; it is not a slower gait). The direction of
+/// travel is the centre of mass' displacement over `smooth` s around each frame: about one
+/// gait cycle, since the path zig-zags once per cycle (for +x its direction wiggles by 36°
+/// rms with peaks at 1.5 and 2.0 rad/s). The robot rolls when that displacement is at least
+/// 0.2 m/s. Returns the pulsation and the share of the time rolled.
+fn rolling_pulsation(out: &Outcome, from: f64, to: f64, smooth: f64) -> (f64, f64) {
+    let (t, nodes, com) = body_frames(out);
+    let dt = t[1] - t[0];
+    let half = (smooth / 2.0 / dt).round() as usize;
+    let (a, b) = (t.iter().position(|&x| x >= from).unwrap(), t.iter().position(|&x| x >= to).unwrap());
+    let (mut angle, mut rolling) = (0.0, 0.0);
+    for r in a..b {
+        let (p, q) = (com[r.saturating_sub(half)], com[(r + half).min(t.len() - 1)]);
+        let travel = Vector3::new(q[0] - p[0], 0.0, q[1] - p[1]);
+        if travel.norm() >= 0.2 * 2.0 * half as f64 * dt {
+            angle += rotation_between(&nodes[r], &nodes[r + 1]).dot(&Vector3::y().cross(&travel.normalize()));
+            rolling += dt;
+        }
     }
-    let best = power.iter().enumerate().max_by(|a, b| a.1.partial_cmp(b.1).unwrap()).unwrap().0;
-    grid[best]
+    (angle / rolling.max(dt), rolling / (t[b] - t[a]))
 }
 
 #[test]
-fn hopf_learning_finds_the_gait_frequency() {
-    let opts = LoadOptions::default();
+fn hopf_learning_finds_the_rolling_frequency_for_every_heading() {
+    // Issue 5: the learning phase (reactive drive, 50 s) brings every ω within 10 % of the
+    // rolling gait's frequency. The gait is measured from the motion over 20-50 s (the thesis:
+    // regular rolling after about 20 s). Eight headings, 45° apart.
     let monitor = vec!["cpg.ω̄".to_string()];
-    let out =
-        run_controller(Path::new("cdn/controllers/hopf_cpg.cdn"), &model(&[], None), &opts, 50.0, 1, &monitor, false)
-            .expect("runs");
-    assert!(out.failure.is_none());
-    let commands: Vec<String> = (0..36).map(|i| format!("robot.strings.target[{i},0]")).collect();
-    let cmd = columns(&out, &commands);
-    let dt = 1.0 / 60.0;
-    let window: Vec<Vec<f64>> = cmd.iter().map(|c| c[600..3000].to_vec()).collect();
-    let gait = dominant_pulsation(&window, dt);
     let learned: Vec<String> = (0..36).map(|i| format!("cpg.ω̄[{i},0]")).collect();
-    let omega: Vec<f64> = columns(&out, &learned).iter().map(|w| *w.last().unwrap()).collect();
-    let mean = omega.iter().sum::<f64>() / 36.0;
-    assert!((mean - gait).abs() <= 0.10 * gait, "mean learned {mean:.3} rad/s, gait {gait:.3} rad/s");
-    // Every string within 10% (issue 5). The 36 frequencies are held together by the consensus
-    // term (c_ω = 5: within ±2% of their mean); here (+x, t_learn = 50) they are 4-7% below
-    // this spectral estimate. With heading +z they are 11-20% below it, and 3-20% above the
-    // rolling rate measured from the motion (see the header of hopf_cpg.cdn): not checked here.
-    for (i, w) in omega.iter().enumerate() {
-        assert!((w - gait).abs() <= 0.10 * gait, "string {i}: learned {w:.3} rad/s, gait {gait:.3} rad/s");
+    let s = std::f64::consts::FRAC_1_SQRT_2;
+    let mut report = Vec::new();
+    for k in 0..8 {
+        let (hx, hz) = match k % 2 {
+            0 => ([1.0, 0.0, -1.0, 0.0][k / 2], [0.0, 1.0, 0.0, -1.0][k / 2]),
+            _ => ([s, -s, -s, s][k / 2], [s, s, -s, -s][k / 2]),
+        };
+        let opts = LoadOptions {
+            defines: vec![("hx".to_string(), hx.to_string()), ("hz".to_string(), hz.to_string())],
+            params: vec![],
+        };
+        let path = Path::new("cdn/controllers/hopf_cpg.cdn");
+        let out = run_controller(path, &model(&[], None), &opts, 50.0, 1, &monitor, false).expect("runs");
+        assert!(out.failure.is_none());
+        let (gait, share) = rolling_pulsation(&out, 20.0, 50.0, 3.0);
+        let omega: Vec<f64> = columns(&out, &learned).iter().map(|w| *w.last().unwrap()).collect();
+        let worst = omega.iter().map(|w| w / gait - 1.0).max_by(|a, b| a.abs().total_cmp(&b.abs())).unwrap();
+        report.push(format!(
+            "({hx:+.2}, {hz:+.2}): gait {gait:.3} rad/s (rolling {:.0} % of 20-50 s), ω {:.3}-{:.3}, worst {:+.1} %",
+            100.0 * share,
+            omega.iter().copied().fold(f64::INFINITY, f64::min),
+            omega.iter().copied().fold(0.0, f64::max),
+            100.0 * worst
+        ));
+        assert!(gait > 1.0, "{}", report.join("\n"));
+        assert!(worst.abs() <= 0.10, "{}", report.join("\n"));
     }
+    println!("{}", report.join("\n"));
 }
 
 #[test]

@@ -185,10 +185,12 @@ const NOTES: &str = r#"
   diagonal second-order term (the thesis gives no Hessian) adds nothing measurable.
 - Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
   spin-up and the wobble of the torque-driven roll.
-- CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the gait: with heading
-  +x every ω ends 4-7% below the commands' spectral peak (a consensus term keeps the 36 within
-  about 2% of their mean); with heading +z they end 11-20% low against a peak that itself jumps
-  between 1.4 and 2.4 rad/s from one 20 s window to the next. The Hopf CPG then
+- CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the rolling gait's
+  frequency, measured from the motion (the body's rotation about the axis across the direction
+  of travel, 20-50 s): every ω within 7% of it for eight headings 45° apart (a consensus term
+  keeps the 36 within about 2% of their mean; ω learns only while the robot rolls). The
+  commands' own spectrum is too irregular to serve as the reference (its peak jumps between
+  1.4 and 2.4 rad/s from one 20 s window to the next). The Hopf CPG then
   keeps rolling on its own: about 18 m in the 40 s after the switch (open loop; thesis 56.8 m
   over the whole 90 s protocol, our total 45 m), with a learned phase coupling between the
   oscillators (6.11), a gain on the learned amplitude and a slower frequency after the switch
