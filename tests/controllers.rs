@@ -91,33 +91,48 @@ fn sensors_are_read_before_the_commands_they_drive() {
     }
 }
 
-#[test]
-fn binding_errors_name_both_sides() {
-    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("ctl_bind");
-    std::fs::create_dir_all(&dir).unwrap();
-    let cases = [
-        (
-            "unknown",
-            "node \"robot\" { node \"strings\" { tensoin = \"zeros(36, 1)\" | in } }",
-            "E601",
-            "strings.tension",
-        ),
-        ("shape", "node \"robot\" { node \"strings\" { target = \"zeros(12, 1)\" | out } }", "E602", "36x1"),
-        ("flag", "node \"robot\" { node \"com\" { pos = \"zeros(1, 3)\" } }", "E603", "| in"),
-        ("direction", "node \"robot\" { node \"com\" { pos = \"zeros(1, 3)\" | out } }", "E604", "| in"),
-    ];
-    for (name, src, code, hint) in cases {
-        let f = dir.join(format!("{name}.cdn"));
-        std::fs::write(&f, src).unwrap();
-        let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile"))
-            .args(["sim", f.to_str().unwrap(), "--duration", "0.1", "-o"])
-            .arg(dir.join(name))
-            .output()
-            .unwrap();
-        let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(1), "{name}: {err}");
-        assert!(err.contains(code) && err.contains(hint), "{name}: expected {code} mentioning {hint}:\n{err}");
+/// The binding diagnostics of a controller against the default plant, rendered.
+fn bind_diagnostics(path: &Path) -> String {
+    let mut map = SourceMap::new();
+    let net = tensile::model::load_file(&mut map, path, &LoadOptions::default()).expect("the network loads");
+    let plant = tensile::physics::Plant::new(&model(&[], None)).expect("plant");
+    match tensile::sim::couple::Coupled::new(net, plant, 1) {
+        Err(tensile::sim::couple::SimError::Bind(ds)) => tensile::diagnostic::render(&map, &ds, false),
+        Err(e) => panic!("{}: not a binding error: {e}", path.display()),
+        Ok(_) => panic!("{}: binds", path.display()),
     }
+}
+
+#[test]
+fn binding_errors_match_their_golden_diagnostics() {
+    // tests/ui_bind/*.cdn: each names both sides (the variable and the port) with a code; the
+    // rendered text must equal its .stderr (TENSILE_BLESS=1 regenerates; review by eye).
+    let bless = std::env::var_os("TENSILE_BLESS").is_some();
+    let mut files: Vec<_> = std::fs::read_dir("tests/ui_bind").unwrap().map(|e| e.unwrap().path()).collect();
+    files.retain(|p| p.extension().is_some_and(|x| x == "cdn"));
+    files.sort();
+    assert!(files.len() >= 6, "the binding corpus has {} files", files.len());
+    let mut failed = Vec::new();
+    for f in &files {
+        let text = bind_diagnostics(f);
+        for code in text.lines().filter_map(|l| l.strip_prefix('[')).map(|l| &l[..4]) {
+            assert!(["E601", "E602", "E603", "E604"].contains(&code), "{}: {code}", f.display());
+        }
+        crate::common::compare_golden(&f.with_extension("stderr"), &text, bless, f, &mut failed);
+    }
+    crate::common::assert_goldens_match(&failed);
+}
+
+#[test]
+fn a_binding_error_stops_sim_with_exit_code_one() {
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile"))
+        .args(["sim", "tests/ui_bind/unknown_port.cdn", "--duration", "0.1", "-o"])
+        .arg(Path::new(env!("CARGO_TARGET_TMPDIR")).join("ctl_bind"))
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("E601") && err.contains("robot.strings.tension"), "{err}");
 }
 
 #[test]

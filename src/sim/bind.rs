@@ -111,7 +111,7 @@ fn bind_one(
                 format!("`{path}` is bound to port `{}`, which is {} of the plant", g.name, side(other.dir)),
                 span,
             )
-            .label(format!("the variable is {}", side(dir).replace("an ", "used as an ")))
+            .label(if dir == Direction::Input { "marked `| out`: a command" } else { "marked `| in`: a sensor" })
             .hint(format!("mark it `{flag}`")));
         }
         let names: Vec<&str> = ports.iter().filter(|p| p.dir == dir).map(|p| p.name.as_str()).collect();
