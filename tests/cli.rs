@@ -188,4 +188,24 @@ fn experiments_write_what_they_print() {
     let written = std::fs::read_to_string(&results).unwrap();
     assert_eq!(written, stdout(&o), "RESULTS.md holds exactly what the command prints");
     assert!(written.contains("| gyroscopic-flat |") && dir.join("runs/gyroscopic-flat/summary.json").exists());
+    // The notes quote the run's own figures (filled in, not typed in) and `?` for a run left out.
+    let summary = std::fs::read_to_string(dir.join("runs/gyroscopic-flat/summary.json")).unwrap();
+    let path: serde_json::Value = serde_json::from_str(&summary).unwrap();
+    let path = format!("its path length is {:.1} m", path["path_length"].as_f64().unwrap());
+    assert!(written.contains(&path), "notes without `{path}`:\n{written}");
+    assert!(written.contains("Reactive: ? m in 60 s"), "{written}");
+}
+
+#[test]
+fn a_partial_experiments_run_leaves_the_write_up_alone() {
+    let dir = scratch("cli_experiments_only");
+    let o = std::process::Command::new(env!("CARGO_BIN_EXE_tensile"))
+        .args(["experiments", "--only", "gyroscopic", "--out-dir", "runs"])
+        .current_dir(&dir)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("runs/gyroscopic-flat/trace.csv").exists());
+    assert!(!dir.join("RESULTS.md").exists(), "`--only` without `-o` wrote RESULTS.md");
+    assert!(stderr(&o).contains("left as it was"), "{}", stderr(&o));
 }

@@ -190,8 +190,10 @@ fn rotation_between(p: &[Vector3<f64>], q: &[Vector3<f64>]) -> Vector3<f64> {
     Rotation3::from_matrix_unchecked(r).scaled_axis()
 }
 
-/// The rolling gait's pulsation (rad/s) over [from, to], measured from the motion alone: the
-/// body's rotation (from the 12 node positions, frame to frame) about the horizontal axis
+/// The rolling gait's pulsation (rad/s) over [from, to], measured from the motion alone. Every
+/// string's reactive command is a function of the body's orientation, so one revolution of
+/// the rolling body is one period of every command: the gait's pulsation is the rolling rate,
+/// the body's rotation (from the 12 node positions, frame to frame) about the horizontal axis
 /// across the direction of travel, summed over the frames in which the robot rolls and
 /// divided by their time (a stall pauses the gait; it is not a slower gait). The direction of
 /// travel is the centre of mass' displacement over `smooth` s around each frame: about one
@@ -205,9 +207,9 @@ fn rolling_pulsation(out: &Outcome, from: f64, to: f64, smooth: f64) -> (f64, f6
     let (a, b) = (t.iter().position(|&x| x >= from).unwrap(), t.iter().position(|&x| x >= to).unwrap());
     let (mut angle, mut rolling) = (0.0, 0.0);
     for r in a..b {
-        let (p, q) = (com[r.saturating_sub(half)], com[(r + half).min(t.len() - 1)]);
-        let travel = Vector3::new(q[0] - p[0], 0.0, q[1] - p[1]);
-        if travel.norm() >= 0.2 * 2.0 * half as f64 * dt {
+        let (i, j) = (r.saturating_sub(half), (r + half).min(t.len() - 1));
+        let travel = Vector3::new(com[j][0] - com[i][0], 0.0, com[j][1] - com[i][1]);
+        if travel.norm() >= 0.2 * (t[j] - t[i]) {
             angle += rotation_between(&nodes[r], &nodes[r + 1]).dot(&Vector3::y().cross(&travel.normalize()));
             rolling += dt;
         }
@@ -222,17 +224,19 @@ fn hopf_learning_finds_the_rolling_frequency_for_every_heading() {
     // regular rolling after about 20 s). Eight headings, 45° apart.
     let monitor = vec!["cpg.ω̄".to_string()];
     let learned: Vec<String> = (0..36).map(|i| format!("cpg.ω̄[{i},0]")).collect();
+    // A ninth run starts ω at 3 rad/s instead of 1.5 (+x), far above every gait measured.
     let s = std::f64::consts::FRAC_1_SQRT_2;
     let mut report = Vec::new();
-    for k in 0..8 {
+    for k in 0..9 {
         let (hx, hz) = match k % 2 {
+            _ if k == 8 => (1.0, 0.0),
             0 => ([1.0, 0.0, -1.0, 0.0][k / 2], [0.0, 1.0, 0.0, -1.0][k / 2]),
             _ => ([s, -s, -s, s][k / 2], [s, s, -s, -s][k / 2]),
         };
-        let opts = LoadOptions {
-            defines: vec![("hx".to_string(), hx.to_string()), ("hz".to_string(), hz.to_string())],
-            params: vec![],
-        };
+        let mut defines = vec![("hx".to_string(), hx.to_string()), ("hz".to_string(), hz.to_string())];
+        let init = if k == 8 { "3" } else { "1.5" };
+        defines.push(("ω_init".to_string(), init.to_string()));
+        let opts = LoadOptions { defines, params: vec![] };
         let path = Path::new("cdn/controllers/hopf_cpg.cdn");
         let out = run_controller(path, &model(&[], None), &opts, 50.0, 1, &monitor, false).expect("runs");
         assert!(out.failure.is_none());
@@ -240,7 +244,7 @@ fn hopf_learning_finds_the_rolling_frequency_for_every_heading() {
         let omega: Vec<f64> = columns(&out, &learned).iter().map(|w| *w.last().unwrap()).collect();
         let worst = omega.iter().map(|w| w / gait - 1.0).max_by(|a, b| a.abs().total_cmp(&b.abs())).unwrap();
         report.push(format!(
-            "({hx:+.2}, {hz:+.2}): gait {gait:.3} rad/s (rolling {:.0} % of 20-50 s), ω {:.3}-{:.3}, worst {:+.1} %",
+            "({hx:+.2}, {hz:+.2}), ω(0) = {init}: gait {gait:.3} rad/s (rolling {:.0} % of 20-50 s), ω {:.3}-{:.3}, worst {:+.1} %",
             100.0 * share,
             omega.iter().copied().fold(f64::INFINITY, f64::min),
             omega.iter().copied().fold(0.0, f64::max),

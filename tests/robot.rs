@@ -668,10 +668,10 @@ fn quick_plant_benchmark_reports_both_terrains() {
 
 #[test]
 fn replaying_a_controllers_commands_reproduces_its_run_bit_for_bit() {
-    // The coupled benchmark's baseline: the plant fed the commands the reactive controller
+    // The coupled benchmark's baseline: the plant fed the commands the reactive and Hopf controllers
     // sent must end in exactly the coupled run's state (its times are not checked here).
     let r = tensile::cli::bench::coupled_bench(true).unwrap();
-    assert!(r.contains("bit-identical to the coupled run"), "{r}");
+    assert_eq!(r.matches("bit-identical to the coupled run").count(), 2, "{r}");
     assert!(r.contains("ratio coupled/replay") && !r.contains("NaN"), "{r}");
 }
 

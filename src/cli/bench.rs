@@ -34,12 +34,30 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-/// The reactive controller on the plant against the plant alone: at rest (no inputs) and
-/// replaying the commands the controller sent (the same trajectory, bit for bit, without the
+/// The controllers benchmarked: the reactive one (the issue's goal) and the Hopf CPG (36
+/// oscillators with a learned 36 x 36 coupling: the dearest controller).
+const CONTROLLERS: [(&str, &str); 2] =
+    [("reactive", super::robot::DEFAULT_CONTROLLER), ("hopf_cpg", "cdn/controllers/hopf_cpg.cdn")];
+
+/// Each controller on the plant against the plant alone: at rest (no inputs) and replaying
+/// the commands the controller sent (the same trajectory, bit for bit, without the
 /// controller). The goal is stated against the replay, which does the same physics work.
 pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
     let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 7) };
-    let (model, net) = bench_inputs()?;
+    let mut out = format!(
+        "coupled benchmark: controllers on the robot, flat, {secs} simulated s, no trace, fastest of {reps} interleaved run(s)\n"
+    );
+    for (name, path) in CONTROLLERS {
+        let (t, same) = bench_one(path, secs, reps)?;
+        out += &report(name, secs, &t, same);
+    }
+    Ok(out)
+}
+
+/// The three runs of one controller, interleaved `reps` times; the fastest of each, and
+/// whether the replay ended in the coupled run's state.
+fn bench_one(path: &str, secs: f64, reps: usize) -> anyhow::Result<(Times, bool)> {
+    let (model, net) = bench_inputs(path)?;
     let steps = (secs / crate::physics::Plant::new(&model)?.dt()).round() as usize;
     let (commands, coupled_end) = record_commands(&net, &model, steps)?;
     let mut t = Times { rest: f64::INFINITY, replay: f64::INFINITY, coupled: f64::INFINITY, in_plant: 0.0 };
@@ -54,8 +72,7 @@ pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
             (t.coupled, t.in_plant) = (total, plant);
         }
     }
-    let same = bits(&coupled_end) == bits(&replay_end);
-    Ok(report(secs, reps, &t, same))
+    Ok((t, bits(&coupled_end) == bits(&replay_end)))
 }
 
 struct Times {
@@ -65,15 +82,17 @@ struct Times {
     in_plant: f64,
 }
 
-/// The default model and the reactive controller.
-fn bench_inputs() -> anyhow::Result<(crate::physics::ModelFile, crate::model::network::Network)> {
+/// The default model and the controller at `path` (found from any folder).
+fn bench_inputs(path: &str) -> anyhow::Result<(crate::physics::ModelFile, crate::model::network::Network)> {
     let mut map = crate::source::SourceMap::new();
-    let model = crate::physics::load_model(&mut map, Path::new(super::robot::DEFAULT_MODEL), &[], None)
+    let model_path = super::robot::shipped(Path::new(super::robot::DEFAULT_MODEL));
+    let model = crate::physics::load_model(&mut map, &model_path, &[], None)
         .map_err(|_| anyhow::anyhow!("the model does not load"))?;
-    let text = std::fs::read_to_string(super::robot::DEFAULT_CONTROLLER)?;
+    let path = super::robot::shipped(Path::new(path));
+    let text = std::fs::read_to_string(&path)?;
     let mut map = crate::source::SourceMap::new();
-    let net = crate::model::load_str(&mut map, super::robot::DEFAULT_CONTROLLER, &text, &Default::default())
-        .map_err(|_| anyhow::anyhow!("the controller does not load"))?;
+    let net = crate::model::load_str(&mut map, &path.to_string_lossy(), &text, &Default::default())
+        .map_err(|_| anyhow::anyhow!("{} does not load", path.display()))?;
     Ok((model, net))
 }
 
@@ -149,14 +168,15 @@ fn time_coupled(
     Ok((t0.elapsed().as_secs_f64(), plant_time.as_secs_f64()))
 }
 
-fn report(secs: f64, reps: usize, t: &Times, same: bool) -> String {
+fn report(name: &str, secs: f64, t: &Times, same: bool) -> String {
     let same = if same { "bit-identical to the coupled run" } else { "DIFFERS from the coupled run" };
+    let goal = if name == "reactive" { "goal <= 1.3x; " } else { "" };
     format!(
-        "coupled benchmark: reactive controller on the robot, flat, {secs} simulated s, no trace, fastest of {reps} interleaved run(s)\n  \
+        "{name}:\n  \
          plant at rest:         {:8.3} s   {:7.0}x real time\n  \
          plant replaying:       {:8.3} s   {:7.0}x real time   (the controller's recorded commands; final state {same})\n  \
          controller + plant:    {:8.3} s   {:7.0}x real time\n  \
-         ratio coupled/replay:  {:6.2}x   (goal <= 1.3x; controller, binding and exchange: {:.1}% of the coupled run)\n  \
+         ratio coupled/replay:  {:6.2}x   ({goal}controller, binding and exchange: {:.1}% of the coupled run)\n  \
          ratio coupled/rest:    {:6.2}x   (a rolling plant against a resting one)\n",
         t.rest,
         secs / t.rest,

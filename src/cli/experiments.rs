@@ -25,17 +25,38 @@ pub const T_LEARN: f64 = 50.0;
 
 /// Horizontal displacement of the centre of mass from `t0` to the end of a trace.
 pub fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
+    after_switch(trace, t0).map(|(d, _)| d)
+}
+
+/// From `t0` to the end of a trace: the centre of mass' horizontal displacement and its angle
+/// (degrees, 0-180) from the heading the controller commanded at `t0` (`robot.heading`
+/// columns; NaN without them or for a displacement under 1 cm).
+pub fn after_switch(trace: &crate::trace::CsvTrace, t0: f64) -> Option<(f64, f64)> {
     let mut rd = csv::Reader::from_reader(trace.as_bytes());
     let header: Vec<String> = rd.headers().ok()?.iter().map(String::from).collect();
-    let (ix, iz) = (header.iter().position(|h| h == "com.x")?, header.iter().position(|h| h == "com.z")?);
-    let rows: Vec<(f64, f64, f64)> = rd
-        .records()
-        .filter_map(|r| r.ok())
-        .map(|r| (r[0].parse().unwrap_or(0.0), r[ix].parse().unwrap_or(0.0), r[iz].parse().unwrap_or(0.0)))
-        .collect();
-    let start = rows.iter().find(|r| r.0 >= t0)?;
-    let end = rows.last()?;
-    Some(((end.1 - start.1).powi(2) + (end.2 - start.2).powi(2)).sqrt())
+    let col = |name: &str| header.iter().position(|h| h == name);
+    let (ix, iz) = (col("com.x")?, col("com.z")?);
+    let heading = (col("robot.heading[0,0]"), col("robot.heading[0,2]"));
+    let mut start: Option<csv::StringRecord> = None;
+    let mut end = None;
+    for r in rd.records().filter_map(|r| r.ok()) {
+        if start.is_none() && r[0].parse::<f64>().is_ok_and(|t| t >= t0) {
+            start = Some(r.clone());
+        }
+        end = Some(r);
+    }
+    let (start, end) = (start?, end?);
+    let num = |r: &csv::StringRecord, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
+    let (dx, dz) = (num(&end, ix) - num(&start, ix), num(&end, iz) - num(&start, iz));
+    let d = dx.hypot(dz);
+    let angle = match heading {
+        (Some(hx), Some(hz)) if d > 0.01 => {
+            let (hx, hz) = (num(&start, hx), num(&start, hz));
+            ((dx * hx + dz * hz) / (d * hx.hypot(hz))).clamp(-1.0, 1.0).acos().to_degrees()
+        }
+        _ => f64::NAN,
+    };
+    Some((d, angle))
 }
 
 /// Arguments of `tensile experiments`.
@@ -44,7 +65,7 @@ pub struct ExperimentsArgs {
     /// Only the experiments whose names contain this text.
     #[arg(long)]
     pub only: Option<String>,
-    /// Where to write the write-up.
+    /// Where to write the write-up (with `--only`, only when given).
     #[arg(short = 'o', long = "output", default_value = "RESULTS.md")]
     pub output: PathBuf,
     /// Folder for each experiment's trace.csv and summary.json.
@@ -93,8 +114,14 @@ fn load_model(path: &Path, params: &[String], terrain: Option<&str>, name: &str)
     })
 }
 
-/// Runs one experiment into `OUT_DIR/NAME/` and returns its table row.
-fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<String> {
+/// An experiment's figures, for the notes' `{NAME.FIELD}` placeholders.
+struct Figures {
+    summary: crate::sim::summary::Summary,
+    after: Option<(f64, f64)>,
+}
+
+/// Runs one experiment into `OUT_DIR/NAME/` and returns its table row and figures.
+fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<(String, Figures)> {
     check_motors(s)?;
     let thesis = s.experiment.as_ref().map_or("", |e| e.thesis.as_str());
     let controller = s.controller.clone().unwrap_or_else(|| super::robot::DEFAULT_CONTROLLER.to_string());
@@ -128,8 +155,9 @@ fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<String> {
     let m = &out.summary;
     let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
     let switch = s.experiment.as_ref().and_then(|e| e.switch).filter(|t| duration > *t);
-    let cpg = switch.and_then(|t| displacement_after(&out.trace, t)).map(|d| format!("{d:.1} m")).unwrap_or_default();
-    Ok(format!(
+    let after = switch.and_then(|t| after_switch(&out.trace, t));
+    let cpg = after.map(|(d, a)| format!("{d:.1} m, {a:.0}°")).unwrap_or_default();
+    let row = format!(
         "| {} | `{}` | {} | {} s | {:.1} m{stopped} | {cpg} | {:.2} m/s | {} | {:.0}% | {} |",
         s.name,
         controller.trim_start_matches("cdn/controllers/"),
@@ -140,7 +168,39 @@ fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<String> {
         super::coupled::degrees(m.heading_error_deg),
         m.pp_share * 100.0,
         thesis
-    ))
+    );
+    Ok((row, Figures { summary: out.summary, after }))
+}
+
+/// The notes with every `{NAME.FIELD}` replaced by that experiment's figure (FIELD: distance,
+/// speed, path, heading, after, after_angle); `?` for an experiment that did not run.
+fn fill(notes: &str, figures: &std::collections::HashMap<String, Figures>) -> String {
+    let mut out = String::new();
+    let mut rest = notes;
+    while let Some(i) = rest.find('{') {
+        out.push_str(&rest[..i]);
+        let Some(j) = rest[i..].find('}') else { break };
+        let key = &rest[i + 1..i + j];
+        out.push_str(&figure(key, figures).unwrap_or_else(|| "?".into()));
+        rest = &rest[i + j + 1..];
+    }
+    out.push_str(rest);
+    out
+}
+
+fn figure(key: &str, figures: &std::collections::HashMap<String, Figures>) -> Option<String> {
+    let (name, field) = key.rsplit_once('.')?;
+    let f = figures.get(name)?;
+    let m = &f.summary;
+    Some(match field {
+        "distance" => format!("{:.1}", m.distance),
+        "speed" => format!("{:.2}", m.mean_speed),
+        "path" => format!("{:.1}", m.path_length),
+        "heading" => format!("{:.1}", m.heading_error_deg),
+        "after" => format!("{:.1}", f.after?.0),
+        "after_angle" => format!("{:.0}", f.after?.1),
+        _ => return None,
+    })
 }
 
 /// Runs `tensile experiments`.
@@ -149,19 +209,33 @@ pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
     let mut text = String::new();
     let _ = writeln!(text, "# Results: the thesis' experiments in tensile\n");
     let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model.display(), super::run::DEFAULT_SEED, MOTORS.join(", "));
-    let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | after {T_LEARN} s (CPG alone) | mean speed | heading error | PP share | thesis |");
+    let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | after {T_LEARN} s (CPG alone): distance, angle off the heading | mean speed | heading error | PP share | thesis |");
     let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|");
     print!("{text}");
+    let mut figures = std::collections::HashMap::new();
     for s in scenarios.iter().filter(|s| a.only.as_deref().is_none_or(|o| s.name.contains(o))) {
-        let row = run_one(a, s)?;
+        let (row, f) = run_one(a, s)?;
         println!("{row}");
         let _ = writeln!(text, "{row}");
+        figures.insert(s.name.clone(), f);
     }
-    text.push_str(NOTES);
-    print!("{NOTES}");
-    crate::trace::write_atomic(&a.output, text.as_bytes())?;
+    let notes = fill(NOTES, &figures);
+    text.push_str(&notes);
+    print!("{notes}");
+    // A partial run (`--only`) must not replace the whole write-up unless asked to with `-o`.
+    let write_up = a.only.is_none() || super::explicit("output");
+    if write_up {
+        crate::trace::write_atomic(&a.output, text.as_bytes())?;
+    }
     if !super::quiet() {
-        eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display());
+        match write_up {
+            true => eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display()),
+            false => eprintln!(
+                "tensile: wrote {} ({} left as it was: `--only` writes a write-up only with `-o FILE`)",
+                a.out_dir.display(),
+                a.output.display()
+            ),
+        }
     }
     Ok(0)
 }
@@ -169,40 +243,48 @@ pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
 const NOTES: &str = r#"
 ## Notes
 
+Figures in these notes are filled in from the runs above (placeholders in the notes' text
+in `src/cli/experiments.rs`); averages over other headings or switch times come from the
+controllers' tests and headers.
+
 - Motor limits set the rolling speed: the thesis states none; the model's 0.5 m/s and 5 m/s²
-  come close to its "up to 1 m/s" with the reactive controller (0.83 m/s; SUPERball's
+  come close to its "up to 1 m/s" with the reactive controller ({reactive-flat.speed} m/s; SUPERball's
   0.2 m/s and 2 m/s² give 0.26 m/s over 60 s, the robot stalling for stretches). Every
   figure is quoted with them.
-- Reactive: 50 m in 60 s (0.83 m/s, thesis up to 1 m/s); it climbs the 8° slope (12.7 m in
-  60 s uphill) and crosses bumps and random relief.
-- IK (6.4): IK1 rolls 30 m in 60 s (0.51 m/s; 31.5 m on average over four headings, worst
-  27 m) against the thesis' up to 0.57 m/s; IK2 about 20 m (26 m on average over the four
+- Reactive: {reactive-flat.distance} m in 60 s ({reactive-flat.speed} m/s, thesis up to 1 m/s); it climbs the 8° slope
+  ({reactive-uphill8.distance} m in 60 s uphill) and crosses bumps ({reactive-bumps.distance} m) and random relief
+  ({reactive-random.distance} m).
+- IK (6.4): IK1 rolls {ik1-flat.distance} m in 60 s ({ik1-flat.speed} m/s; 31.5 m on average over four headings,
+  worst 27 m) against the thesis' up to 0.57 m/s; IK2 {ik2-flat.distance} m (26 m on average over the four
   headings), with the same parameters. The Jacobian estimated by finite
   differences (6.7) needs an excitation dither and a least-squares fit to be usable (with the
   literal one-step 6.7 the robot barely moves: 4 m), and IK1's update runs with a leak towards
   the mid-range rest length (a 67 ms filter towards ℓ0 + (α/β) Jᵀ Δp; as a near-pure
   integrator its commands outran the motors and the robot rocked back and forth). IK2's
   diagonal second-order term (the thesis gives no Hessian) adds nothing measurable.
-- Gyroscopic: 38.8 m in 60 s (thesis 53 m); its path length is 53 m, the difference being the
-  spin-up and the wobble of the torque-driven roll.
+- Gyroscopic: {gyroscopic-flat.distance} m in 60 s (thesis 53 m); its path length is {gyroscopic-flat.path} m, the
+  difference being the spin-up and the wobble of the torque-driven roll.
 - CPGs: learning (50 s, reactive driving) brings the oscillators' ω to the rolling gait's
   frequency, measured from the motion (the body's rotation about the axis across the direction
   of travel, 20-50 s): every ω within 7% of it for eight headings 45° apart (a consensus term
   keeps the 36 within about 2% of their mean; ω learns only while the robot rolls). The
   commands' own spectrum is too irregular to serve as the reference (its peak jumps between
   1.4 and 2.4 rad/s from one 20 s window to the next). The Hopf CPG then
-  keeps rolling on its own: about 18 m in the 40 s after the switch (open loop; thesis 56.8 m
-  over the whole 90 s protocol, our total 45 m), with a learned phase coupling between the
-  oscillators (6.11), a gain on the learned amplitude and a slower frequency after the switch
-  (stated in the file); like the thesis' open loop it does not hold the heading (it curves:
-  19.5° heading error over the run). The height feedback (here a phase lock to each string's
-  height, since the printed -k h halved the distance) gives about the same (thesis 74.3 m). The
-  AWO CPG, with the same three changes (its phases coupled by the learned 6.11 terms), rolls
-  about 19 m after the switch (each change alone: under 6 m). The hybrid (6.22-6.23, on the Hopf
-  CPG) rolls 23 m after the switch and 63.6 m in all, the straightest and longest CPG path, as
-  in the thesis: a heading coupling of the inner oscillators to the reactive rule's heading
-  signal d_i = v · v_i holds any heading (42 of 42 runs over switch times 45-55 s and six
-  headings kept within 30° of it); the ξ correction of 6.23 alone did not (8 of 28).
+  keeps rolling on its own: {hopf-cpg-90.after} m in the 40 s after the switch (open loop; thesis 56.8 m
+  over the whole 90 s protocol, our total {hopf-cpg-90.distance} m), with a learned phase coupling between
+  the oscillators (6.11), a gain on the learned amplitude and a slower frequency after the
+  switch (stated in the file); like the thesis' open loop it does not hold the heading: after
+  the switch it rolls {hopf-cpg-90.after_angle}° off it ({hopf-cpg-90.heading}° over the whole run, most of which the
+  reactive drive steered). The height feedback (here a phase lock to each string's height,
+  since the printed -k h halved the distance) gives about the same: {hopf-height-90.after} m after the
+  switch, {hopf-height-90.after_angle}° off the heading (thesis 74.3 m in all, ours {hopf-height-90.distance} m). The AWO CPG, with
+  the same three changes (its phases coupled by the learned 6.11 terms), rolls
+  {awo-cpg-90.after} m after the switch (each change alone: under 6 m). The hybrid (6.22-6.23, on the Hopf
+  CPG) rolls {hybrid-90.after} m after the switch, {hybrid-90.after_angle}° off the heading, and {hybrid-90.distance} m in all,
+  the straightest and longest CPG path, as in the thesis: a heading coupling of the inner
+  oscillators to the reactive rule's heading signal d_i = v · v_i holds any heading (42 of 42
+  runs over switch times 45-55 s and six headings kept within 30° of it); the ξ correction
+  of 6.23 alone did not (8 of 28).
 - The slope descends toward +x; `reactive-uphill8` heads up it (heading -x).
 - The physics engine differs (rapier3d here, Bullet in the thesis' NTRT): contact, friction
   and damping models differ, so figures agree in kind (which controllers roll, how straight)
