@@ -4,7 +4,7 @@
 //! `order`) through the same coupled path as `tensile sim`, each into its own folder with
 //! trace.csv, summary.json and manifest.json, and RESULTS.md: one row per experiment with our
 //! figures beside the thesis', printed on stdout as it is written; the notes quote the runs'
-//! figures through `{NAME.FIELD}` placeholders ([`fill`]). Every experiment sets the
+//! figures through `{NAME.FIELD}` placeholders (`fill`). Every experiment sets the
 //! same motor limits [`MOTORS`] in its `[params]` (checked here, stated in the output),
 //! because the rolling speed is set by them and the thesis does not give them.
 
