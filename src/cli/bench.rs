@@ -34,10 +34,11 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
     Ok(0)
 }
 
-/// The controllers benchmarked: the reactive one (the issue's goal) and the Hopf CPG (36
-/// oscillators with a learned 36 x 36 coupling: the dearest controller).
-const CONTROLLERS: [(&str, &str); 2] =
-    [("reactive", super::robot::DEFAULT_CONTROLLER), ("hopf_cpg", "cdn/controllers/hopf_cpg.cdn")];
+/// The controllers benchmarked (name, file, whether the 1.3x goal applies): the reactive one
+/// (the issue's goal) and the Hopf CPG (36 oscillators with a learned 36 x 36 coupling: the
+/// dearest controller).
+const CONTROLLERS: [(&str, &str, bool); 2] =
+    [("reactive", super::robot::DEFAULT_CONTROLLER, true), ("hopf_cpg", "cdn/controllers/hopf_cpg.cdn", false)];
 
 /// Each controller on the plant against the plant alone: at rest (no inputs) and replaying
 /// the commands the controller sent (the same trajectory, bit for bit, without the
@@ -47,9 +48,9 @@ pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
     let mut out = format!(
         "coupled benchmark: controllers on the robot, flat, {secs} simulated s, no trace, fastest of {reps} interleaved run(s)\n"
     );
-    for (name, path) in CONTROLLERS {
+    for (name, path, goal) in CONTROLLERS {
         let (t, same) = bench_one(path, secs, reps)?;
-        out += &report(name, secs, &t, same);
+        out += &report(name, goal, secs, &t, same);
     }
     Ok(out)
 }
@@ -89,9 +90,7 @@ fn bench_inputs(path: &str) -> anyhow::Result<(crate::physics::ModelFile, crate:
     let model = crate::physics::load_model(&mut map, &model_path, &[], None)
         .map_err(|_| anyhow::anyhow!("the model does not load"))?;
     let path = super::robot::shipped(Path::new(path));
-    let text = std::fs::read_to_string(&path)?;
-    let mut map = crate::source::SourceMap::new();
-    let net = crate::model::load_str(&mut map, &path.to_string_lossy(), &text, &Default::default())
+    let net = crate::model::load_file(&mut map, &path, &Default::default())
         .map_err(|_| anyhow::anyhow!("{} does not load", path.display()))?;
     Ok((model, net))
 }
@@ -116,12 +115,7 @@ fn record_commands(
         c.step()?;
         out.push(snapshot(&c));
     }
-    Ok((out, plant_outputs(&c.plant)))
-}
-
-/// Every output value of the plant (its state as the controller sees it).
-fn plant_outputs(p: &crate::physics::Plant) -> Vec<f64> {
-    p.outputs().to_vec()
+    Ok((out, c.plant.outputs().to_vec()))
 }
 
 fn bits(v: &[f64]) -> Vec<u64> {
@@ -150,7 +144,7 @@ fn time_replay(model: &crate::physics::ModelFile, commands: &[Commands]) -> anyh
             plant.write_input(*id, values)?;
         }
     }
-    Ok((t0.elapsed().as_secs_f64(), plant_outputs(&plant)))
+    Ok((t0.elapsed().as_secs_f64(), plant.outputs().to_vec()))
 }
 
 /// The coupled run: its total time and the time spent in the plant's step.
@@ -168,9 +162,9 @@ fn time_coupled(
     Ok((t0.elapsed().as_secs_f64(), plant_time.as_secs_f64()))
 }
 
-fn report(name: &str, secs: f64, t: &Times, same: bool) -> String {
+fn report(name: &str, goal: bool, secs: f64, t: &Times, same: bool) -> String {
     let same = if same { "bit-identical to the coupled run" } else { "DIFFERS from the coupled run" };
-    let goal = if name == "reactive" { "goal <= 1.3x; " } else { "" };
+    let goal = if goal { "goal <= 1.3x; " } else { "" };
     format!(
         "{name}:\n  \
          plant at rest:         {:8.3} s   {:7.0}x real time\n  \

@@ -49,15 +49,11 @@ pub fn after_switch(trace: &crate::trace::CsvTrace, t0: f64) -> Option<(f64, f64
     let (start, end) = (start?, end?);
     let num = |r: &csv::StringRecord, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
     let (dx, dz) = (num(&end, ix) - num(&start, ix), num(&end, iz) - num(&start, iz));
-    let d = dx.hypot(dz);
     let angle = match heading {
-        (Some(hx), Some(hz)) if d > 0.01 => {
-            let (hx, hz) = (num(&start, hx), num(&start, hz));
-            ((dx * hx + dz * hz) / (d * hx.hypot(hz))).clamp(-1.0, 1.0).acos().to_degrees()
-        }
+        (Some(hx), Some(hz)) => crate::sim::summary::angle_off_deg([dx, dz], [num(&start, hx), num(&start, hz)]),
         _ => f64::NAN,
     };
-    Some((d, angle))
+    Some((dx.hypot(dz), angle))
 }
 
 /// Arguments of `tensile experiments`.

@@ -89,25 +89,25 @@ impl Coupled {
 
     /// Steps 5, 6, then 1-3 of the next step: after it the row at the new time is ready.
     pub fn step(&mut self) -> Result<(), SimError> {
-        let h = self.plant.dt();
         self.plant.step()?;
-        self.runner.step(h).map_err(SimError::Controller)?;
-        self.read();
-        self.runner.refresh();
-        self.write()
+        self.controller_step()
     }
 
     /// [`Coupled::step`], returning the wall time the plant's step took (for benchmarks).
     pub fn step_timed(&mut self) -> Result<std::time::Duration, SimError> {
-        let h = self.plant.dt();
         let t0 = std::time::Instant::now();
         self.plant.step()?;
         let plant = t0.elapsed();
-        self.runner.step(h).map_err(SimError::Controller)?;
+        self.controller_step()?;
+        Ok(plant)
+    }
+
+    /// Step 6, then 1-3 of the next step (the plant has already stepped).
+    fn controller_step(&mut self) -> Result<(), SimError> {
+        self.runner.step(self.plant.dt()).map_err(SimError::Controller)?;
         self.read();
         self.runner.refresh();
-        self.write()?;
-        Ok(plant)
+        self.write()
     }
 
     /// Simulated time.

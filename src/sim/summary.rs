@@ -108,15 +108,7 @@ impl Tracker {
         let h = plant.input(self.heading);
         let d = [self.last[0] - self.start[0], self.last[2] - self.start[2]];
         let distance = (d[0] * d[0] + d[1] * d[1]).sqrt();
-        let hn = (h[0] * h[0] + h[2] * h[2]).sqrt();
-        // A robot that moved less than a centimetre has no direction: the error is NaN
-        // (null in summary.json, "n/a" on the summary line).
-        let heading_error_deg = if distance > 0.01 && hn > 1e-12 {
-            let c = ((d[0] * h[0] + d[1] * h[2]) / (distance * hn)).clamp(-1.0, 1.0);
-            c.acos().to_degrees()
-        } else {
-            f64::NAN
-        };
+        let heading_error_deg = angle_off_deg(d, [h[0], h[2]]);
         let duration = self.t - self.t0;
         let (pp, from_p) = pp_counts(&self.contacts);
         Summary {
@@ -134,6 +126,19 @@ impl Tracker {
             transitions_from_planar: from_p,
             pp_share: if from_p > 0 { pp as f64 / from_p as f64 } else { 0.0 },
         }
+    }
+}
+
+/// The angle (degrees, 0-180) between a horizontal displacement `d` and a heading `h`, both
+/// (x, z). A robot that moved less than a centimetre has no direction, nor has a zero heading:
+/// the angle is then NaN (null in summary.json, "n/a" on the summary line).
+pub fn angle_off_deg(d: [f64; 2], h: [f64; 2]) -> f64 {
+    let distance = (d[0] * d[0] + d[1] * d[1]).sqrt();
+    let hn = (h[0] * h[0] + h[1] * h[1]).sqrt();
+    if distance > 0.01 && hn > 1e-12 {
+        ((d[0] * h[0] + d[1] * h[1]) / (distance * hn)).clamp(-1.0, 1.0).acos().to_degrees()
+    } else {
+        f64::NAN
     }
 }
 
