@@ -1,6 +1,10 @@
 //! build.rs: records the git revision tensile is built from as `TENSILE_GIT_REVISION` (for
 //! manifest.json): `git rev-parse HEAD`, with `-dirty` when tracked files have changes, or
 //! `unknown` when git or the repository is absent. It never fails the build.
+//!
+//! It also lists the shipped data (the robot model, `cdn/lib`, the controllers and the
+//! scenarios: every `.cdn` and `.toml` file) into `OUT_DIR/shipped.rs`, which the library
+//! embeds (`session::data`), so an installed binary finds them without the source tree.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -10,8 +14,34 @@ fn git(root: &Path, args: &[&str]) -> Option<String> {
     o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
+/// The folders whose `.cdn` and `.toml` files are shipped inside the binary.
+const SHIPPED: [&str; 4] = ["models", "cdn/lib", "cdn/controllers", "cdn/scenarios"];
+
+/// Writes `OUT_DIR/shipped.rs`: a slice of `(relative path, bytes)`, sorted by path.
+fn write_shipped(root: &Path) {
+    let mut files: Vec<String> = Vec::new();
+    for dir in SHIPPED {
+        let Ok(entries) = std::fs::read_dir(root.join(dir)) else { continue };
+        for e in entries.flatten() {
+            let p = e.path();
+            if p.is_file() && p.extension().is_some_and(|x| x == "cdn" || x == "toml") {
+                files.push(format!("{dir}/{}", e.file_name().to_string_lossy()));
+            }
+        }
+    }
+    files.sort();
+    let mut out = String::from("&[\n");
+    for f in &files {
+        out.push_str(&format!("    ({f:?}, include_bytes!(concat!(env!(\"CARGO_MANIFEST_DIR\"), \"/{f}\"))),\n"));
+    }
+    out.push_str("]\n");
+    let dest = PathBuf::from(std::env::var("OUT_DIR").unwrap_or_else(|_| ".".into())).join("shipped.rs");
+    let _ = std::fs::write(dest, out);
+}
+
 fn main() {
     let root = PathBuf::from(std::env::var("CARGO_MANIFEST_DIR").unwrap_or_else(|_| ".".into()));
+    write_shipped(&root);
     let revision = match git(&root, &["rev-parse", "HEAD"]) {
         Some(h) if h.len() >= 40 && h.bytes().all(|b| b.is_ascii_hexdigit()) => {
             let dirty = git(&root, &["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());

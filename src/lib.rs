@@ -5,7 +5,9 @@
 //! The pipeline, one module per phase (see ARCHITECTURE.md):
 //! `syntax` (text to AST) → `model` (AST to flat [`model::network::Network`]) → `compile`
 //! (network to an instruction list) → `vm` (evaluates it) → `integrate` (RK4 / Euler) →
-//! `physics` (the rapier plant) → `sim` (coupled loop) → `trace` (output) → `cli`.
+//! `trace` (the typed trace, its CSV, plots, the replay page) → `physics` (the rapier plant)
+//! → `sim` (the coupled step, the run's figures) → `session` (a run as a library value:
+//! [`session::SimSpec`], [`session::Session`]) → `cli` (the command line).
 #![warn(missing_docs)]
 
 pub mod cli;
@@ -15,6 +17,7 @@ pub mod expr;
 pub mod integrate;
 pub mod model;
 pub mod physics;
+pub mod session;
 pub mod sim;
 pub mod source;
 pub mod syntax;

@@ -3,9 +3,9 @@
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 use std::path::Path;
-use tensile::cli::coupled::{run_controller, Outcome};
-use tensile::cli::experiments::displacement_after;
 use tensile::model::LoadOptions;
+use tensile::session::{Outcome, Session, SimSpec};
+use tensile::sim::summary::displacement_after;
 use tensile::source::SourceMap;
 
 /// The motor limits of the experiments (RESULTS.md).
@@ -17,11 +17,25 @@ fn model(params: &[&str], terrain: Option<&str>) -> tensile::physics::ModelFile 
     tensile::physics::load_model(&mut map, Path::new("models/icosahedron.toml"), &p, terrain).expect("model loads")
 }
 
+const HOPF: &str = "cdn/controllers/hopf_cpg.cdn";
+
+/// The spec's controller, loaded with its defines.
+fn controller(spec: &SimSpec) -> std::sync::Arc<tensile::session::Controller> {
+    let path = spec.controller.as_deref().expect("a controller");
+    std::sync::Arc::new(tensile::session::Controller::load(path, &spec.defines, &[]).expect("loads"))
+}
+
 fn run(controller: &str, params: &[&str], terrain: Option<&str>, defines: &[(&str, &str)], seconds: f64) -> Outcome {
-    let opts =
-        LoadOptions { defines: defines.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(), params: vec![] };
-    let out =
-        run_controller(Path::new(controller), &model(params, terrain), &opts, seconds, 1, &[], false).expect("runs");
+    let spec = SimSpec {
+        defines: defines.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect(),
+        params: params.iter().map(|s| s.to_string()).collect(),
+        terrain: terrain.map(str::to_string),
+        duration: seconds,
+        ..SimSpec::controller(controller)
+    };
+    let mut session = Session::new(&spec).unwrap_or_else(|f| panic!("{controller}: {}", f.render(false)));
+    session.run();
+    let out = session.finish();
     assert!(out.failure.is_none(), "{controller} stopped early");
     out
 }
@@ -66,7 +80,7 @@ fn changing_the_heading_turns_the_path() {
 fn coupled_runs_are_bit_identical() {
     let a = run("cdn/controllers/reactive.cdn", &[], None, &[], 2.0);
     let b = run("cdn/controllers/reactive.cdn", &[], None, &[], 2.0);
-    assert_eq!(a.trace.as_bytes(), b.trace.as_bytes());
+    assert_eq!(a.trace.to_csv(), b.trace.to_csv());
 }
 
 #[test]
@@ -79,7 +93,7 @@ fn sensors_are_read_before_the_commands_they_drive() {
     let lib = std::fs::canonicalize("cdn/lib/robot.cdn").unwrap();
     std::fs::write(&f, format!("include \"{}\"\nnode \"robot\" {{ node \"strings\" {{ target = \"robot.strings.rest + 0.01 * sin(robot.time)\" | out }} }}\n", lib.display())).unwrap();
     let out = run(f.to_str().unwrap(), &[], None, &[], 0.5);
-    let text = String::from_utf8(out.trace.as_bytes().to_vec()).unwrap();
+    let text = String::from_utf8(out.trace.to_csv()).unwrap();
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
     let rest0 = header.iter().position(|h| *h == "string0.rest").expect("rest column");
@@ -150,7 +164,7 @@ fn every_controller_has_a_matching_coupled_golden() {
 
 /// Columns of a trace by name.
 fn columns(out: &Outcome, names: &[String]) -> Vec<Vec<f64>> {
-    let text = String::from_utf8(out.trace.as_bytes().to_vec()).unwrap();
+    let text = String::from_utf8(out.trace.to_csv()).unwrap();
     let mut rd = csv::Reader::from_reader(text.as_bytes());
     let header: Vec<String> = rd.headers().unwrap().iter().map(String::from).collect();
     let idx: Vec<usize> =
@@ -236,9 +250,10 @@ fn hopf_learning_finds_the_rolling_frequency_for_every_heading() {
         let mut defines = vec![("hx".to_string(), hx.to_string()), ("hz".to_string(), hz.to_string())];
         let init = if k == 8 { "3" } else { "1.5" };
         defines.push(("ω_init".to_string(), init.to_string()));
-        let opts = LoadOptions { defines, params: vec![] };
-        let path = Path::new("cdn/controllers/hopf_cpg.cdn");
-        let out = run_controller(path, &model(&[], None), &opts, 50.0, 1, &monitor, false).expect("runs");
+        let spec = SimSpec { defines, duration: 50.0, monitor: monitor.clone(), ..SimSpec::controller(HOPF) };
+        let mut session = Session::with_controller(&spec, &controller(&spec)).expect("starts");
+        session.run();
+        let out = session.finish();
         assert!(out.failure.is_none());
         let (gait, share) = rolling_pulsation(&out, 20.0, 50.0, 3.0);
         let omega: Vec<f64> = columns(&out, &learned).iter().map(|w| *w.last().unwrap()).collect();

@@ -3,7 +3,6 @@
 //! output), every subcommand has a section in docs/cli.md and examples in its `--help`, and
 //! the cheap command lines of docs/cli.md run.
 
-use clap::CommandFactory;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -143,8 +142,17 @@ fn language_examples_pass() {
     assert!(count >= 30, "only {count} examples");
 }
 
+/// The subcommands `tensile --help` lists (its `Commands:` section, without `help`).
 fn subcommands() -> Vec<String> {
-    tensile::cli::Cli::command().get_subcommands().map(|c| c.get_name().to_string()).collect()
+    let o = tensile_in(Path::new(ROOT), &["--help"]);
+    let text = String::from_utf8_lossy(&o.stdout).into_owned();
+    let section = text.split("Commands:").nth(1).expect("a Commands: section").split("\n\n").next().unwrap_or("");
+    section
+        .lines()
+        .filter_map(|l| l.split_whitespace().next())
+        .filter(|n| *n != "help")
+        .map(str::to_string)
+        .collect()
 }
 
 #[test]

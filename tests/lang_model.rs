@@ -71,14 +71,14 @@ fn defines_refs_and_calc() {
 
 #[test]
 fn command_line_defines_win() {
-    let opts = LoadOptions { defines: vec![("n".into(), "2".into())], params: vec![] };
+    let opts = LoadOptions { defines: vec![("n".into(), "2".into())], ..Default::default() };
     let n = net_with(r#"defines { n = 5 } node "h{1:@n}" { x = 1 }"#, &opts);
     assert_eq!(paths(&n), ["h1.x", "h2.x"]);
 }
 
 #[test]
 fn params_override_values() {
-    let opts = LoadOptions { defines: vec![], params: vec![("a.k".into(), "2 * 3".into())] };
+    let opts = LoadOptions { params: vec![("a.k".into(), "2 * 3".into())], ..Default::default() };
     let n = net_with(r#"node "a" { k = 1 }"#, &opts);
     assert_eq!(expr_of(&n, "a.k"), "2 * 3");
 }

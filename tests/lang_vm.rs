@@ -382,14 +382,15 @@ fn listing_shows_each_block() {
 
 #[test]
 fn language_benchmark_agrees() {
-    let report = tensile::cli::bench_lang::lang_bench(true);
+    let o = crate::common::tensile(&["bench", "lang", "--quick"]);
+    let report = crate::common::stdout(&o);
     assert!(report.contains("(agree)"), "{report}");
 }
 
 #[test]
 #[ignore]
 fn language_benchmark_full() {
-    println!("{}", tensile::cli::bench_lang::lang_bench(false));
+    println!("{}", crate::common::stdout(&crate::common::tensile(&["bench", "lang"])));
 }
 
 // ---- property test: compiled expressions against a reference evaluator ----

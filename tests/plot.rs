@@ -6,7 +6,7 @@
 
 use crate::common::{scratch, stderr, tensile};
 use tensile::trace::plot::{outputs, standard, to_svg, Figure, Panel, Series};
-use tensile::trace::table::Table;
+use tensile::trace::csv::read as parse_trace;
 
 const ROWS: usize = 101;
 
@@ -60,7 +60,7 @@ fn close(a: f64, b: f64, tol: f64) -> bool {
 
 #[test]
 fn trajectory_svg_puts_every_row_where_the_axes_say() {
-    let table = Table::parse(&circle_csv()).unwrap();
+    let table = parse_trace(&circle_csv()).unwrap();
     let svg = to_svg(&standard::trajectory(&table, None).unwrap());
     let doc = roxmltree::Document::parse(&svg).expect("valid XML");
     let lines = series(&doc);
@@ -93,7 +93,7 @@ fn sim_plots_split_phases_at_t_learn_from_the_manifest() {
     let dir = scratch("plot_phases");
     std::fs::write(dir.join("trace.csv"), circle_csv()).unwrap();
     std::fs::write(dir.join("manifest.json"), r#"{"defines": {"t_learn": "3", "n": "36"}}"#).unwrap();
-    let files = tensile::cli::plot::sim_plots(&dir).unwrap();
+    let files = tensile::session::plots::sim_plots(&dir).unwrap();
     assert_eq!(files, vec![dir.join("trajectory.svg"), dir.join("outputs.svg")]);
     // Rows with t < 3: t = 2π i / 100 < 3 ⇔ i < 47.75, so rows 0..=47.
     let learning = (0..ROWS).filter(|&i| std::f64::consts::TAU * i as f64 / 100.0 < 3.0).count();
@@ -123,7 +123,7 @@ fn sim_plots_split_phases_at_t_learn_from_the_manifest() {
         let x: f64 = vline.attribute("x1").unwrap().parse().unwrap();
         assert!(close(x, mt(3.0), 0.6), "switch at t = 3 s: {x} px");
     }
-    let again = tensile::cli::plot::sim_plots(&dir).unwrap();
+    let again = tensile::session::plots::sim_plots(&dir).unwrap();
     assert_eq!(std::fs::read_to_string(&again[1]).unwrap(), text, "same trace, same bytes");
 }
 
@@ -212,7 +212,7 @@ fn sim_plot_of_a_short_run_has_one_point_per_row() {
     let dir = scratch("plot_sim");
     let o = tensile(&["sim", "--duration", "0.5", "--plot", "-q", "-o", dir.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
-    let trace = Table::parse(&std::fs::read_to_string(dir.join("trace.csv")).unwrap()).unwrap();
+    let trace = parse_trace(&std::fs::read_to_string(dir.join("trace.csv")).unwrap()).unwrap();
     let doc_text = std::fs::read_to_string(dir.join("trajectory.svg")).unwrap();
     let lines = series(&roxmltree::Document::parse(&doc_text).unwrap());
     assert_eq!(lines.iter().map(|l| l.1.len()).sum::<usize>(), trace.rows());
@@ -230,7 +230,7 @@ fn passive_outputs_and_phase_split_of_a_column_plot() {
     // Without controller columns, outputs.svg shows the strings' rest lengths.
     let csv: String =
         circle_csv().lines().map(|l| l.split(',').take(6).collect::<Vec<_>>().join(",")).collect::<Vec<_>>().join("\n");
-    let table = Table::parse(&csv).unwrap();
+    let table = parse_trace(&csv).unwrap();
     let fig = outputs::outputs(&table, None, None).unwrap();
     assert!(fig.title.contains("rest lengths"), "{}", fig.title);
     let doc_text = to_svg(&fig);
@@ -321,7 +321,7 @@ fn outputs_plot_the_commands_of_whichever_port_the_controller_drives() {
         ),
     ];
     for (extra, titles, expect) in cases {
-        let table = Table::parse(&plant_csv(&extra)).unwrap();
+        let table = parse_trace(&plant_csv(&extra)).unwrap();
         let svg = to_svg(&outputs::outputs(&table, None, None).unwrap());
         let doc = roxmltree::Document::parse(&svg).unwrap();
         let names: Vec<String> = series(&doc).into_iter().map(|s| s.0).collect();
@@ -340,7 +340,7 @@ fn outputs_plot_the_commands_of_whichever_port_the_controller_drives() {
         }
     }
     // No controller columns: the plant's 36 rest lengths, 0.45 + 0.001 i.
-    let table = Table::parse(&plant_csv(&[])).unwrap();
+    let table = parse_trace(&plant_csv(&[])).unwrap();
     let fig = outputs::outputs(&table, None, None).unwrap();
     assert!(fig.title.starts_with("Passive run"), "{}", fig.title);
     let svg = to_svg(&fig);
@@ -379,7 +379,7 @@ fn passive_and_inner_target_runs_plot_rest_lengths_with_the_motor_range() {
         let names: Vec<String> = series(&doc).into_iter().map(|s| s.0).collect();
         assert_eq!(names.len(), n, "{names:?}");
         assert!(names.iter().all(|s| s.starts_with("string ")), "{names:?}");
-        let trace = Table::parse(&std::fs::read_to_string(out.join("trace.csv")).unwrap()).unwrap();
+        let trace = parse_trace(&std::fs::read_to_string(out.join("trace.csv")).unwrap()).unwrap();
         let want = if n == 36 { trace.column("string0.rest") } else { trace.column("robot.inner.target[0,0]") };
         for p in panels(&doc) {
             assert_eq!(texts(p, "ylabel"), [ylabel]);

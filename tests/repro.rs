@@ -274,7 +274,7 @@ fn bad_scenarios_give_located_diagnostics() {
         let expect = text.lines().next().unwrap().strip_prefix("# expect: ").expect("an expect line");
         let (code, at) = expect.split_once(' ').unwrap();
         let mut map = tensile::source::SourceMap::new();
-        let ds = tensile::cli::scenario::load(&mut map, rel).expect_err("a bad scenario");
+        let ds = tensile::session::scenario::load(&mut map, rel).expect_err("a bad scenario");
         let got = tensile::diagnostic::render(&map, &ds, false);
         assert!(got.contains(&format!("[{code}]")), "{}:\n{got}", rel.display());
         assert!(got.contains(&format!("{}:{at} ]", rel.display())), "{} at {at}:\n{got}", rel.display());

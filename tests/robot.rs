@@ -561,7 +561,7 @@ fn fnv(bytes: &[u8]) -> u64 {
 fn trace_hash(terrain: &str) -> u64 {
     let mut p = Plant::new(&model(&[], Some(terrain))).unwrap();
     let (trace, _) = tensile::sim::run_passive(&mut p, 3.0).unwrap();
-    fnv(trace.as_bytes())
+    fnv(&trace.to_csv())
 }
 
 #[test]
@@ -626,40 +626,44 @@ fn ports_are_unique_named_and_cover_the_trace() {
 }
 
 #[test]
-fn cli_sim_writes_a_passive_trace() {
-    use tensile::cli::robot::{sim, SimArgs};
+fn a_passive_session_records_every_output_port_and_writes_its_folder() {
+    use tensile::session::{Manifest, OutputDir, Session, SimSpec};
     let dir = std::env::temp_dir().join(format!("tensile-robot-{}", std::process::id()));
-    let args = |terrain: &str| SimArgs {
-        controller: None,
-        passive: true,
-        defines: Vec::new(),
-        monitor: Vec::new(),
+    let spec = |terrain: &str| SimSpec {
         model: MODEL.into(),
         terrain: Some(terrain.into()),
         duration: 0.5,
         params: vec!["strings.k=900".into()],
         seed: Some(3),
-        out: dir.clone(),
-        ..SimArgs::default()
+        ..SimSpec::passive()
     };
-    sim(&args("bumps")).unwrap();
+    let mut s = Session::new(&spec("bumps")).unwrap();
+    s.run();
+    let info = Manifest::of(&s.run_info(), vec!["test".into()]).unwrap();
+    let scene = tensile::sim::scene::scene(s.model(), &s.title(), [0.0; 4]);
+    let out = s.finish();
+    assert!(out.failure.is_none());
+    let folder = OutputDir::new(&dir).unwrap();
+    folder.write_run(&out, &info, &scene).unwrap();
     let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].starts_with("time,node0.x,"), "{}", &lines[0][..40]);
+    // 0.5 s at 1/60 s: 30 steps, 31 rows.
     assert_eq!(lines.len(), 1 + 31);
-    // A bad terrain is refused before anything is written.
+    assert_eq!(out.trace.rows(), 31);
+    assert_eq!(info.params.model, ["strings.k=900"]);
+    // A bad terrain is refused before anything runs, with a coded diagnostic.
+    let e = Session::new(&spec("hills")).err().expect("hills is no terrain");
+    assert!(e.diagnostics.iter().any(|d| d.code == "E508"), "{}", e.render(false));
     let _ = std::fs::remove_dir_all(&dir);
-    assert!(sim(&args("hills")).is_err());
-    assert!(!dir.join("trace.csv").exists());
-    let _ = std::fs::remove_dir_all(&dir);
-    let listing = tensile::cli::robot::ports_text(&model(&["motors.mode=impedance"], None));
+    let listing = tensile::physics::layout::listing(&model(&["motors.mode=impedance"], None));
     assert!(listing.contains("impedance.stiffness") && listing.contains("12x3"), "{listing}");
 }
 
 #[test]
 fn quick_plant_benchmark_reports_both_terrains() {
     // A smoke run only: the numbers are not checked (speed is measured by `tensile bench`).
-    let r = tensile::physics::bench::plant_bench(true);
+    let r = crate::common::stdout(&crate::common::tensile(&["bench", "plant", "--quick"]));
     for word in ["flat", "random", "ratio", "real time"] {
         assert!(r.contains(word), "{r}");
     }
@@ -670,7 +674,7 @@ fn quick_plant_benchmark_reports_both_terrains() {
 fn replaying_a_controllers_commands_reproduces_its_run_bit_for_bit() {
     // The coupled benchmark's baseline: the plant fed the commands the reactive and Hopf controllers
     // sent must end in exactly the coupled run's state (its times are not checked here).
-    let r = tensile::cli::bench::coupled_bench(true).unwrap();
+    let r = crate::common::stdout(&crate::common::tensile(&["bench", "sim", "--quick"]));
     assert_eq!(r.matches("bit-identical to the coupled run").count(), 2, "{r}");
     assert!(r.contains("ratio coupled/replay") && !r.contains("NaN"), "{r}");
 }

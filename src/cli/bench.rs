@@ -26,7 +26,7 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
         print!("{}", super::bench_lang::lang_bench(a.quick));
     }
     if a.which == "plant" || a.which == "all" {
-        print!("{}", crate::physics::bench::plant_bench(a.quick));
+        print!("{}", super::bench_plant::plant_bench(a.quick));
     }
     if a.which == "sim" || a.which == "all" {
         print!("{}", coupled_bench(a.quick)?);
@@ -38,7 +38,7 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
 /// (the goal) and the Hopf CPG (36 oscillators with a learned 36 x 36 coupling: the
 /// dearest controller).
 const CONTROLLERS: [(&str, &str, bool); 2] =
-    [("reactive", super::robot::DEFAULT_CONTROLLER, true), ("hopf_cpg", "cdn/controllers/hopf_cpg.cdn", false)];
+    [("reactive", crate::session::data::DEFAULT_CONTROLLER, true), ("hopf_cpg", "cdn/controllers/hopf_cpg.cdn", false)];
 
 /// Each controller on the plant against the plant alone: at rest (no inputs) and replaying
 /// the commands the controller sent (the same trajectory, bit for bit, without the
@@ -86,11 +86,12 @@ struct Times {
 /// The default model and the controller at `path` (found from any folder).
 fn bench_inputs(path: &str) -> anyhow::Result<(crate::physics::ModelFile, crate::model::network::Network)> {
     let mut map = crate::source::SourceMap::new();
-    let model_path = super::robot::shipped(Path::new(super::robot::DEFAULT_MODEL));
+    let model_path = crate::session::data::locate(Path::new(crate::session::data::DEFAULT_MODEL));
     let model = crate::physics::load_model(&mut map, &model_path, &[], None)
         .map_err(|_| anyhow::anyhow!("the model does not load"))?;
-    let path = super::robot::shipped(Path::new(path));
-    let net = crate::model::load_file(&mut map, &path, &Default::default())
+    let path = crate::session::data::locate(Path::new(path));
+    let opts = crate::model::LoadOptions { library: crate::session::controller::library_dirs(), ..Default::default() };
+    let net = crate::model::load_file(&mut map, &path, &opts)
         .map_err(|_| anyhow::anyhow!("{} does not load", path.display()))?;
     Ok((model, net))
 }

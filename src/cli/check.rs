@@ -1,8 +1,8 @@
 //! `tensile check`: diagnostics only, and `--display` of resolved equations and values.
 
-use super::{ModelOpts, Reported};
+use super::{ModelOpts, Reported, Reporter};
 use crate::compile;
-use crate::diagnostic::{render, Diagnostic};
+use crate::diagnostic::Diagnostic;
 use crate::integrate::Runner;
 use crate::model::network::{ActionKind, Network, VarId};
 use crate::source::SourceMap;
@@ -23,44 +23,42 @@ pub struct CheckArgs {
     pub model: ModelOpts,
 }
 
-/// Loads and compiles a network, printing its diagnostics; None when it has errors.
+/// Loads and compiles a network, printing its diagnostics and warnings; None when it has errors.
 pub fn load_and_compile(
     map: &mut SourceMap,
     file: &std::path::Path,
     opts: &ModelOpts,
-    color: bool,
+    r: &Reporter,
 ) -> anyhow::Result<Option<(Network, compile::program::Program)>> {
     let lo = opts.load_options()?;
     let net = match crate::model::load_file(map, file, &lo) {
         Ok(n) => n,
-        Err(ds) => return report(map, &ds, color),
+        Err(ds) => return report(map, &ds, r),
     };
-    super::warn_unused_defines(&net);
+    r.diagnostics(map, &crate::session::controller::unused_defines(&net));
     match compile::compile(&net) {
         Ok(p) => Ok(Some((net, p))),
-        Err(ds) => report(map, &ds, color),
+        Err(ds) => report(map, &ds, r),
     }
 }
 
-fn report<T>(map: &SourceMap, ds: &[Diagnostic], color: bool) -> anyhow::Result<Option<T>> {
-    eprint!("{}", render(map, ds, color));
+fn report<T>(map: &SourceMap, ds: &[Diagnostic], r: &Reporter) -> anyhow::Result<Option<T>> {
+    r.diagnostics(map, ds);
     let n = ds.len();
     eprintln!("error: {n} error{} found", if n == 1 { "" } else { "s" });
     Ok(None)
 }
 
 /// Runs `tensile check`.
-pub fn check(a: &CheckArgs, color: bool) -> anyhow::Result<i32> {
+pub fn check(a: &CheckArgs, r: &Reporter) -> anyhow::Result<i32> {
     let mut failed = 0;
     for f in &a.files {
         let mut map = SourceMap::new();
-        let Some((net, program)) = load_and_compile(&mut map, f, &a.model, color)? else {
+        let Some((net, program)) = load_and_compile(&mut map, f, &a.model, r)? else {
             failed += 1;
             continue;
         };
-        if !super::quiet() {
-            eprintln!("{}: ok ({})", f.display(), summary(&net));
-        }
+        r.info(format!("{}: ok ({})", f.display(), summary(&net)));
         if !a.display.is_empty() {
             display(&net, program, &a.display)?;
         }
@@ -73,7 +71,7 @@ pub fn check(a: &CheckArgs, color: bool) -> anyhow::Result<i32> {
 
 /// "3 nodes, 7 variables (2 states), 4 actions, RK4".
 pub fn summary(net: &Network) -> String {
-    let states = states(net).len();
+    let states = crate::session::select::states(net).len();
     let method = match net.method {
         crate::model::network::Method::RungeKutta => "RK4",
         crate::model::network::Method::Euler => "Euler",
@@ -88,24 +86,14 @@ pub fn summary(net: &Network) -> String {
     )
 }
 
-/// The states of a network: integrated flag or a derivative action.
-pub fn states(net: &Network) -> Vec<VarId> {
-    (0..net.variables.len() as u32)
-        .map(VarId)
-        .filter(|&v| {
-            net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative)
-        })
-        .collect()
-}
-
 fn display(net: &Network, program: compile::program::Program, sels: &[String]) -> anyhow::Result<()> {
     let mut runner = Runner::new(Arc::new(program), net.method, 0);
     let values_ok = runner.begin(0.0).is_ok();
     let name = |v: VarId| net.var(v).path.clone();
-    let state_set = states(net);
+    let state_set = crate::session::select::states(net);
     let mut out = String::new();
     for sel in sels {
-        let ids = super::select::select(net, sel).map_err(|m| super::UsageError(format!("--display: {m}")))?;
+        let ids = crate::session::select::select(net, sel).map_err(|m| super::UsageError(format!("--display: {m}")))?;
         for id in ids {
             let v = net.var(id);
             let kind = if state_set.contains(&id) {

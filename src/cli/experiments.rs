@@ -8,12 +8,13 @@
 //! same motor limits [`MOTORS`] in its `[params]` (checked here, stated in the output),
 //! because the rolling speed is set by them and the thesis does not give them.
 
-use super::coupled::{describe_terrain, run_controller};
-use super::scenario::Scenario;
-use crate::physics::ModelFile;
-use crate::source::SourceMap;
+use super::robot::{degrees, describe_terrain};
+use super::{Reported, Reporter};
+use crate::session::output::{summary_json, OutputDir};
+use crate::session::{data, Manifest, Overlay, Scenario, Session};
+use crate::sim::summary::after_switch;
 use std::fmt::Write as _;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 
 /// Motor limits of every experiment (the thesis states none; see RESULTS.md).
 pub const MOTORS: &[&str] = &["motors.max_velocity=0.5", "motors.max_acceleration=5"];
@@ -24,63 +25,29 @@ pub const SCENARIOS: &str = "cdn/scenarios";
 /// When the learning controllers hand over to the CPG (their `t_learn` default).
 pub const T_LEARN: f64 = 50.0;
 
-/// Horizontal displacement of the centre of mass from `t0` to the end of a trace.
-pub fn displacement_after(trace: &crate::trace::CsvTrace, t0: f64) -> Option<f64> {
-    after_switch(trace, t0).map(|(d, _)| d)
-}
-
-/// From `t0` to the end of a trace: the centre of mass' horizontal displacement and its angle
-/// (degrees, 0-180) from the heading the controller commanded at `t0` (`robot.heading`
-/// columns; NaN without them or for a displacement under 1 cm).
-pub fn after_switch(trace: &crate::trace::CsvTrace, t0: f64) -> Option<(f64, f64)> {
-    let mut rd = csv::Reader::from_reader(trace.as_bytes());
-    let header: Vec<String> = rd.headers().ok()?.iter().map(String::from).collect();
-    let col = |name: &str| header.iter().position(|h| h == name);
-    let (ix, iz) = (col("com.x")?, col("com.z")?);
-    let heading = (col("robot.heading[0,0]"), col("robot.heading[0,2]"));
-    let mut start: Option<csv::StringRecord> = None;
-    let mut end = None;
-    for r in rd.records().filter_map(|r| r.ok()) {
-        if start.is_none() && r[0].parse::<f64>().is_ok_and(|t| t >= t0) {
-            start = Some(r.clone());
-        }
-        end = Some(r);
-    }
-    let (start, end) = (start?, end?);
-    let num = |r: &csv::StringRecord, i: usize| r[i].parse::<f64>().unwrap_or(f64::NAN);
-    let (dx, dz) = (num(&end, ix) - num(&start, ix), num(&end, iz) - num(&start, iz));
-    let angle = match heading {
-        (Some(hx), Some(hz)) => crate::sim::summary::angle_off_deg([dx, dz], [num(&start, hx), num(&start, hz)]),
-        _ => f64::NAN,
-    };
-    Some((dx.hypot(dz), angle))
-}
-
 /// Arguments of `tensile experiments`.
 #[derive(clap::Args, Debug)]
 pub struct ExperimentsArgs {
     /// Only the experiments whose names contain this text.
     #[arg(long)]
     pub only: Option<String>,
-    /// Where to write the write-up (with `--only`, only when given).
-    #[arg(short = 'o', long = "output", default_value = "RESULTS.md")]
-    pub output: PathBuf,
+    /// Where to write the write-up [default: RESULTS.md] (with `--only`, only when given).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
     /// Folder for each experiment's trace.csv and summary.json.
     #[arg(long, default_value = "out/experiments")]
     pub out_dir: PathBuf,
-    /// The model file (when given, it replaces the scenarios' `model`).
-    #[arg(long, default_value = super::robot::DEFAULT_MODEL)]
-    pub model: PathBuf,
+    /// The model file (when given, it replaces the scenarios' `model`) [default: models/icosahedron.toml].
+    #[arg(long)]
+    pub model: Option<PathBuf>,
     /// The folder of scenario files.
     #[arg(long, default_value = SCENARIOS)]
     pub scenarios: PathBuf,
 }
 
-/// The model file of an experiment: `--model` when given, else the scenario's.
-fn model_path(a: &ExperimentsArgs, s: &Scenario) -> PathBuf {
-    match &s.model {
-        Some(m) if !super::explicit("model") => PathBuf::from(m),
-        _ => a.model.clone(),
+impl ExperimentsArgs {
+    fn model(&self) -> PathBuf {
+        self.model.clone().unwrap_or_else(|| PathBuf::from(data::DEFAULT_MODEL))
     }
 }
 
@@ -103,14 +70,6 @@ fn check_motors(s: &Scenario) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn load_model(path: &Path, params: &[String], terrain: Option<&str>, name: &str) -> anyhow::Result<ModelFile> {
-    let mut map = SourceMap::new();
-    crate::physics::load_model(&mut map, &super::robot::shipped(path), params, terrain).map_err(|d| {
-        eprint!("{}", crate::diagnostic::render(&map, &d.0, false));
-        anyhow::anyhow!("the model does not load for {name}")
-    })
-}
-
 /// An experiment's figures, for the notes' `{NAME.FIELD}` placeholders.
 struct Figures {
     summary: crate::sim::summary::Summary,
@@ -121,36 +80,23 @@ struct Figures {
 fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<(String, Figures)> {
     check_motors(s)?;
     let thesis = s.experiment.as_ref().map_or("", |e| e.thesis.as_str());
-    let controller = s.controller.clone().unwrap_or_else(|| super::robot::DEFAULT_CONTROLLER.to_string());
-    let duration = s.duration.unwrap_or(60.0);
-    let mp = model_path(a, s);
-    let (mut model_params, ctl_params) = super::coupled::split_params(&super::robot::shipped(&mp), &s.params);
-    let manifest_params = super::manifest::Params { model: model_params.clone(), controller: ctl_params.clone() };
-    if let Some(seed) = s.seed {
-        model_params.push(format!("terrain.random.seed={seed}"));
-    }
-    let model = load_model(&mp, &model_params, s.terrain.as_deref(), &s.name)?;
-    let opts = super::ModelOpts { defines: s.defines.clone(), params: ctl_params }.load_options()?;
-    let seed = s.seed.unwrap_or(super::run::DEFAULT_SEED);
-    let path = super::robot::shipped(Path::new(&controller));
-    let out = run_controller(&path, &model, &opts, duration, seed, &s.monitor, false)?;
-    let dir = a.out_dir.join(&s.name);
-    let json = serde_json::to_string_pretty(&out.summary)? + "\n";
-    crate::trace::write_atomic(&dir.join("summary.json"), json.as_bytes())?;
-    crate::trace::write_atomic(&dir.join("trace.csv"), out.trace.as_bytes())?;
-    let info = super::manifest::RunInfo {
-        model_path: &mp,
-        model: &model,
-        controller_files: &out.files,
-        scenario: Some(&s.path),
-        defines: &out.defines,
-        params: manifest_params,
-        seed: Some(seed),
-        duration,
-    };
-    super::manifest::write(&dir, &info)?;
+    let controller = s.controller.clone().unwrap_or_else(|| data::DEFAULT_CONTROLLER.to_string());
+    let spec = s.spec().overlay(&Overlay { model: a.model.clone(), ..Overlay::default() });
+    let duration = spec.duration;
+    let mut session = Session::new(&spec).map_err(|f| {
+        eprint!("{}", f.render(false));
+        anyhow::anyhow!("{} does not start", s.name)
+    })?;
+    session.run();
+    let manifest = Manifest::of(&session.run_info(), std::env::args().collect())?;
+    let model = session.model().clone();
+    let out = session.finish();
+    let dir = OutputDir::new(a.out_dir.join(&s.name)).map_err(|f| anyhow::anyhow!("{f}"))?;
+    dir.write("summary.json", summary_json(&out.summary).as_bytes())?;
+    dir.write("trace.csv", &out.trace.to_csv())?;
+    dir.write("manifest.json", manifest.to_json().as_bytes())?;
     let m = &out.summary;
-    let stopped = out.failure.as_ref().map(|(_, t)| format!(" (stopped at {t:.1} s)")).unwrap_or_default();
+    let stopped = out.failure.as_ref().map(|f| format!(" (stopped at {:.1} s)", f.time)).unwrap_or_default();
     let switch = s.experiment.as_ref().and_then(|e| e.switch).filter(|t| duration > *t);
     let after = switch.and_then(|t| after_switch(&out.trace, t));
     let cpg = after.map(|(d, a)| format!("{d:.1} m, {a:.0}°")).unwrap_or_default();
@@ -162,7 +108,7 @@ fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<(String, Figures
         duration,
         m.distance,
         m.mean_speed,
-        super::coupled::degrees(m.heading_error_deg),
+        degrees(m.heading_error_deg),
         m.pp_share * 100.0,
         thesis
     );
@@ -201,11 +147,16 @@ fn figure(key: &str, figures: &std::collections::HashMap<String, Figures>) -> Op
 }
 
 /// Runs `tensile experiments`.
-pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
-    let scenarios = super::scenario::experiments(&super::robot::shipped(&a.scenarios), super::use_color("auto"))?;
+pub fn experiments(a: &ExperimentsArgs, r: &Reporter) -> anyhow::Result<i32> {
+    let scenarios = crate::session::scenario::experiments(&data::locate(&a.scenarios)).map_err(|f| {
+        let n = f.errors();
+        r.diagnostics(&f.sources, &f.diagnostics);
+        anyhow::Error::new(Reported(n))
+    })?;
+    let output = a.output.clone().unwrap_or_else(|| PathBuf::from("RESULTS.md"));
     let mut text = String::new();
     let _ = writeln!(text, "# Results: the thesis' experiments in tensile\n");
-    let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model.display(), super::run::DEFAULT_SEED, MOTORS.join(", "));
+    let _ = writeln!(text, "Written by `tensile experiments` (do not edit by hand). Every run: the model `{}`, seed {}, motor limits {}, controller step 1/60 s. Distance is the horizontal end-to-end distance of the centre of mass; mean speed is distance / duration; PP share is the share of planar-to-planar transitions among those starting from a planar contact (thesis section 7).\n", a.model().display(), crate::session::spec::DEFAULT_SEED, MOTORS.join(", "));
     let _ = writeln!(text, "| experiment | controller | terrain | duration | distance | after {T_LEARN} s (CPG alone): distance, angle off the heading | mean speed | heading error | PP share | thesis |");
     let _ = writeln!(text, "|---|---|---|---|---|---|---|---|---|---|");
     print!("{text}");
@@ -220,20 +171,18 @@ pub fn experiments(a: &ExperimentsArgs) -> anyhow::Result<i32> {
     text.push_str(&notes);
     print!("{notes}");
     // A partial run (`--only`) must not replace the whole write-up unless asked to with `-o`.
-    let write_up = a.only.is_none() || super::explicit("output");
+    let write_up = a.only.is_none() || a.output.is_some();
     if write_up {
-        crate::trace::write_atomic(&a.output, text.as_bytes())?;
+        crate::trace::write_atomic(&output, text.as_bytes())?;
     }
-    if !super::quiet() {
-        match write_up {
-            true => eprintln!("tensile: wrote {} and {}", a.output.display(), a.out_dir.display()),
-            false => eprintln!(
-                "tensile: wrote {} ({} left as it was: `--only` writes a write-up only with `-o FILE`)",
-                a.out_dir.display(),
-                a.output.display()
-            ),
-        }
-    }
+    r.info(match write_up {
+        true => format!("tensile: wrote {} and {}", output.display(), a.out_dir.display()),
+        false => format!(
+            "tensile: wrote {} ({} left as it was: `--only` writes a write-up only with `-o FILE`)",
+            a.out_dir.display(),
+            output.display()
+        ),
+    });
     Ok(0)
 }
 

@@ -1,27 +1,25 @@
 //! cli: the `tensile` command line.
 //!
-//! Owns: argument parsing (clap), reading files, turning diagnostics into text on stderr, and
-//! exit codes: 0 success, 1 model, compile or runtime error (and failed golden tests),
-//! 2 usage error. Data goes to stdout or files; messages go to stderr. anyhow is used here
-//! only, never in the library.
+//! Owns: argument parsing (clap), laying the options given over a scenario's
+//! (`session::Overlay`), turning diagnostics into text on stderr through one [`Reporter`]
+//! (`--color`, `-q`), progress bars, and exit codes: 0 success, 1 model, compile or runtime
+//! error (and failed golden tests), 2 usage error. Runs themselves are `session`'s. Data goes
+//! to stdout or files; messages go to stderr. anyhow is used here only, never in the library.
 
 pub mod bench;
 pub mod bench_lang;
+mod bench_plant;
 mod check;
 pub mod completions;
-pub mod coupled;
 pub mod experiments;
 mod golden;
-pub mod manifest;
 pub mod plot;
 pub mod progress;
 pub mod robot;
 pub mod run;
-pub mod scenario;
-mod select;
 pub mod view;
 
-use clap::{CommandFactory, FromArgMatches, Parser, Subcommand};
+use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
 
 /// tensile: Codyn-style dynamical-system networks, integrated by RK4, coupled to a tensegrity robot.
@@ -134,13 +132,18 @@ pub struct ModelOpts {
 }
 
 impl ModelOpts {
-    /// The load options, or a usage message.
+    /// The load options (the shipped library on the include path), or a usage message.
     pub fn load_options(&self) -> anyhow::Result<crate::model::LoadOptions> {
-        Ok(crate::model::LoadOptions { defines: pairs(&self.defines, "-D")?, params: pairs(&self.params, "-p")? })
+        let defines = pairs(&self.defines, "-D")?;
+        let mut opts = crate::session::controller::load_options(&defines, &self.params)
+            .map_err(|d| anyhow::Error::new(UsageError(d.message)))?;
+        opts.defines = defines;
+        Ok(opts)
     }
 }
 
-fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String)>> {
+/// `NAME=VALUE` arguments of `flag` as pairs, or a usage error.
+pub fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String)>> {
     items
         .iter()
         .map(|s| match s.split_once('=') {
@@ -160,68 +163,78 @@ pub struct UsageError(pub String);
 #[error("{0} error(s) reported")]
 pub struct Reported(pub usize);
 
-/// Warns on stderr about each `-D` that the network neither declares nor uses (a likely
-/// typo that would silently run the defaults), suggesting the nearest define.
-pub fn warn_unused_defines(net: &crate::model::network::Network) {
-    for name in &net.unused_defines {
-        let known = net.defines.iter().map(|(n, _)| n.as_str()).filter(|n| !net.unused_defines.iter().any(|u| u == n));
-        let hint = crate::diagnostic::did_you_mean(name, known).map(|h| format!("; {h}")).unwrap_or_default();
-        eprintln!("warning: -D {name} is not a define of this network (nothing declares or uses it){hint}");
+/// How messages reach stderr: with colours or not, and whether anything but errors is shown.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Reporter {
+    /// ANSI colours in diagnostics.
+    pub color: bool,
+    /// Print nothing but errors (no progress bar, no summary lines, no warnings).
+    pub quiet: bool,
+}
+
+impl Reporter {
+    /// From `--color auto|always|never` and `-q`.
+    pub fn new(color: &str, quiet: bool) -> Reporter {
+        let color = match color {
+            "always" => true,
+            "never" => false,
+            _ => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+        };
+        Reporter { color, quiet }
     }
-}
 
-/// Whether diagnostics on stderr get colours.
-pub fn use_color(flag: &str) -> bool {
-    match flag {
-        "always" => true,
-        "never" => false,
-        _ => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+    /// Prints diagnostics (warnings only without `-q`).
+    pub fn diagnostics(&self, map: &crate::source::SourceMap, ds: &[crate::diagnostic::Diagnostic]) {
+        use crate::diagnostic::Severity;
+        let shown: Vec<_> = ds.iter().filter(|d| !self.quiet || d.severity == Severity::Error).cloned().collect();
+        eprint!("{}", crate::diagnostic::render(map, &shown, self.color));
     }
-}
 
-static QUIET: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+    /// Prints a failure's diagnostics; the error that ends the command (exit 2 for a usage
+    /// problem, else 1).
+    pub fn failed(&self, f: crate::session::Failed) -> anyhow::Error {
+        if f.usage {
+            let text: Vec<String> = f.diagnostics.iter().map(|d| d.message.clone()).collect();
+            return UsageError(text.join("; ")).into();
+        }
+        self.diagnostics(&f.sources, &f.diagnostics);
+        Reported(f.errors().max(1)).into()
+    }
 
-/// Whether `-q/--quiet` was given: print nothing but errors.
-pub fn quiet() -> bool {
-    QUIET.load(std::sync::atomic::Ordering::Relaxed)
-}
+    /// A line on stderr, unless quiet.
+    pub fn info(&self, line: impl std::fmt::Display) {
+        if !self.quiet {
+            eprintln!("{line}");
+        }
+    }
 
-static MATCHES: std::sync::OnceLock<clap::ArgMatches> = std::sync::OnceLock::new();
-
-/// Whether the subcommand's option `id` (its field name) was given on the command line, as
-/// opposed to left at its default (a scenario's value then applies).
-pub fn explicit(id: &str) -> bool {
-    let sub = MATCHES.get().and_then(|m| m.subcommand()).map(|(_, m)| m);
-    sub.and_then(|m| m.try_get_raw(id).ok().flatten().and(m.value_source(id)))
-        == Some(clap::parser::ValueSource::CommandLine)
+    /// A progress bar for `steps` steps of `dt` (shown on a terminal after a second, unless quiet).
+    pub fn progress(&self, label: impl Into<String>, steps: usize, dt: f64) -> progress::Progress {
+        progress::Progress::new(label, steps, dt, !self.quiet)
+    }
 }
 
 /// Runs the command line; returns the process exit code.
 pub fn main() -> i32 {
-    let parsed = Cli::command().try_get_matches().and_then(|m| Cli::from_arg_matches(&m).map(|c| (c, m)));
-    let cli = match parsed {
-        Ok((c, m)) => {
-            let _ = MATCHES.set(m);
-            c
-        }
+    let cli = match Cli::try_parse() {
+        Ok(c) => c,
         Err(e) => {
             let code = if e.use_stderr() { 2 } else { 0 };
             let _ = e.print();
             return code;
         }
     };
-    let color = use_color(&cli.color);
-    QUIET.store(cli.quiet, std::sync::atomic::Ordering::Relaxed);
+    let r = Reporter::new(&cli.color, cli.quiet);
     let result = match &cli.command {
-        Command::Check(a) => check::check(a, color),
-        Command::Run(a) => run::run(a, color),
-        Command::Test(a) => golden::test(a, color),
-        Command::Ports(a) => robot::ports(a).map(|_| 0),
-        Command::Sim(a) => robot::sim(a).map(|_| 0),
+        Command::Check(a) => check::check(a, &r),
+        Command::Run(a) => run::run(a, &r),
+        Command::Test(a) => golden::test(a, &r),
+        Command::Ports(a) => robot::ports(a, &r).map(|_| 0),
+        Command::Sim(a) => robot::sim(a, &r).map(|_| 0),
         Command::Bench(a) => bench::bench(a),
-        Command::Experiments(a) => experiments::experiments(a),
-        Command::Plot(a) => plot::plot(a).map(|_| 0),
-        Command::View(a) => view::view(a).map(|_| 0),
+        Command::Experiments(a) => experiments::experiments(a, &r),
+        Command::Plot(a) => plot::plot(a, &r).map(|_| 0),
+        Command::View(a) => view::view(a, &r).map(|_| 0),
         Command::Completions(a) => completions::completions(a).map(|_| 0),
     };
     match result {

@@ -1,13 +1,12 @@
 //! cli/plot: `tensile plot` and the standard plots of `tensile sim --plot`.
 //!
-//! Owns: reading the trace, the run's manifest.json (the learning/CPG switch time, the
-//! controller's `t_learn` define; terrain and duration for the title) and scene.json (the
-//! motor range `rest_range`, what ran), choosing the output format from the extension, and
-//! writing the files atomically. The drawing is `tensile::trace::plot`.
+//! Owns: the arguments of `tensile plot`, choosing the columns and the output format from the
+//! extension, and writing the file atomically. The drawing is `tensile::trace::plot`; the
+//! standard plots of an output folder are `session::plots`'.
 
-use super::UsageError;
-use crate::trace::plot::{self, outputs, standard, Figure};
-use crate::trace::table::Table;
+use super::{Reporter, UsageError};
+use crate::trace::plot::{self, standard, Figure};
+use crate::trace::Trace;
 use anyhow::Context;
 use std::path::{Path, PathBuf};
 
@@ -72,9 +71,17 @@ fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 }
 
 /// Reads and parses a trace, naming the file in any error.
-pub fn read_table(path: &Path) -> anyhow::Result<Table> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the trace `{}`", path.display()))?;
-    Table::parse(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))
+pub fn read_table(path: &Path) -> anyhow::Result<Trace> {
+    crate::session::plots::read_trace(path).map_err(anyhow::Error::msg)
+}
+
+/// The standard plots of a `tensile sim` output folder (see `session::plots::sim_plots`),
+/// each reported on stderr.
+pub fn sim_plots(dir: &Path, r: &Reporter) -> anyhow::Result<()> {
+    for p in crate::session::plots::sim_plots(dir).map_err(anyhow::Error::msg)? {
+        r.info(format!("plot: wrote {}", p.display()));
+    }
+    Ok(())
 }
 
 /// The trace and the `--y` patterns. `--y` takes several values, so in `--y com.x run/trace.csv`
@@ -95,7 +102,7 @@ fn trace_and_columns(args: &PlotArgs) -> anyhow::Result<(PathBuf, Vec<String>)> 
 }
 
 /// `tensile plot`.
-pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
+pub fn plot(args: &PlotArgs, r: &Reporter) -> anyhow::Result<()> {
     let (trace, y) = trace_and_columns(args)?;
     let args = &PlotArgs { trace: Some(trace.clone()), y, ..args.clone() };
     let out = args.out.clone().unwrap_or_else(|| trace.with_extension("svg"));
@@ -124,10 +131,10 @@ pub fn plot(args: &PlotArgs) -> anyhow::Result<()> {
         size,
     };
     let fig = standard::columns(&table, &opts).map_err(|e| anyhow::anyhow!("{}: {e}", trace.display()))?;
-    write_figure(&fig, &out, format)
+    write_figure(&fig, &out, format, r)
 }
 
-fn default_y(t: &Table, x: usize) -> anyhow::Result<Vec<usize>> {
+fn default_y(t: &Trace, x: usize) -> anyhow::Result<Vec<usize>> {
     let ys: Vec<usize> = (0..t.columns.len()).filter(|&i| i != x).collect();
     if ys.is_empty() {
         return Err(UsageError("the trace has one column only: nothing to plot against it".into()).into());
@@ -144,74 +151,13 @@ fn default_y(t: &Table, x: usize) -> anyhow::Result<Vec<usize>> {
     Ok(ys)
 }
 
-fn write_figure(fig: &Figure, out: &Path, format: Format) -> anyhow::Result<()> {
+fn write_figure(fig: &Figure, out: &Path, format: Format, r: &Reporter) -> anyhow::Result<()> {
     let bytes = match format {
         Format::Svg => plot::to_svg(fig).into_bytes(),
         Format::Png => plot::to_png(fig, 1.0)?,
     };
     crate::trace::write_atomic(out, &bytes).with_context(|| format!("cannot write `{}`", out.display()))?;
-    if !super::quiet() {
-        eprintln!("plot: wrote {}", out.display());
-    }
+    r.info(format!("plot: wrote {}", out.display()));
     Ok(())
 }
 
-/// A JSON file of the output folder, if it is there and parses.
-fn json_in(dir: &Path, name: &str) -> Option<serde_json::Value> {
-    serde_json::from_str(&std::fs::read_to_string(dir.join(name)).ok()?).ok()
-}
-
-/// The learning-to-CPG switch time of a run: the `t_learn` define in `DIR/manifest.json`.
-fn phase_from_manifest(manifest: Option<&serde_json::Value>) -> Option<f64> {
-    match manifest?.get("defines")?.get("t_learn")? {
-        serde_json::Value::String(s) => s.trim().parse().ok(),
-        serde_json::Value::Number(n) => n.as_f64(),
-        _ => None,
-    }
-}
-
-/// The motors' `[min_rest, max_rest]` from `DIR/scene.json` (`rest_range`).
-fn rest_range(scene: Option<&serde_json::Value>) -> Option<(f64, f64)> {
-    let r = scene?.get("rest_range")?.as_array()?;
-    match r[..] {
-        [ref lo, ref hi] => Some((lo.as_f64()?, hi.as_f64()?)),
-        _ => None,
-    }
-}
-
-/// What ran, for the trajectory's title: `reactive.cdn on flat, 10 s` (the parts that are known).
-fn run_name(manifest: Option<&serde_json::Value>, scene: Option<&serde_json::Value>) -> Option<String> {
-    let what = scene.and_then(|s| s.get("title")?.as_str().map(str::to_string));
-    let terrain = manifest.and_then(|m| m.get("terrain")?.as_str().map(|t| format!("on {t}")));
-    let duration = manifest.and_then(|m| m.get("duration")?.as_f64()).map(|d| format!("{} s", standard::num(d)));
-    let head: Vec<String> = [what, terrain].into_iter().flatten().collect();
-    let parts: Vec<String> = [(!head.is_empty()).then(|| head.join(" ")), duration].into_iter().flatten().collect();
-    (!parts.is_empty()).then(|| parts.join(", "))
-}
-
-/// The standard plots of a `tensile sim` output folder; returns the files written.
-///
-/// `trajectory.svg`: the centre of mass seen from above; `outputs.svg`: the controller's commands
-/// over time (a passive run: the strings' rest lengths), the motor range from scene.json shaded.
-/// The learning and CPG phases are split at the controller's `t_learn` when manifest.json has it.
-pub fn sim_plots(dir: &Path) -> anyhow::Result<Vec<PathBuf>> {
-    let table = read_table(&dir.join("trace.csv"))?;
-    let (manifest, scene) = (json_in(dir, "manifest.json"), json_in(dir, "scene.json"));
-    let phase = phase_from_manifest(manifest.as_ref());
-    let in_dir = |e: plot::PlotError| anyhow::anyhow!("{}: {e}", dir.join("trace.csv").display());
-    let mut trajectory = standard::trajectory(&table, phase).map_err(in_dir)?;
-    if let Some(name) = run_name(manifest.as_ref(), scene.as_ref()) {
-        trajectory.title = format!("{}: {name}", trajectory.title);
-    }
-    let figures = [
-        ("trajectory.svg", trajectory),
-        ("outputs.svg", outputs::outputs(&table, phase, rest_range(scene.as_ref())).map_err(in_dir)?),
-    ];
-    let mut written = Vec::new();
-    for (name, fig) in &figures {
-        let path = dir.join(name);
-        write_figure(fig, &path, Format::Svg)?;
-        written.push(path);
-    }
-    Ok(written)
-}

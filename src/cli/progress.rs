@@ -26,9 +26,9 @@ pub struct Progress {
 }
 
 impl Progress {
-    /// A run called `label` (shown before the bar).
-    pub fn new(label: impl Into<String>, steps: usize, dt: f64) -> Self {
-        let enabled = !super::quiet() && std::io::stderr().is_terminal();
+    /// A run called `label` (shown before the bar); `allowed` false (`-q`) never shows one.
+    pub fn new(label: impl Into<String>, steps: usize, dt: f64, allowed: bool) -> Self {
+        let enabled = allowed && std::io::stderr().is_terminal();
         Progress { label: label.into(), enabled, start: Instant::now(), steps, dt, bar: None }
     }
 

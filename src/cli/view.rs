@@ -1,11 +1,11 @@
 //! cli/view: `tensile view` and `tensile sim --view`: the 3D replay page.
 //!
-//! Owns: writing `scene.json` into a sim output folder (from the model and the run's path),
-//! and reading an output folder's `trace.csv`, `scene.json` and (optional) `summary.json` to
-//! write `view.html` atomically, with errors that name the file and what to run.
+//! Owns: reading an output folder's `trace.csv`, `scene.json` (written by the session with
+//! the run) and (optional) `summary.json` to write `view.html` atomically, with errors that
+//! name the file and what to run.
 
-use crate::physics::ModelFile;
-use crate::trace::view::{self, scene, Frames, Scene};
+use super::Reporter;
+use crate::trace::view::{self, Frames, Scene};
 use crate::trace::write_atomic;
 use anyhow::{bail, Context};
 use std::path::{Path, PathBuf};
@@ -18,16 +18,8 @@ pub struct ViewArgs {
 }
 
 /// `tensile view`.
-pub fn view(args: &ViewArgs) -> anyhow::Result<()> {
-    write_view(&args.dir).map(|_| ())
-}
-
-/// Writes `DIR/scene.json` for a run of `title` on `model` whose trace is `trace_csv`.
-pub fn write_scene(dir: &Path, model: &ModelFile, title: &str, trace_csv: &[u8]) -> anyhow::Result<()> {
-    let scene = Scene::new(model, title, scene::bounds(view::com_path(trace_csv)));
-    let path = dir.join("scene.json");
-    let json = serde_json::to_string(&scene)? + "\n";
-    write_atomic(&path, json.as_bytes()).with_context(|| format!("cannot write {}", path.display()))
+pub fn view(args: &ViewArgs, r: &Reporter) -> anyhow::Result<()> {
+    write_view(&args.dir, r).map(|_| ())
 }
 
 const HINT: &str = "run `tensile sim -o DIR` (or `tensile sim --passive -o DIR`) to make the folder";
@@ -37,7 +29,7 @@ fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
 }
 
 /// Writes `DIR/view.html` from the folder's files; returns its path.
-pub fn write_view(dir: &Path) -> anyhow::Result<PathBuf> {
+pub fn write_view(dir: &Path, r: &Reporter) -> anyhow::Result<PathBuf> {
     if !dir.is_dir() {
         bail!("{} is not a folder; {HINT}", dir.display());
     }
@@ -50,20 +42,21 @@ pub fn write_view(dir: &Path) -> anyhow::Result<PathBuf> {
         })?;
     let trace_path = dir.join("trace.csv");
     let caption = caption(dir)?;
-    let frames = Frames::from_csv(&read(&trace_path)?, scene.nodes, scene.strings.len(), &caption)
+    let text = String::from_utf8_lossy(&read(&trace_path)?).into_owned();
+    let frames = crate::trace::csv::read(&text)
+        .map_err(anyhow::Error::new)
+        .and_then(|t| Frames::from_trace(&t, scene.nodes, scene.strings.len(), &caption).map_err(anyhow::Error::new))
         .with_context(|| format!("{}: not a tensile sim trace; re-run `tensile sim`", trace_path.display()))?;
     let html = view::page(&scene, &frames);
     let out = dir.join("view.html");
     write_atomic(&out, html.as_bytes()).with_context(|| format!("cannot write {}", out.display()))?;
-    if !super::quiet() {
-        eprintln!(
-            "view: {} frames over {:.2} s, {} kB, wrote {}",
-            frames.t.len(),
-            frames.t.last().copied().unwrap_or(0.0),
-            html.len().div_ceil(1000),
-            out.display()
-        );
-    }
+    r.info(format!(
+        "view: {} frames over {:.2} s, {} kB, wrote {}",
+        frames.t.len(),
+        frames.t.last().copied().unwrap_or(0.0),
+        html.len().div_ceil(1000),
+        out.display()
+    ));
     Ok(out)
 }
 

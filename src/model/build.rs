@@ -51,6 +51,8 @@ pub struct Builder<'m> {
     pub(super) declared: std::collections::BTreeSet<String>,
     /// Names looked up by `@name` references and generators.
     pub(super) used: std::cell::RefCell<std::collections::BTreeSet<String>>,
+    /// Library folders searched last for includes (see `LoadOptions::library`).
+    pub(super) library: Vec<PathBuf>,
 }
 
 impl Scope for Builder<'_> {
@@ -98,6 +100,7 @@ impl<'m> Builder<'m> {
             resolved,
             declared: Default::default(),
             used: Default::default(),
+            library: Vec::new(),
         }
     }
 

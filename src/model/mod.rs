@@ -39,6 +39,9 @@ pub struct LoadOptions {
     pub defines: Vec<(String, String)>,
     /// `-p node.var=value`: replaces a variable's value (its expression) after building.
     pub params: Vec<(String, String)>,
+    /// Library folders searched last for includes and imports (tensile's shipped `cdn/lib`:
+    /// the session layer finds it on its data search path).
+    pub library: Vec<std::path::PathBuf>,
 }
 
 /// Reads, parses and builds a `.cdn` file.
@@ -60,6 +63,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let file = crate::syntax::parse_file(map, id)?;
     let path = map.file(id).expect("added").path.clone();
     let mut b = build::Builder::new(map, opts.defines.clone());
+    b.library = opts.library.clone();
     b.file(&file, &path);
     let mut errors = std::mem::take(&mut b.errors);
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));

@@ -88,9 +88,9 @@ impl Builder<'_> {
                 dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
             }
         }
-        // Last, the library shipped with tensile (`cdn/lib` of its source tree), so a
+        // Last, the library folders of the load options (tensile's shipped `cdn/lib`), so a
         // controller anywhere can `include "robot.cdn"`.
-        dirs.push(Path::new(env!("CARGO_MANIFEST_DIR")).join("cdn/lib"));
+        dirs.extend(self.library.iter().cloned());
         let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
         if found.is_none() {
             self.errors.push(

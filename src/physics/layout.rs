@@ -326,3 +326,13 @@ fn inputs(t: &mut PortTable, m: &ModelFile) -> Ins {
     });
     Ins { target, torque, torque_body, heading, impedance }
 }
+
+/// The port listing of a model, one line per port (`tensile ports`).
+pub fn listing(m: &ModelFile) -> String {
+    let (table, _, _) = declare(m);
+    let mut out = format!("{:<6} {:<20} {:>5}  {:<7} meaning\n", "dir", "port", "shape", "unit");
+    for p in table.ports() {
+        out.push_str(&format!("{p}\n"));
+    }
+    out
+}

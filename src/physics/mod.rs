@@ -4,7 +4,8 @@
 //! E50x diagnostics, `validate`, `spans`, `terrain_arg`), the robot's topology and initial pose
 //! (`geometry`), terrains (`terrain`), the string / motor / impedance laws (`laws`), the port
 //! table (`ports`, `layout`), the rapier world (`rapier`, private) and the steppable
-//! [`Plant`] (`plant`), plus the plant benchmark (`bench`).
+//! [`Plant`] (`plant`), plus the reference rapier loop the plant is benchmarked against
+//! (`baseline`; the timing is the CLI's).
 //!
 //! Use (a controller binds each port once by name, then exchanges values by index):
 //!
@@ -20,7 +21,7 @@
 //!     plant.step()?;                          // one controller step (world.controller_dt)
 //! }
 //! ```
-pub mod bench;
+pub mod baseline;
 pub mod geometry;
 pub mod laws;
 pub mod layout;

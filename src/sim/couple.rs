@@ -21,7 +21,7 @@ use crate::physics::{Plant, PlantError};
 use std::sync::Arc;
 
 /// Why a coupled run stopped.
-#[derive(Debug, thiserror::Error)]
+#[derive(Clone, Debug, thiserror::Error)]
 pub enum SimError {
     /// The controller does not compile (after its `| in` variables took the plant's values).
     #[error("the controller does not compile ({} error(s))", .0.len())]
@@ -35,6 +35,100 @@ pub enum SimError {
     /// The plant failed.
     #[error(transparent)]
     Plant(#[from] PlantError),
+}
+
+impl SimError {
+    /// The error as coded diagnostics (a plant error becomes one without a place).
+    pub fn diagnostics(&self) -> Vec<Diagnostic> {
+        match self {
+            SimError::Compile(ds) | SimError::Bind(ds) => ds.clone(),
+            SimError::Controller(d) => vec![d.clone()],
+            SimError::Plant(e) => vec![e.diagnostic()],
+        }
+    }
+
+    /// The first diagnostic of [`SimError::diagnostics`].
+    pub fn diagnostic(&self) -> Diagnostic {
+        self.diagnostics().into_iter().next().unwrap_or_else(|| {
+            Diagnostic::error("E600", self.to_string(), crate::source::Span::DUMMY)
+        })
+    }
+}
+
+/// A controller compiled for a plant's ports, reusable for any number of runs on plants with
+/// the same ports.
+///
+/// The `| in` variables' initial values are the plant's outputs at t = 0, which differ from
+/// run to run (terrain, model overrides). They are compiled as placeholder constants (NaNs
+/// with distinct payloads, so no two share a constant slot) and each run patches them in
+/// the program's constant table before it begins: the run computes exactly what a program
+/// compiled with those values as constants would.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    program: Arc<crate::compile::program::Program>,
+    /// The bindings to the plant's ports.
+    pub bindings: Bindings,
+    /// Per read binding, per variable: the index of its placeholder in the constant table.
+    placeholders: Vec<Vec<usize>>,
+    /// The plant's ports it was bound to (name, direction, shape), to check a new plant.
+    ports: Vec<(String, bool, usize, usize)>,
+}
+
+/// The placeholder constant of the `k`-th `| in` value: a quiet NaN with payload `k + 1`.
+fn placeholder(k: usize) -> f64 {
+    f64::from_bits(0x7FF8_0000_0000_0000 | (k as u64 + 1))
+}
+
+fn port_shapes(ports: &[crate::physics::PortInfo]) -> Vec<(String, bool, usize, usize)> {
+    ports.iter().map(|p| (p.name.clone(), p.dir == crate::physics::Direction::Output, p.rows, p.cols)).collect()
+}
+
+impl Compiled {
+    /// Binds `net` to `ports` and compiles it once.
+    pub fn new(net: &Network, ports: &[crate::physics::PortInfo]) -> Result<Compiled, SimError> {
+        let bindings = bind(net, ports).map_err(SimError::Bind)?;
+        let mut net = net.clone();
+        let mut k = 0;
+        for b in &bindings.reads {
+            for v in &b.vars {
+                net.variables[v.0 as usize].expr = Expr::Const(placeholder(k));
+                k += 1;
+            }
+        }
+        let program = crate::compile::compile(&net).map_err(SimError::Compile)?;
+        let consts = &program.layout.const_values;
+        let find = |x: f64| consts.iter().position(|c| c.to_bits() == x.to_bits());
+        let mut k = 0;
+        let mut placeholders = Vec::new();
+        for b in &bindings.reads {
+            let mut idx = Vec::new();
+            for _ in &b.vars {
+                // A value no code reads has no constant; it still gets its value each step.
+                idx.push(find(placeholder(k)).unwrap_or(usize::MAX));
+                k += 1;
+            }
+            placeholders.push(idx);
+        }
+        Ok(Compiled { program: Arc::new(program), bindings, placeholders, ports: port_shapes(ports) })
+    }
+
+    /// Whether a plant has the ports this controller was compiled for.
+    pub fn fits(&self, plant: &Plant) -> bool {
+        port_shapes(plant.ports()) == self.ports
+    }
+
+    /// The program with the placeholders replaced by the plant's outputs at its current time.
+    fn program_for(&self, plant: &Plant) -> Arc<crate::compile::program::Program> {
+        let mut p = (*self.program).clone();
+        for (b, idx) in self.bindings.reads.iter().zip(&self.placeholders) {
+            for (&i, x) in idx.iter().zip(plant.output(b.id)) {
+                if let Some(c) = p.layout.const_values.get_mut(i) {
+                    *c = *x;
+                }
+            }
+        }
+        Arc::new(p)
+    }
 }
 
 /// A controller bound to a plant.
@@ -52,17 +146,19 @@ impl Coupled {
     /// Binds a controller to a plant, compiles it and starts both at t = 0. The `| in`
     /// variables start from the plant's outputs at t = 0 (so initial values may use them,
     /// e.g. `l = "robot.strings.rest"` for a state).
-    pub fn new(mut net: Network, plant: Plant, seed: u64) -> Result<Coupled, SimError> {
-        let bindings = bind(&net, plant.ports()).map_err(SimError::Bind)?;
-        for b in &bindings.reads {
-            for (v, x) in b.vars.iter().zip(plant.output(b.id)) {
-                net.variables[v.0 as usize].expr = Expr::Const(*x);
-            }
-        }
-        let program = crate::compile::compile(&net).map_err(SimError::Compile)?;
-        let mut runner = Runner::new(Arc::new(program), net.method, seed);
+    pub fn new(net: Network, plant: Plant, seed: u64) -> Result<Coupled, SimError> {
+        let compiled = Compiled::new(&net, plant.ports())?;
+        Coupled::start(&compiled, plant, seed)
+    }
+
+    /// Starts a compiled controller on a plant (which must have the ports it was compiled
+    /// for, see [`Compiled::fits`]) at the plant's time.
+    pub fn start(compiled: &Compiled, plant: Plant, seed: u64) -> Result<Coupled, SimError> {
+        let program = compiled.program_for(&plant);
+        let method = program.method;
+        let mut runner = Runner::new(program, method, seed);
         runner.begin(0.0).map_err(SimError::Controller)?;
-        let mut c = Coupled { runner, plant, bindings, buf: Vec::new() };
+        let mut c = Coupled { runner, plant, bindings: compiled.bindings.clone(), buf: Vec::new() };
         c.write()?;
         Ok(c)
     }

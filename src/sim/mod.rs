@@ -1,15 +1,18 @@
-//! sim: the run loop that steps the plant and records its output ports.
+//! sim: the plant and a controller, stepped together, and what a run measures.
 //!
-//! Owns: the passive run (no controller yet: the inputs keep their defaults, so every motor
-//! holds its initial rest length), the choice of trace columns (every output port that is not
-//! a view of another, `time` first) and the run summary printed by the CLI.
+//! Owns: the passive run (no controller: the inputs keep their defaults, so every motor
+//! holds its initial rest length) and its trace columns (every output port that is not a
+//! view of another, `time` first), binding a controller to the plant's ports ([`bind`]), the
+//! coupled step ([`couple`]), the run's figures ([`summary`]) and the replay page's scene of
+//! a run ([`scene`]). `session` builds runs out of these.
 
 pub mod bind;
 pub mod couple;
+pub mod scene;
 pub mod summary;
 
 use crate::physics::{Direction, Plant, PlantError};
-use crate::trace::CsvTrace;
+use crate::trace::Trace;
 
 /// What a run did, for the one-line summary.
 #[derive(Clone, Debug, PartialEq)]
@@ -47,7 +50,7 @@ pub fn trace_columns(plant: &Plant) -> Vec<String> {
 
 /// Steps the plant for `duration` s (rounded to whole controller steps), recording the
 /// outputs at t = 0 and after every step.
-pub fn run_passive(plant: &mut Plant, duration: f64) -> Result<(CsvTrace, RunSummary), PlantError> {
+pub fn run_passive(plant: &mut Plant, duration: f64) -> Result<(Trace, RunSummary), PlantError> {
     run_passive_with(plant, duration, |_, _| {})
 }
 
@@ -57,10 +60,10 @@ pub fn run_passive_with(
     plant: &mut Plant,
     duration: f64,
     mut each: impl FnMut(usize, &Plant),
-) -> Result<(CsvTrace, RunSummary), PlantError> {
+) -> Result<(Trace, RunSummary), PlantError> {
     let steps = (duration / plant.dt()).round().max(0.0) as usize;
-    let mut trace = CsvTrace::new(trace_columns(plant));
-    let n_out = trace.columns().len();
+    let mut trace = Trace::new(trace_columns(plant));
+    let n_out = trace.columns.len();
     let com = plant.bind("com.pos", Direction::Output)?;
     let speed = plant.bind("bodies.max_speed", Direction::Output)?;
     let com_start = vec3(plant.output(com));

@@ -172,3 +172,23 @@ mod tests {
         assert_eq!(pp_counts(&[]), (0, 0));
     }
 }
+
+/// Horizontal displacement of the centre of mass from `t0` to the end of a trace.
+pub fn displacement_after(trace: &crate::trace::Trace, t0: f64) -> Option<f64> {
+    after_switch(trace, t0).map(|(d, _)| d)
+}
+
+/// From `t0` to the end of a trace: the centre of mass' horizontal displacement and its angle
+/// (degrees, 0-180) from the heading the controller commanded at `t0` (`robot.heading`
+/// columns; NaN without them or for a displacement under 1 cm).
+pub fn after_switch(trace: &crate::trace::Trace, t0: f64) -> Option<(f64, f64)> {
+    let (time, x, z) = (trace.data.first()?, trace.column("com.x")?, trace.column("com.z")?);
+    let start = time.iter().position(|t| *t >= t0)?;
+    let end = time.len().checked_sub(1)?;
+    let (dx, dz) = (x[end] - x[start], z[end] - z[start]);
+    let angle = match (trace.column("robot.heading[0,0]"), trace.column("robot.heading[0,2]")) {
+        (Some(hx), Some(hz)) => angle_off_deg([dx, dz], [hx[start], hz[start]]),
+        _ => f64::NAN,
+    };
+    Some((dx.hypot(dz), angle))
+}

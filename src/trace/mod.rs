@@ -1,32 +1,38 @@
-//! trace: writing sampled columns to files, whole or not at all.
+//! trace: the typed [`Trace`] every run records (named columns of numbers), and files written
+//! whole or not at all.
 //!
-//! Owns: the CSV format of every trace tensile writes (a header row, `time` first, floats in
-//! shortest round-trip form) and the atomic write rule: data goes to a temporary file beside
-//! the target, which is renamed over the target only when complete. `table` reads traces back,
-//! `plot` draws them.
+//! Owns: the [`Trace`] value that sim, the session, plots, the replay page, goldens and
+//! experiments share; its one CSV writer and one CSV reader ([`csv`]: a header row, `time`
+//! first, floats in shortest round-trip form); column selection by name or glob ([`table`]);
+//! and the atomic write rule ([`write_atomic`]): data goes to a temporary file beside the
+//! target, which is renamed over the target only when complete. `plot` draws traces, `view`
+//! turns them into the replay page.
 
+pub mod csv;
 pub mod plot;
 pub mod table;
-
 pub mod view;
+
+pub use table::TableError;
 
 use std::fs;
 use std::io::{self, Write};
 use std::path::{Path, PathBuf};
 
-/// Collects rows of numbers under named columns and writes them as CSV.
-pub struct CsvTrace {
-    columns: Vec<String>,
-    buf: Vec<u8>,
+/// Rows of numbers under named columns, stored column by column.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Trace {
+    /// The column names (the header row).
+    pub columns: Vec<String>,
+    /// `data[c][r]`: the value of column `c` in row `r`.
+    pub data: Vec<Vec<f64>>,
 }
 
-impl CsvTrace {
-    /// A trace with these column names (the header row).
-    pub fn new(columns: Vec<String>) -> Self {
-        let mut buf = Vec::new();
-        let header: Vec<String> = columns.iter().map(|c| csv_field(c)).collect();
-        let _ = writeln!(buf, "{}", header.join(","));
-        CsvTrace { columns, buf }
+impl Trace {
+    /// An empty trace with these columns.
+    pub fn new(columns: Vec<String>) -> Trace {
+        let data = vec![Vec::new(); columns.len()];
+        Trace { columns, data }
     }
 
     /// The column names.
@@ -34,58 +40,46 @@ impl CsvTrace {
         &self.columns
     }
 
-    /// Appends one row; `values.len()` must equal the column count.
+    /// Appends one row; `values.len()` must equal the column count (extra values are
+    /// dropped, missing ones recorded as NaN).
     pub fn push(&mut self, values: &[f64]) {
         debug_assert_eq!(values.len(), self.columns.len());
-        for (i, v) in values.iter().enumerate() {
-            if i > 0 {
-                self.buf.push(b',');
-            }
-            write_float(&mut self.buf, *v);
+        for (c, col) in self.data.iter_mut().enumerate() {
+            col.push(values.get(c).copied().unwrap_or(f64::NAN));
         }
-        self.buf.push(b'\n');
     }
 
-    /// The CSV text so far.
-    pub fn as_bytes(&self) -> &[u8] {
-        &self.buf
+    /// The number of rows.
+    pub fn rows(&self) -> usize {
+        self.data.first().map_or(0, Vec::len)
     }
 
-    /// Writes the CSV to `path` atomically (`-` means stdout).
-    pub fn write_to(&self, path: &Path) -> io::Result<()> {
-        if path.as_os_str() == "-" {
-            let mut out = io::stdout().lock();
-            return match out.write_all(&self.buf).and_then(|_| out.flush()) {
-                Err(e) if e.kind() == io::ErrorKind::BrokenPipe => Ok(()),
-                r => r,
-            };
+    /// Row `r` as values in column order (empty past the end).
+    pub fn row(&self, r: usize) -> Vec<f64> {
+        if r >= self.rows() {
+            return Vec::new();
         }
-        write_atomic(path, &self.buf)
+        self.data.iter().map(|c| c[r]).collect()
     }
-}
 
-/// Formats a float the way every trace does: shortest round-trip (with an exponent below
-/// 1e-5 and from 1e16 on), `nan`, `inf`, `-inf`.
-pub fn write_float(buf: &mut Vec<u8>, v: f64) {
-    if v.is_nan() {
-        buf.extend_from_slice(b"nan");
-    } else if v.is_infinite() {
-        buf.extend_from_slice(if v > 0.0 { b"inf" } else { b"-inf" });
-    } else if v == 0.0 {
-        buf.extend_from_slice(if v.is_sign_negative() { b"-0" } else { b"0" });
-    } else if !(1e-5..1e16).contains(&v.abs()) {
-        // Shortest round-trip digits with an exponent, so a tiny or huge value stays short.
-        let _ = write!(buf, "{v:e}");
-    } else {
-        let _ = write!(buf, "{v}");
+    /// The index of the column with exactly this name.
+    pub fn index(&self, name: &str) -> Option<usize> {
+        self.columns.iter().position(|c| c == name)
     }
-}
 
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
-    } else {
-        s.to_string()
+    /// The column with exactly this name.
+    pub fn column(&self, name: &str) -> Option<&[f64]> {
+        self.index(name).map(|i| self.data[i].as_slice())
+    }
+
+    /// The last value of the column named `name`.
+    pub fn last(&self, name: &str) -> Option<f64> {
+        self.column(name).and_then(|c| c.last().copied())
+    }
+
+    /// The CSV text of the trace (see [`csv::write`]).
+    pub fn to_csv(&self) -> Vec<u8> {
+        csv::write(self)
     }
 }
 

@@ -1,21 +1,13 @@
-//! trace/table: reading a CSV trace back into named numeric columns, and choosing columns by
-//! name or glob pattern.
+//! trace/table: choosing columns of a [`Trace`] by name or glob pattern, and the errors of
+//! reading a trace back.
 //!
-//! Owns: the reader side of the trace format (a header row, then rows of numbers; `nan`, `inf`
-//! and `-inf` allowed), its errors (with line and column), and the column selectors of
+//! Owns: [`TableError`] (a trace that is not CSV, a cell that is not a number, with line and
+//! column; a selector that matches nothing, with close names) and the column selectors of
 //! `tensile plot` (`com.*`, `*tension*`, `string[0-3].rest`; an exact name always wins, so
 //! `robot.heading[0 0]` names that column and is not a character class).
 
+use super::Trace;
 use thiserror::Error;
-
-/// A trace read back: column names and one vector of values per column.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Table {
-    /// The header row.
-    pub columns: Vec<String>,
-    /// `data[c][r]`: the value of column `c` in row `r`.
-    pub data: Vec<Vec<f64>>,
-}
 
 /// What can be wrong with a trace or a column choice.
 #[derive(Debug, Error, PartialEq)]
@@ -80,56 +72,7 @@ fn suggestion(close: &[String]) -> String {
     }
 }
 
-impl Table {
-    /// Parses CSV text with a header row.
-    pub fn parse(text: &str) -> Result<Table, TableError> {
-        let mut rdr = csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_bytes());
-        let header = rdr.headers().map_err(|e| csv_error(&e))?.clone();
-        if header.is_empty() || (header.len() == 1 && header[0].trim().is_empty()) {
-            return Err(TableError::Empty("no header row"));
-        }
-        let columns: Vec<String> = header.iter().map(|h| h.trim().to_string()).collect();
-        let mut data = vec![Vec::new(); columns.len()];
-        for rec in rdr.records() {
-            let rec = rec.map_err(|e| csv_error(&e))?;
-            let line = rec.position().map_or(0, |p| p.line());
-            if rec.len() == 1 && rec[0].trim().is_empty() {
-                continue;
-            }
-            if rec.len() != columns.len() {
-                return Err(TableError::Ragged { line, found: rec.len(), expected: columns.len() });
-            }
-            for (c, cell) in rec.iter().enumerate() {
-                let v = parse_number(cell).ok_or_else(|| TableError::NotNumeric {
-                    line,
-                    column: c + 1,
-                    name: columns[c].clone(),
-                    cell: cell.to_string(),
-                })?;
-                data[c].push(v);
-            }
-        }
-        if data[0].is_empty() {
-            return Err(TableError::Empty("a header row but no data rows"));
-        }
-        Ok(Table { columns, data })
-    }
-
-    /// The number of rows.
-    pub fn rows(&self) -> usize {
-        self.data.first().map_or(0, Vec::len)
-    }
-
-    /// The index of the column with exactly this name.
-    pub fn index(&self, name: &str) -> Option<usize> {
-        self.columns.iter().position(|c| c == name)
-    }
-
-    /// The column with exactly this name.
-    pub fn column(&self, name: &str) -> Option<&[f64]> {
-        self.index(name).map(|i| self.data[i].as_slice())
-    }
-
+impl Trace {
     /// The columns one selector names: the column of that exact name, or else every column the
     /// glob pattern matches (`*`, `?`, `[a-z]`, `[!x]`), in header order.
     pub fn select(&self, pattern: &str) -> Result<Vec<usize>, TableError> {
@@ -163,22 +106,6 @@ impl Table {
             self.columns.iter().map(|c| (strsim::jaro_winkler(name, c), c)).filter(|(s, _)| *s > 0.7).collect();
         scored.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.cmp(b.1)));
         scored.into_iter().take(3).map(|(_, c)| c.clone()).collect()
-    }
-}
-
-fn csv_error(e: &csv::Error) -> TableError {
-    let line = e.position().map_or(0, |p| p.line());
-    TableError::Csv { line, message: e.to_string() }
-}
-
-/// A trace cell: a float, `nan`, `inf`, `-inf`.
-fn parse_number(cell: &str) -> Option<f64> {
-    let s = cell.trim();
-    match s {
-        "nan" | "NaN" => Some(f64::NAN),
-        "inf" | "+inf" => Some(f64::INFINITY),
-        "-inf" => Some(f64::NEG_INFINITY),
-        _ => s.parse::<f64>().ok().filter(|v| v.is_finite()),
     }
 }
 
@@ -224,8 +151,8 @@ fn glob_regex(pattern: &str) -> Result<regex::Regex, TableError> {
 mod tests {
     use super::*;
 
-    fn table() -> Table {
-        Table::parse("time,com.x,com.z,string0.tension,string12.tension,\"robot.heading[0 0]\"\n0,1,2,3,4,5\n").unwrap()
+    fn table() -> Trace {
+        super::super::csv::read("time,com.x,com.z,string0.tension,string12.tension,\"robot.heading[0 0]\"\n0,1,2,3,4,5\n").unwrap()
     }
 
     #[test]
@@ -251,11 +178,11 @@ mod tests {
 
     #[test]
     fn bad_cells_are_located() {
-        let e = Table::parse("time,x\n0,1\n1,abc\n").unwrap_err();
+        let e = super::super::csv::read("time,x\n0,1\n1,abc\n").unwrap_err();
         assert_eq!(e, TableError::NotNumeric { line: 3, column: 2, name: "x".into(), cell: "abc".into() });
-        assert!(matches!(Table::parse("time,x\n"), Err(TableError::Empty(_))));
-        assert!(matches!(Table::parse(""), Err(TableError::Empty(_))));
-        assert!(matches!(Table::parse("time,x\n0\n"), Err(TableError::Ragged { line: 2, .. })));
-        assert!(Table::parse("a\n1\nnan\n-inf\n").is_ok());
+        assert!(matches!(super::super::csv::read("time,x\n"), Err(TableError::Empty(_))));
+        assert!(matches!(super::super::csv::read(""), Err(TableError::Empty(_))));
+        assert!(matches!(super::super::csv::read("time,x\n0\n"), Err(TableError::Ragged { line: 2, .. })));
+        assert!(super::super::csv::read("a\n1\nnan\n-inf\n").is_ok());
     }
 }

@@ -22,10 +22,10 @@ mod sensors;
 pub enum PlantError {
     /// The model breaks a rule (see `physics::validate`); load it with `physics::load_model`
     /// to get located diagnostics.
-    #[error("E505 invalid model: {0}")]
+    #[error("invalid model: {0}")]
     Invalid(String),
     /// A body became non-finite (rapier quarantined it).
-    #[error("E520 the simulation blew up at t = {time} s ({bodies} bodies became non-finite); raise world.substeps or lower strings.k / strings.damping")]
+    #[error("the simulation blew up at t = {time} s ({bodies} bodies became non-finite)")]
     NonFinite {
         /// Simulated time.
         time: f64,
@@ -33,8 +33,29 @@ pub enum PlantError {
         bodies: usize,
     },
     /// A port problem.
-    #[error("E521 {0}")]
+    #[error("{0}")]
     Port(#[from] PortError),
+}
+
+impl PlantError {
+    /// The error's code: E505 invalid model, E520 non-finite bodies, E521 a port problem.
+    pub fn code(&self) -> &'static str {
+        match self {
+            PlantError::Invalid(_) => "E505",
+            PlantError::NonFinite { .. } => "E520",
+            PlantError::Port(_) => "E521",
+        }
+    }
+
+    /// The error as a coded diagnostic without a place (with a hint where one helps).
+    pub fn diagnostic(&self) -> crate::diagnostic::Diagnostic {
+        let d = crate::diagnostic::Diagnostic::error(self.code(), self.to_string(), crate::source::Span::DUMMY);
+        match self {
+            PlantError::NonFinite { .. } => d.hint("raise world.substeps or lower strings.k / strings.damping"),
+            PlantError::Invalid(_) => d.hint("load the model with `tensile ports FILE` to see located diagnostics"),
+            PlantError::Port(_) => d,
+        }
+    }
 }
 
 /// The robot plant.

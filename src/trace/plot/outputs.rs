@@ -15,7 +15,7 @@
 
 use super::standard::{need, num, split_row};
 use super::{unit_of, Band, Figure, Panel, PlotError, Series, PALETTE};
-use crate::trace::table::Table;
+use crate::trace::Trace;
 
 /// Strings 0-11 join the payload to the nodes (inner), 12-35 are the outer strings.
 const INNER: usize = 12;
@@ -90,7 +90,7 @@ struct Line {
 
 /// The controller's outputs over time (see the module doc). `rest_range` is the motors'
 /// `[min_rest, max_rest]`, drawn as a band over rest lengths.
-pub fn outputs(t: &Table, phase_at: Option<f64>, rest_range: Option<(f64, f64)>) -> Result<Figure, PlotError> {
+pub fn outputs(t: &Trace, phase_at: Option<f64>, rest_range: Option<(f64, f64)>) -> Result<Figure, PlotError> {
     let time = need(t, "time")?;
     let names = &t.columns;
     let vlines = match split_row(time, phase_at) {
@@ -143,7 +143,7 @@ pub fn outputs(t: &Table, phase_at: Option<f64>, rest_range: Option<(f64, f64)>)
 
 /// Inner and outer strings in two panels (one when only one kind is there).
 fn strings_figure(
-    t: &Table,
+    t: &Trace,
     time: &[f64],
     lines: Vec<Line>,
     title: &str,
@@ -167,7 +167,7 @@ fn strings_figure(
 }
 
 /// One panel per port or variable, in order of first appearance, with its unit.
-fn by_variable(t: &Table, time: &[f64], cols: &[usize], what: &str, vlines: Vec<(f64, String)>) -> Figure {
+fn by_variable(t: &Trace, time: &[f64], cols: &[usize], what: &str, vlines: Vec<(f64, String)>) -> Figure {
     let mut groups: Vec<(&str, Vec<Line>)> = Vec::new();
     for &col in cols {
         let name = t.columns[col].as_str();
@@ -197,7 +197,7 @@ fn by_variable(t: &Table, time: &[f64], cols: &[usize], what: &str, vlines: Vec<
 /// One panel over time: all lines in colour when they are few, else the first `HIGHLIGHT`
 /// in colour and the others faint under one grey legend entry.
 fn group_panel(
-    t: &Table,
+    t: &Trace,
     time: &[f64],
     lines: &[Line],
     title: &str,

@@ -14,9 +14,9 @@
 
 use super::outputs::HIGHLIGHT;
 use super::{axis_label, Figure, Marker, Panel, PlotError, Series, Shape, CPG, LEARNING, PALETTE};
-use crate::trace::table::Table;
+use crate::trace::Trace;
 
-pub(super) fn need<'a>(t: &'a Table, name: &str) -> Result<&'a [f64], PlotError> {
+pub(super) fn need<'a>(t: &'a Trace, name: &str) -> Result<&'a [f64], PlotError> {
     t.column(name).ok_or_else(|| PlotError::MissingColumn(name.to_string()))
 }
 
@@ -27,7 +27,7 @@ pub(super) fn split_row(time: &[f64], phase_at: Option<f64>) -> Option<usize> {
 }
 
 /// The top view of the centre of mass.
-pub fn trajectory(t: &Table, phase_at: Option<f64>) -> Result<Figure, PlotError> {
+pub fn trajectory(t: &Trace, phase_at: Option<f64>) -> Result<Figure, PlotError> {
     let (time, x, z) = (need(t, "time")?, need(t, "com.x")?, need(t, "com.z")?);
     let n = x.len();
     let mut series = Vec::new();
@@ -96,7 +96,7 @@ pub struct ColumnPlot {
 }
 
 /// A figure of columns of a trace.
-pub fn columns(t: &Table, opts: &ColumnPlot) -> Result<Figure, PlotError> {
+pub fn columns(t: &Trace, opts: &ColumnPlot) -> Result<Figure, PlotError> {
     let xname = &t.columns[opts.x];
     let xs = &t.data[opts.x];
     let by_time = xname == "time";
@@ -152,7 +152,7 @@ pub fn columns(t: &Table, opts: &ColumnPlot) -> Result<Figure, PlotError> {
 }
 
 /// The y label: the column's name and unit for one column, else the shared unit.
-fn common_label(t: &Table, ys: &[usize]) -> String {
+fn common_label(t: &Trace, ys: &[usize]) -> String {
     if ys.len() == 1 {
         return axis_label(&t.columns[ys[0]]);
     }

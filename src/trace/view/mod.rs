@@ -25,6 +25,7 @@
 pub mod scene;
 
 pub use scene::Scene;
+use super::Trace;
 use serde::Serialize;
 
 /// Replay frames per simulated second (about).
@@ -33,14 +34,6 @@ pub const FPS: f64 = 30.0;
 /// Why a page cannot be made.
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
-    /// The trace is not CSV with a header row.
-    #[error("line {line}: {msg}")]
-    Csv {
-        /// 1-based line.
-        line: usize,
-        /// What is wrong.
-        msg: String,
-    },
     /// A column the page needs is missing.
     #[error("no column `{0}` (the page needs time, node*.x/y/z, payload.*, com.* and string*.tension)")]
     MissingColumn(String),
@@ -78,20 +71,6 @@ pub fn decinewton(x: f64) -> i64 {
     (x * 10.0).round() as i64
 }
 
-/// The rows of a CSV trace (header, values).
-fn parse(csv_text: &[u8]) -> Result<(Vec<String>, Vec<Vec<f64>>), ViewError> {
-    let mut r = csv::ReaderBuilder::new().has_headers(true).from_reader(csv_text);
-    let err = |line: usize, msg: String| ViewError::Csv { line, msg };
-    let header: Vec<String> = r.headers().map_err(|e| err(1, e.to_string()))?.iter().map(String::from).collect();
-    let mut rows = Vec::new();
-    for (i, rec) in r.records().enumerate() {
-        let rec = rec.map_err(|e| err(i + 2, e.to_string()))?;
-        let row: Result<Vec<f64>, _> = rec.iter().map(|f| f.trim().parse::<f64>()).collect();
-        rows.push(row.map_err(|e| err(i + 2, format!("not a number: {e}")))?);
-    }
-    Ok((header, rows))
-}
-
 /// Most frames in a page (10 min at [`FPS`]; longer runs get fewer frames per second).
 pub const MAX_FRAMES: usize = 18_000;
 
@@ -110,12 +89,11 @@ pub fn frame_rows(times: &[f64]) -> Vec<usize> {
 
 impl Frames {
     /// The frames of a trace of a robot with `nodes` nodes and `strings` strings.
-    pub fn from_csv(csv_text: &[u8], nodes: usize, strings: usize, caption: &str) -> Result<Frames, ViewError> {
-        let (header, rows) = parse(csv_text)?;
-        if rows.is_empty() {
+    pub fn from_trace(trace: &Trace, nodes: usize, strings: usize, caption: &str) -> Result<Frames, ViewError> {
+        if trace.rows() == 0 {
             return Err(ViewError::Empty);
         }
-        let col = |name: String| header.iter().position(|h| *h == name).ok_or(ViewError::MissingColumn(name));
+        let col = |name: String| trace.index(&name).ok_or(ViewError::MissingColumn(name));
         let xyz = |p: &str| -> Result<[usize; 3], ViewError> {
             Ok([col(format!("{p}.x"))?, col(format!("{p}.y"))?, col(format!("{p}.z"))?])
         };
@@ -123,9 +101,9 @@ impl Frames {
         let node_cols: Vec<[usize; 3]> = (0..nodes).map(|i| xyz(&format!("node{i}"))).collect::<Result<_, _>>()?;
         let (payload, com) = (xyz("payload")?, xyz("com")?);
         let tension: Vec<usize> = (0..strings).map(|i| col(format!("string{i}.tension"))).collect::<Result<_, _>>()?;
-        let times: Vec<f64> = rows.iter().map(|r| r[time]).collect();
-        let picked = frame_rows(&times);
-        let at = |r: &[f64], c: [usize; 3]| [mm(r[c[0]]), mm(r[c[1]]), mm(r[c[2]])];
+        let d = &trace.data;
+        let picked = frame_rows(&d[time]);
+        let at = |r: usize, c: [usize; 3]| [mm(d[c[0]][r]), mm(d[c[1]][r]), mm(d[c[2]][r])];
         let mut f = Frames {
             t: Vec::new(),
             nodes: Vec::new(),
@@ -135,26 +113,23 @@ impl Frames {
             rows: picked.clone(),
             caption: caption.into(),
         };
-        for &i in &picked {
-            let r = &rows[i];
-            f.t.push((r[time] * 1e6).round() / 1e6);
+        for &r in &picked {
+            f.t.push((d[time][r] * 1e6).round() / 1e6);
             f.nodes.push(node_cols.iter().flat_map(|&c| at(r, c)).collect());
             f.payload.push(at(r, payload));
             f.com.push(at(r, com));
-            f.tension.push(tension.iter().map(|&c| decinewton(r[c])).collect());
+            f.tension.push(tension.iter().map(|&c| decinewton(d[c][r])).collect());
         }
         Ok(f)
     }
 }
 
 /// The `[x, z]` path of the centre of mass in a trace (empty when it has no `com.x`/`com.z`).
-pub fn com_path(csv_text: &[u8]) -> Vec<[f64; 2]> {
-    let Ok((header, rows)) = parse(csv_text) else { return Vec::new() };
-    let (Some(x), Some(z)) = (header.iter().position(|h| h == "com.x"), header.iter().position(|h| h == "com.z"))
-    else {
+pub fn com_path(trace: &Trace) -> Vec<[f64; 2]> {
+    let (Some(x), Some(z)) = (trace.column("com.x"), trace.column("com.z")) else {
         return Vec::new();
     };
-    rows.iter().map(|r| [r[x], r[z]]).collect()
+    x.iter().zip(z).map(|(x, z)| [*x, *z]).collect()
 }
 
 /// JSON safe to embed in a `<script>` element (no `<`, `>` or `&` in it).

@@ -1,12 +1,10 @@
 //! trace/view/scene: `scene.json`, the robot's topology and world of a run, as plain data.
 //!
-//! Owns: building the [`Scene`] from a model file (strut pairs, string ends, radii, gravity,
-//! the terrain's height function sampled on a grid around the run's path, box obstacles, the
-//! motors' rest-length range) and its JSON form, which `tensile sim` writes and `tensile view` reads back.
+//! Owns: the [`Scene`] data (strut pairs, string ends, radii, gravity, the terrain's heights on
+//! a grid around the run's path, box obstacles, the motors' rest-length range), its check and
+//! its JSON form, which `tensile sim` writes and `tensile view` reads back. Building it from a
+//! model file is `sim::scene`'s (this module knows nothing of the plant).
 
-use crate::physics::geometry::{self, Anchor};
-use crate::physics::terrain::Terrain;
-use crate::physics::ModelFile;
 use serde::{Deserialize, Serialize};
 
 /// The format tag of `scene.json`.
@@ -103,28 +101,6 @@ pub fn bounds(path: impl IntoIterator<Item = [f64; 2]>) -> [f64; 4] {
 }
 
 impl Scene {
-    /// The scene of a run of `title` on `model` whose centre of mass stayed within `path` (see [`bounds`]).
-    pub fn new(model: &ModelFile, title: &str, path: [f64; 4]) -> Scene {
-        let end = |a: Anchor| match a {
-            Anchor::Node(i) => i as i64,
-            Anchor::Payload(_) => PAYLOAD,
-        };
-        Scene {
-            format: FORMAT.into(),
-            title: title.into(),
-            up: "y".into(),
-            gravity: model.world.gravity,
-            nodes: model.nodes.positions.len(),
-            struts: model.struts.pairs.iter().map(|p| [p[0], p[1]]).collect(),
-            strings: geometry::strings(model).iter().map(|s| [end(s.a), end(s.b)]).collect(),
-            strut_radius: model.struts.radius,
-            payload_radius: model.payload.radius,
-            anchor_radius: model.payload.anchor_radius,
-            terrain: grid(model, path),
-            rest_range: Some([model.motors.min_rest, model.motors.max_rest]),
-        }
-    }
-
     /// Checks the indices: every strut and string end names a node (or the payload for a string).
     pub fn check(&self) -> Result<(), String> {
         if self.format != FORMAT {
@@ -143,28 +119,4 @@ impl Scene {
         }
         Ok(())
     }
-}
-
-/// The terrain sampled around the path, heights rounded to mm.
-fn grid(model: &ModelFile, path: [f64; 4]) -> TerrainGrid {
-    let terrain = Terrain::new(&model.terrain, [0.0, 0.0]);
-    let span = (path[1] - path[0]).max(path[3] - path[2]) + 2.0 * MARGIN;
-    let cell = model.terrain.cell.max(span / MAX_CELLS as f64);
-    // On multiples of the cell, so the page's 1 m checker falls on grid lines.
-    let (x0, z0) = (((path[0] - MARGIN) / cell).floor() * cell, ((path[2] - MARGIN) / cell).floor() * cell);
-    let nx = ((path[1] + MARGIN - x0) / cell).ceil() as usize + 1;
-    let nz = ((path[3] + MARGIN - z0) / cell).ceil() as usize + 1;
-    let mut heights = Vec::with_capacity(nx * nz);
-    for i in 0..nz {
-        for j in 0..nx {
-            let h = terrain.height(x0 + j as f64 * cell, z0 + i as f64 * cell);
-            heights.push((h * 1000.0).round() as i64);
-        }
-    }
-    let boxes = terrain
-        .boxes()
-        .iter()
-        .map(|b| SceneBox { center: b.center, half_extents: b.half_extents, yaw_deg: b.yaw_deg })
-        .collect();
-    TerrainGrid { description: terrain.describe(), x0, z0, cell, nx, nz, heights, boxes }
 }

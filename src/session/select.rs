@@ -1,4 +1,4 @@
-//! Selectors of `-m` and `--display`: variable paths with generators and globs.
+//! session/select: selectors of `-m` and `--display`: variable paths with generators and globs.
 //!
 //! `h1.x` names one variable; `"h{1:5}".x` or `h{1:5}.x` expands braces (quotes are dropped);
 //! `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved `t`/`dt` may be named;
@@ -6,7 +6,44 @@
 //! column-major, as cdn-monitor flattens matrices), and `n.A[1,0]` one of them.
 
 use crate::diagnostic::did_you_mean;
-use crate::model::network::{Network, VarId};
+use crate::model::network::{ActionKind, Network, VarId};
+
+/// The states of a network (integrated variables and targets of derivative actions), in order.
+pub fn states(net: &Network) -> Vec<VarId> {
+    (0..net.variables.len() as u32)
+        .map(VarId)
+        .filter(|&v| {
+            net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative)
+        })
+        .collect()
+}
+
+/// The variables recorded when no `-m` is given: every `| out` variable, or every state when
+/// none is marked.
+pub fn default_columns(net: &Network) -> Vec<VarId> {
+    let outs: Vec<VarId> = (0..net.variables.len() as u32).map(VarId).filter(|&v| net.var(v).flags.output).collect();
+    if outs.is_empty() {
+        states(net)
+    } else {
+        outs
+    }
+}
+
+/// The variables `-m` selectors name, each once, in order (the default set without any).
+pub fn columns(net: &Network, sels: &[String]) -> Result<Vec<VarId>, String> {
+    if sels.is_empty() {
+        return Ok(default_columns(net));
+    }
+    let mut out = Vec::new();
+    for s in sels {
+        for id in select(net, s)? {
+            if !out.contains(&id) {
+                out.push(id);
+            }
+        }
+    }
+    Ok(out)
+}
 
 /// The variables a selector names, in network order, or an explanation.
 pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {

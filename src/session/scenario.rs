@@ -1,17 +1,22 @@
-//! cli/scenario: scenario files (`cdn/scenarios/NAME.toml`), one run described as data.
+//! session/scenario: scenario files (`cdn/scenarios/NAME.toml`), one run described as data.
 //!
 //! Owns: reading a scenario (controller or `passive`, model, terrain, duration, seed,
 //! monitor, `[defines]`, `[params]`, `[outputs]`, and for `tensile experiments` an
-//! `[experiment]` table with the thesis' figure), its located E7xx diagnostics, and merging it
-//! with the `tensile sim` options (an option given on the command line wins). Paths inside a
-//! scenario are taken beside the scenario file when they exist there, else relative to the
-//! repository root, resolved like the shipped defaults.
+//! `[experiment]` table with the thesis' figure), its located E7xx diagnostics, and the
+//! [`SimSpec`] it stands for (explicit values are laid over it with `SimSpec::overlay`).
+//! Paths inside a scenario are taken beside the scenario file when they exist there, else
+//! relative to the repository root, found on the data search path like the shipped defaults.
 //!
 //! E701 TOML syntax, E702 unknown key, E703 a value of the wrong type or a missing key,
 //! E704 a named file does not exist, E705 a value out of range, E706 a controller together
-//! with `passive = true`, E707 a model override or terrain the model rejects.
+//! with `passive = true`, E707 a model override or terrain the model rejects. Session-level
+//! problems with a run's values: E709 a malformed `-p`, E710 a duration out of range, E711
+//! controller overrides for the passive robot, E712 a `-m` that selects nothing, E713 an
+//! output folder that is a file.
 
-use super::robot::{shipped, SimArgs, MAX_DURATION};
+use super::data::{locate as shipped, DEFAULT_MODEL};
+use super::spec::{split_params, Outputs, SimSpec, DEFAULT_DURATION, MAX_DURATION};
+use super::Failed;
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::{FileId, SourceMap, Span};
 use serde::Deserialize;
@@ -251,8 +256,8 @@ fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) 
 /// Tries each model override of `[params]` and the terrain on the scenario's model, so that
 /// a rejected one is reported at its line in the scenario (E707) rather than on the command line.
 fn check_model_overrides(file: FileId, text: &str, s: &Scenario, errors: &mut Vec<Diagnostic>) {
-    let model = locate(&s.path, s.model.as_deref().unwrap_or(super::robot::DEFAULT_MODEL));
-    let (model_params, _) = super::coupled::split_params(&model, &s.params);
+    let model = locate(&s.path, s.model.as_deref().unwrap_or(DEFAULT_MODEL));
+    let (model_params, _) = split_params(&model, &s.params);
     let mut reject = |what: String, span: Span, override_: &[String], terrain: Option<&str>| {
         let mut map = SourceMap::new();
         if let Err(crate::diagnostic::Diagnostics(ds)) =
@@ -349,44 +354,44 @@ fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
         .hint("scenario files are TOML: `key = value` lines under `[table]` headers")
 }
 
-/// `NAME=VALUE` lists merged by name: the scenario's first, those of the command line replacing
-/// any of the same name.
-fn merge(scenario: &[String], cli: &[String]) -> Vec<String> {
-    let name = |s: &String| s.split('=').next().unwrap_or("").trim().to_string();
-    let given: Vec<String> = cli.iter().map(name).collect();
-    scenario.iter().filter(|s| !given.contains(&name(s))).chain(cli).cloned().collect()
-}
+impl Scenario {
+    /// Reads and checks the scenario at `path`.
+    pub fn load(path: &Path) -> Result<Scenario, Failed> {
+        let mut map = SourceMap::new();
+        load(&mut map, &shipped(path)).map_err(|ds| Failed::new(map, ds))
+    }
 
-/// The `tensile sim` options of a scenario run: the scenario's values, with every option given
-/// on the command line winning (`-D`/`-p` per name; `-m` added).
-pub fn apply(s: &Scenario, args: &SimArgs) -> SimArgs {
-    let mut a = args.clone();
-    a.controller = s.controller.as_ref().map(|c| locate(&s.path, c));
-    a.passive = args.passive || s.passive;
-    if let (false, Some(m)) = (super::explicit("model"), &s.model) {
-        a.model = locate(&s.path, m);
+    /// The run the scenario stands for (paths located beside it or on the data search path).
+    pub fn spec(&self) -> SimSpec {
+        let pair = |s: &String| {
+            let (k, v) = s.split_once('=').unwrap_or((s.as_str(), ""));
+            (k.trim().to_string(), v.to_string())
+        };
+        SimSpec {
+            controller: match (&self.controller, self.passive) {
+                (_, true) => None,
+                (Some(c), false) => Some(locate(&self.path, c)),
+                (None, false) => Some(PathBuf::from(super::data::DEFAULT_CONTROLLER)),
+            },
+            defines: self.defines.iter().map(pair).collect(),
+            model: self.model.as_ref().map_or_else(|| PathBuf::from(DEFAULT_MODEL), |m| locate(&self.path, m)),
+            params: self.params.clone(),
+            terrain: self.terrain.clone(),
+            seed: self.seed,
+            duration: self.duration.unwrap_or(DEFAULT_DURATION),
+            monitor: self.monitor.clone(),
+            scenario: Some(self.path.clone()),
+            outputs: Outputs { dir: self.out.clone(), plot: self.plot, view: self.view },
+            title: self.title.clone(),
+            record_trace: true,
+        }
     }
-    if let (false, Some(d)) = (super::explicit("duration"), s.duration) {
-        a.duration = d;
-    }
-    if let (false, Some(o)) = (super::explicit("out"), &s.out) {
-        a.out = o.clone();
-    }
-    a.terrain = args.terrain.clone().or_else(|| s.terrain.clone());
-    a.seed = args.seed.or(s.seed);
-    a.defines = merge(&s.defines, &args.defines);
-    a.params = merge(&s.params, &args.params);
-    a.monitor = s.monitor.iter().chain(&args.monitor).cloned().collect();
-    a.plot = args.plot || s.plot;
-    a.view = args.view || s.view;
-    a.scenario = Some(s.path.clone());
-    a
 }
 
 /// Every scenario with an `[experiment]` table in `dir`, in RESULTS.md order.
-pub fn experiments(dir: &Path, color: bool) -> anyhow::Result<Vec<Scenario>> {
+pub fn experiments(dir: &Path) -> Result<Vec<Scenario>, Failed> {
     let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| anyhow::anyhow!("cannot read the scenarios in {}: {e}", dir.display()))?
+        .map_err(|e| Failed::message("E704", format!("cannot read the scenarios in {}: {e}", dir.display())))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| is_scenario(p))
         .collect();
@@ -397,10 +402,7 @@ pub fn experiments(dir: &Path, color: bool) -> anyhow::Result<Vec<Scenario>> {
         match load(&mut map, &p) {
             Ok(s) if s.experiment.is_some() => out.push(s),
             Ok(_) => {}
-            Err(ds) => {
-                eprint!("{}", crate::diagnostic::render(&map, &ds, color));
-                return Err(super::Reported(ds.len()).into());
-            }
+            Err(ds) => return Err(Failed::new(map, ds)),
         }
     }
     out.sort_by_key(|s| (s.experiment.as_ref().map_or(0, |e| e.order), s.name.clone()));

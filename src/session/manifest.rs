@@ -1,11 +1,12 @@
-//! cli/manifest: `manifest.json`, what an output folder was made from.
+//! session/manifest: `manifest.json`, what an output folder was made from.
 //!
 //! Owns: the manifest's fields and their order (serde writes struct fields in declaration
 //! order, maps sorted): the tensile version and git revision (from build.rs), the command
 //! line, every input file with its sha256 (model, controller and each file it includes,
 //! scenario), the controller's resolved defines, the `-p` overrides, terrain, seed, time
 //! steps, duration and the rapier version and features. No timestamp: two identical runs
-//! write identical manifests (apart from the command line when it differs).
+//! write identical manifests (apart from the command line when it differs). The command line
+//! is passed in ([`Manifest::of`]), never read from the process.
 
 use crate::physics::ModelFile;
 use serde::Serialize;
@@ -83,6 +84,16 @@ pub struct Rapier {
     pub features: Vec<String>,
 }
 
+/// Why a manifest cannot be made: an input file that cannot be read.
+#[derive(Debug, thiserror::Error)]
+#[error("cannot read {path}: {source}")]
+pub struct ManifestError {
+    /// The file.
+    pub path: PathBuf,
+    /// Why.
+    pub source: std::io::Error,
+}
+
 /// What a run was made from.
 pub struct RunInfo<'a> {
     /// The model file (as given; resolved like the defaults).
@@ -104,13 +115,13 @@ pub struct RunInfo<'a> {
 }
 
 impl Manifest {
-    /// The manifest of a run (reads and hashes the files).
-    pub fn new(info: &RunInfo) -> anyhow::Result<Manifest> {
+    /// The manifest of a run made by `command_line` (reads and hashes the files).
+    pub fn of(info: &RunInfo, command_line: Vec<String>) -> Result<Manifest, ManifestError> {
         let mut files = Vec::new();
-        let mut add = |role: &str, p: &Path| -> anyhow::Result<()> {
+        let mut add = |role: &str, p: &Path| -> Result<(), ManifestError> {
             let path = display_path(p);
             if !files.iter().any(|f: &FileEntry| f.path == path) {
-                let bytes = std::fs::read(p).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", p.display()))?;
+                let bytes = std::fs::read(p).map_err(|source| ManifestError { path: p.to_path_buf(), source })?;
                 files.push(FileEntry { role: role.into(), path, sha256: sha256_hex(&bytes) });
             }
             Ok(())
@@ -118,7 +129,7 @@ impl Manifest {
         if let Some(s) = info.scenario {
             add("scenario", s)?;
         }
-        add("model", &super::robot::shipped(info.model_path))?;
+        add("model", &super::data::locate(info.model_path))?;
         for (k, p) in info.controller_files.iter().enumerate() {
             add(if k == 0 { "controller" } else { "include" }, p)?;
         }
@@ -126,11 +137,11 @@ impl Manifest {
         Ok(Manifest {
             tensile_version: env!("CARGO_PKG_VERSION").into(),
             git_revision: GIT_REVISION.into(),
-            command_line: std::env::args().collect(),
+            command_line,
             files,
             defines: info.defines.iter().cloned().collect(),
             params: info.params.clone(),
-            terrain: super::coupled::describe_terrain(info.model),
+            terrain: crate::physics::terrain::Terrain::new(&info.model.terrain, [0.0, 0.0]).describe(),
             seed: info.seed,
             time_steps: TimeSteps {
                 controller_dt: w.controller_dt,
@@ -145,18 +156,10 @@ impl Manifest {
         })
     }
 
-    /// Writes `DIR/manifest.json` (pretty, atomically).
-    pub fn write(&self, dir: &Path) -> anyhow::Result<()> {
-        let path = dir.join("manifest.json");
-        let json = serde_json::to_string_pretty(self)? + "\n";
-        crate::trace::write_atomic(&path, json.as_bytes())
-            .map_err(|e| anyhow::anyhow!("cannot write {}: {e}", path.display()))
+    /// The manifest as pretty JSON (a final newline).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
     }
-}
-
-/// Builds and writes the manifest of a run into `dir`.
-pub fn write(dir: &Path, info: &RunInfo) -> anyhow::Result<()> {
-    Manifest::new(info)?.write(dir)
 }
 
 /// Lower-case hex sha256 of `bytes`.
@@ -191,12 +194,11 @@ fn normalise(p: &Path) -> PathBuf {
     out
 }
 
-/// A path as the manifest shows it: relative to the source tree or the current folder when
-/// inside one, so manifests do not depend on where the repository lies.
+/// A path as the manifest shows it: relative to the current folder or a folder of the data
+/// search path when inside one, so manifests do not depend on where the repository lies.
 pub fn display_path(p: &Path) -> String {
     let p = normalise(p);
-    let roots = [Some(PathBuf::from(env!("CARGO_MANIFEST_DIR"))), std::env::current_dir().ok()];
-    for root in roots.into_iter().flatten() {
+    for root in super::data::roots() {
         if let Ok(rel) = p.strip_prefix(&root) {
             return rel.display().to_string();
         }

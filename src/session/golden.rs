@@ -1,0 +1,392 @@
+//! session/golden: golden-output regression tests, as a library.
+//!
+//! Two kinds of expectations, both optional per network:
+//! - Codyn annotations: a network annotation `## from:step:to`, and on a variable a block of
+//!   `##` rows of numbers, one row per time point (matrices column-major); a single numeric row
+//!   is compared once after the run. As in Codyn, these run with the file's integrator, Euler
+//!   when the file declares none.
+//! - A sibling golden CSV `NAME.golden.csv` (a trace with a header row, `time` first): the run
+//!   range comes from its time column, the columns from its header; it runs with the file's
+//!   integrator (RK4 unless declared). Blessing writes or updates it.
+//! - A robot controller (a network with `robot.*` ports) has a coupled golden: the trace of
+//!   its run on the robot model, as `tensile sim` records it; blessing a controller without
+//!   one records [`COUPLED_GOLDEN_SECONDS`].
+//!
+//! [`check`] judges one file into a [`Verdict`]; `tensile test` walks folders and prints.
+
+use super::simulate::{simulate, Range};
+use super::{Failed, SimSpec};
+use crate::compile::program::Program;
+use crate::model::network::{Method, Network, VarId};
+use crate::source::SourceMap;
+use crate::trace::Trace;
+use std::path::{Path, PathBuf};
+
+/// How files are judged.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Options {
+    /// Write or update the golden CSVs instead of comparing.
+    pub bless: bool,
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance.
+    pub atol: f64,
+    /// Seed of `rand()` draws.
+    pub seed: u64,
+    /// The robot model coupled controllers run on.
+    pub model: PathBuf,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            bless: false,
+            rtol: 1e-9,
+            atol: 1e-9,
+            seed: super::spec::DEFAULT_SEED,
+            model: PathBuf::from(super::data::DEFAULT_MODEL),
+        }
+    }
+}
+
+/// The judgement of one file.
+#[derive(Debug)]
+pub enum Verdict {
+    /// Every expectation met (what was checked).
+    Pass(String),
+    /// What differed.
+    Fail(Vec<String>),
+    /// The file does not load or compile.
+    Broken(Failed),
+    /// No expectations.
+    Skip,
+}
+
+/// A golden file that cannot be read, or cannot be written.
+#[derive(Debug, thiserror::Error)]
+#[error("{0}")]
+pub struct GoldenError(pub String);
+
+
+/// Simulated seconds of a new coupled golden (blessing a controller without one).
+pub const COUPLED_GOLDEN_SECONDS: f64 = 1.0;
+
+/// Whether a network is a robot controller (it has `robot.*` ports).
+fn is_controller(net: &Network) -> bool {
+    net.variables.iter().any(|v| v.path.starts_with("robot.") && (v.flags.input || v.flags.output))
+}
+
+/// Loads and compiles a network with the shipped library on its include path.
+fn load_and_compile(map: &mut SourceMap, f: &Path) -> Result<(Network, Program), Vec<crate::diagnostic::Diagnostic>> {
+    let opts = crate::model::LoadOptions { library: super::controller::library_dirs(), ..Default::default() };
+    let net = crate::model::load_file(map, f, &opts)?;
+    let program = crate::compile::compile(&net)?;
+    Ok((net, program))
+}
+
+/// A controller's golden: its coupled run on the model, as `tensile sim` records it.
+fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Vec<String>) -> Result<(), GoldenError> {
+    let path = golden_path(f);
+    let existing = if path.exists() { Some(read_golden(&path)?) } else { None };
+    if existing.is_none() && !a.bless {
+        return Ok(());
+    }
+    let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
+    // The seed drives the controller's `rand()` and the random terrain, as `tensile sim --seed`.
+    let spec = SimSpec { duration, model: a.model.clone(), seed: Some(a.seed), ..SimSpec::controller(f) };
+    let mut session = match super::Session::new(&spec) {
+        Ok(s) => s,
+        Err(e) => {
+            fails.push(format!("the coupled run does not start: {}", e.render(false).trim_end()));
+            return Ok(());
+        }
+    };
+    session.run();
+    let out = session.finish();
+    if let Some(e) = &out.failure {
+        fails.push(format!("the coupled run stopped at t = {:.3} s: {}", e.time, e.error));
+        return Ok(());
+    }
+    let (header, rows) = (out.trace.columns.clone(), row_major(&out.trace));
+    if a.bless {
+        return bless(&path, &out.trace, existing.as_ref(), (&header, &rows), a, notes);
+    }
+    let (eh, erows) = existing.expect("checked above");
+    compare(&path, (&eh, &erows), (&header, &rows), a, fails);
+    notes.push(format!("coupled golden {} rows x {} columns on {}", rows.len(), header.len(), a.model.display()));
+    Ok(())
+}
+
+/// A trace's rows.
+fn row_major(t: &Trace) -> Vec<Vec<f64>> {
+    (0..t.rows()).map(|r| t.row(r)).collect()
+}
+
+/// A golden CSV read back: (header, rows).
+fn read_golden(path: &Path) -> Result<Table, GoldenError> {
+    let text = std::fs::read_to_string(path).map_err(|e| GoldenError(format!("cannot read {}: {e}", path.display())))?;
+    let t = crate::trace::csv::read(&text).map_err(|e| GoldenError(format!("{}: {e}", path.display())))?;
+    Ok((t.columns.clone(), row_major(&t)))
+}
+
+/// Judges the file `f`; `named` says whether it was named itself (blessing creates new
+/// goldens only for files named; inside folders it updates the goldens that exist).
+pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError> {
+    if !(a.bless && named) && !carries_expectations(f) {
+        return Ok(Verdict::Skip);
+    }
+    let a = &Options { bless: a.bless && (named || golden_path(f).exists()), model: a.model.clone(), ..*a };
+    let mut map = SourceMap::new();
+    let (net, program) = match load_and_compile(&mut map, f) {
+        Ok(x) => x,
+        Err(ds) => return Ok(Verdict::Broken(Failed::new(map, ds))),
+    };
+    let annotated = annotation_range(&net);
+    let golden = golden_path(f);
+    let mut notes = Vec::new();
+    let mut fails = Vec::new();
+    if is_controller(&net) {
+        coupled_golden(f, a, &mut fails, &mut notes)?;
+        if notes.is_empty() && fails.is_empty() {
+            return Ok(Verdict::Skip);
+        }
+        return Ok(if fails.is_empty() { Verdict::Pass(notes.join(", ")) } else { Verdict::Fail(fails) });
+    }
+    if let Some(range) = annotated {
+        let expected = expectations(&net);
+        if !expected.is_empty() {
+            let method = if net.method_declared { net.method } else { Method::Euler };
+            check_annotations(&mut map, f, (&net, &program), method, range, &expected, a, &mut fails)?;
+            notes.push(format!("{} annotated variables", expected.len()));
+        }
+    }
+    if golden.exists() || (a.bless && annotated.is_some()) {
+        golden_csv(&mut map, f, (&net, &program), annotated, a, &mut fails, &mut notes)?;
+    }
+    if notes.is_empty() && fails.is_empty() {
+        return Ok(Verdict::Skip);
+    }
+    Ok(if fails.is_empty() { Verdict::Pass(notes.join(", ")) } else { Verdict::Fail(fails) })
+}
+
+/// The golden CSV beside a network: `x.cdn` → `x.golden.csv`.
+pub fn golden_path(f: &Path) -> PathBuf {
+    f.with_extension("golden.csv")
+}
+
+/// Whether a file carries expectations, judged from its text: a golden beside it, or a
+/// Codyn test range `## a:b:c`. Files without (include libraries such as `cdn/lib/*.cdn`)
+/// are skipped rather than built on their own.
+fn carries_expectations(f: &Path) -> bool {
+    if golden_path(f).exists() {
+        return true;
+    }
+    let text = std::fs::read_to_string(f).unwrap_or_default();
+    text.lines().any(|l| {
+        let l = l.trim();
+        l.strip_prefix("##").is_some_and(|r| {
+            let parts: Vec<&str> = r.trim().split(':').collect();
+            parts.len() == 3 && parts.iter().all(|p| p.trim().parse::<f64>().is_ok())
+        })
+    })
+}
+
+/// The network annotation `from:step:to`, if any.
+pub fn annotation_range(net: &Network) -> Option<Range> {
+    net.doc.iter().find_map(|l| {
+        let l = l.trim();
+        (l.matches(':').count() == 2 && !l.contains(' ')).then(|| Range::parse(l, 0.001).ok()).flatten()
+    })
+}
+
+/// Variables whose doc lines are all rows of numbers, with the expected value of each row.
+/// A matrix's rows list its elements column-major; each element variable takes its own.
+fn expectations(net: &Network) -> Vec<(VarId, Vec<f64>)> {
+    let mut out = Vec::new();
+    for (i, v) in net.variables.iter().enumerate() {
+        if v.doc.is_empty() {
+            continue;
+        }
+        let k = v.element.map(|e| (e.col * e.rows + e.row) as usize).unwrap_or(0);
+        let rows: Option<Vec<f64>> = v
+            .doc
+            .iter()
+            .map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied()))
+            .collect();
+        if let Some(rows) = rows.filter(|r| !r.is_empty()) {
+            out.push((VarId(i as u32), rows));
+        }
+    }
+    out
+}
+
+fn parse_num(s: &str) -> Option<f64> {
+    match s {
+        "nan" | "NaN" => Some(f64::NAN),
+        "inf" => Some(f64::INFINITY),
+        "-inf" => Some(f64::NEG_INFINITY),
+        _ => s.parse().ok(),
+    }
+}
+
+fn close(actual: f64, expected: f64, a: &Options) -> bool {
+    (actual.is_nan() && expected.is_nan())
+        || actual == expected
+        || (actual - expected).abs() <= a.atol + a.rtol * expected.abs()
+}
+
+#[allow(clippy::too_many_arguments)]
+fn check_annotations(
+    map: &mut SourceMap,
+    f: &Path,
+    (net, program): (&Network, &Program),
+    method: Method,
+    range: Range,
+    expected: &[(VarId, Vec<f64>)],
+    a: &Options,
+    fails: &mut Vec<String>,
+) -> Result<(), GoldenError> {
+    let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
+    let trace = match simulate(net, program.clone(), method, a.seed, range, &cols) {
+        Ok(t) => t,
+        Err((d, _)) => {
+            fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));
+            return Ok(());
+        }
+    };
+    let rows = row_major(&trace);
+    for (c, (v, exp)) in expected.iter().enumerate() {
+        let name = &net.var(*v).path;
+        let pick: Vec<usize> = if exp.len() == 1 { vec![rows.len() - 1] } else { (0..rows.len()).collect() };
+        if exp.len() != 1 && exp.len() != rows.len() {
+            fails.push(format!(
+                "{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}",
+                f.display(),
+                exp.len(),
+                range.from,
+                range.step,
+                range.from + range.step * range.steps as f64,
+                rows.len()
+            ));
+            continue;
+        }
+        for (k, &r) in pick.iter().enumerate() {
+            let (e, got) = (exp[k], rows[r][c + 1]);
+            if !close(got, e, a) {
+                fails.push(format!(
+                    "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
+                    f.display(),
+                    rows[r][0],
+                    (got - e).abs()
+                ));
+                break;
+            }
+        }
+    }
+    Ok(())
+}
+
+type Table = (Vec<String>, Vec<Vec<f64>>);
+
+#[allow(clippy::too_many_arguments)]
+fn golden_csv(
+    map: &mut SourceMap,
+    f: &Path,
+    (net, program): (&Network, &Program),
+    annotated: Option<Range>,
+    a: &Options,
+    fails: &mut Vec<String>,
+    notes: &mut Vec<String>,
+) -> Result<(), GoldenError> {
+    let path = golden_path(f);
+    let existing = if path.exists() {
+        Some(read_golden(&path)?)
+    } else {
+        None
+    };
+    let (range, sels) = match &existing {
+        Some((header, rows)) if rows.len() >= 2 => {
+            let step = rows[1][0] - rows[0][0];
+            let to = rows[rows.len() - 1][0];
+            (
+                Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(GoldenError)?,
+                header[1..].to_vec(),
+            )
+        }
+        _ => (annotated.ok_or_else(|| GoldenError(format!("{}: golden needs at least two rows", path.display())))?, vec![]),
+    };
+    let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("{}: {m}", path.display())))?;
+    let trace = match simulate(net, program.clone(), net.method, a.seed, range, &cols) {
+        Ok(t) => t,
+        Err((d, _)) => {
+            fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));
+            return Ok(());
+        }
+    };
+    let (header, rows) = (trace.columns.clone(), row_major(&trace));
+    if a.bless {
+        bless(&path, &trace, existing.as_ref(), (&header, &rows), a, notes)?;
+        return Ok(());
+    }
+    let (eh, erows) = existing.expect("exists when not blessing");
+    compare(&path, (&eh, &erows), (&header, &rows), a, fails);
+    notes.push(format!("golden {} rows x {} columns", rows.len(), header.len()));
+    Ok(())
+}
+
+fn compare(
+    path: &Path,
+    (eh, erows): (&[String], &[Vec<f64>]),
+    (header, rows): (&[String], &[Vec<f64>]),
+    a: &Options,
+    fails: &mut Vec<String>,
+) {
+    if erows.len() != rows.len() {
+        fails.push(format!("{}: {} rows expected, {} produced", path.display(), erows.len(), rows.len()));
+        return;
+    }
+    for (c, name) in eh.iter().enumerate() {
+        if header.get(c) != Some(name) {
+            fails.push(format!(
+                "{}: column {c} is `{name}` in the golden but `{}` now",
+                path.display(),
+                header.get(c).map(|s| s.as_str()).unwrap_or("missing")
+            ));
+            return;
+        }
+        if let Some(r) = (0..rows.len()).find(|&r| !close(rows[r][c], erows[r][c], a)) {
+            let (e, got) = (erows[r][c], rows[r][c]);
+            fails.push(format!(
+                "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
+                path.display(),
+                rows[r][0],
+                (got - e).abs()
+            ));
+        }
+    }
+}
+
+fn bless(
+    path: &Path,
+    trace: &Trace,
+    existing: Option<&Table>,
+    (header, rows): (&[String], &[Vec<f64>]),
+    a: &Options,
+    notes: &mut Vec<String>,
+) -> Result<(), GoldenError> {
+    let msg = match existing {
+        None => format!("created {} ({} rows x {} columns)", path.display(), rows.len(), header.len()),
+        Some((eh, erows)) => {
+            let mut fails = Vec::new();
+            compare(path, (eh, erows), (header, rows), a, &mut fails);
+            if fails.is_empty() {
+                format!("{} unchanged", path.display())
+            } else {
+                format!("updated {}: {} column(s) changed, first: {}", path.display(), fails.len(), fails[0])
+            }
+        }
+    };
+    crate::trace::write_atomic(path, &trace.to_csv()).map_err(|e| GoldenError(format!("cannot write {}: {e}", path.display())))?;
+    notes.push(msg);
+    Ok(())
+}

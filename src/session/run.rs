@@ -1,0 +1,426 @@
+//! session/run: [`Session`], one robot run as a value: made from a [`SimSpec`], stepped,
+//! queried, finished into an [`Outcome`].
+//!
+//! Owns: loading the model with the spec's overrides and terrain, starting the plant alone
+//! (the passive robot) or with a [`Controller`] (compiled once per controller and plant
+//! ports, see `sim::couple::Compiled`), the recorded columns, the run's figures, and the
+//! failure that ends a run early (the rows up to it are kept).
+//!
+//! Columns of a controller run: `time`, centre of mass, payload, per-string rest length and
+//! tension, node positions, the controller's commands (every variable bound to a plant
+//! input), then the spec's `monitor` selection. Of a passive run: `time` then every output
+//! port that is not a view of another. Rows: one at t = 0 and one after every step.
+
+use super::manifest::{Params, RunInfo};
+use super::{Controller, Failed, SimSpec};
+use crate::diagnostic::Diagnostic;
+use crate::model::network::VarId;
+use crate::physics::{self, Direction, ModelFile, Plant, PortId};
+use crate::sim::couple::{Compiled, Coupled, SimError};
+use crate::sim::summary::{Summary, Tracker};
+use crate::sim::RunSummary;
+use crate::source::SourceMap;
+use crate::trace::Trace;
+use std::sync::Arc;
+
+/// The plant ports a controller run records, in column order.
+const RECORDED_PORTS: [&str; 5] = ["com.pos", "payload.pos", "strings.rest", "strings.tension", "nodes.pos"];
+
+/// Why a run stopped early, and when.
+#[derive(Clone, Debug)]
+pub struct Failure {
+    /// Simulated time of the failure, s.
+    pub time: f64,
+    /// What failed.
+    pub error: SimError,
+}
+
+impl Failure {
+    /// The failure as a coded diagnostic.
+    pub fn diagnostic(&self) -> Diagnostic {
+        self.error.diagnostic()
+    }
+}
+
+/// What a finished run gives.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// The rows recorded (empty when the spec records no trace).
+    pub trace: Trace,
+    /// The run's figures.
+    pub summary: Summary,
+    /// Why it stopped early, if it did.
+    pub failure: Option<Failure>,
+    /// Steps, time, start and end of the centre of mass, last body speed.
+    pub end: RunSummary,
+}
+
+enum Engine {
+    Passive(Plant),
+    Coupled(Box<Coupled>),
+}
+
+impl Engine {
+    fn plant(&self) -> &Plant {
+        match self {
+            Engine::Passive(p) => p,
+            Engine::Coupled(c) => &c.plant,
+        }
+    }
+}
+
+/// What one row holds.
+struct Recorder {
+    ports: Vec<PortId>,
+    vars: Vec<VarId>,
+    /// Passive runs: the first `n` plant outputs.
+    passive: Option<usize>,
+    row: Vec<f64>,
+}
+
+/// One robot run.
+pub struct Session {
+    spec: SimSpec,
+    model: ModelFile,
+    controller: Option<Arc<Controller>>,
+    engine: Engine,
+    recorder: Recorder,
+    trace: Trace,
+    record: bool,
+    tracker: Tracker,
+    steps: usize,
+    taken: usize,
+    com_start: [f64; 3],
+    failure: Option<Failure>,
+    warnings: Vec<Diagnostic>,
+    model_params: Vec<String>,
+    controller_params: Vec<String>,
+}
+
+/// Loads the spec's model with its model overrides, seed and terrain.
+pub fn load_model(spec: &SimSpec, model_params: &[String]) -> Result<ModelFile, Failed> {
+    let mut params = model_params.to_vec();
+    if let Some(seed) = spec.seed {
+        params.push(format!("terrain.random.seed={seed}"));
+    }
+    let mut map = SourceMap::new();
+    let path = super::data::locate(&spec.model);
+    physics::load_model(&mut map, &path, &params, spec.terrain.as_deref()).map_err(|d| Failed::new(map, d.0))
+}
+
+impl Session {
+    /// Loads everything the spec names and starts the run at t = 0 (the first row recorded).
+    pub fn new(spec: &SimSpec) -> Result<Session, Failed> {
+        let controller = match &spec.controller {
+            Some(path) => {
+                let (_, ctl_params) = spec.split_params();
+                Some(Arc::new(Controller::load(path, &spec.defines, &ctl_params)?))
+            }
+            None => None,
+        };
+        Session::start(spec, controller)
+    }
+
+    /// A run of an already loaded controller (its defines and overrides are the ones it was
+    /// loaded with; the spec's `controller`, `defines` and controller `params` are not read
+    /// again). The first run on a plant compiles it; later ones on plants with the same
+    /// ports reuse that program.
+    pub fn with_controller(spec: &SimSpec, controller: &Arc<Controller>) -> Result<Session, Failed> {
+        Session::start(spec, Some(Arc::clone(controller)))
+    }
+
+    fn start(spec: &SimSpec, controller: Option<Arc<Controller>>) -> Result<Session, Failed> {
+        if !spec.duration_ok() {
+            let max = super::spec::MAX_DURATION;
+            return Err(Failed::usage(Diagnostic::error(
+                "E710",
+                format!("--duration must be between 0 and {max} s, got {}", spec.duration),
+                crate::source::Span::DUMMY,
+            )));
+        }
+        let (model_params, controller_params) = spec.split_params();
+        if controller.is_none() && !controller_params.is_empty() {
+            let keys = controller_params.join(", ");
+            return Err(Failed::message("E711", format!("unknown model key(s) for the passive robot: {keys}")));
+        }
+        let model = load_model(spec, &model_params)?;
+        let plant = Plant::new(&model).map_err(|e| Failed::new(SourceMap::new(), vec![e.diagnostic()]))?;
+        let mut warnings = Vec::new();
+        let (engine, recorder) = match &controller {
+            None => passive(plant),
+            Some(c) => {
+                warnings.extend(c.warnings.iter().cloned());
+                coupled(c, plant, spec, &mut warnings)?
+            }
+        };
+        let tracker = Tracker::new(engine.plant()).map_err(|e| Failed::message("E521", e.to_string()))?;
+        let com_start = com(engine.plant());
+        let steps = (spec.duration / engine.plant().dt()).round().max(0.0) as usize;
+        let columns = columns(engine.plant(), &recorder, controller.as_deref());
+        let mut s = Session {
+            spec: spec.clone(),
+            model,
+            controller,
+            engine,
+            recorder,
+            trace: Trace::new(columns),
+            record: spec.record_trace,
+            tracker,
+            steps,
+            taken: 0,
+            com_start,
+            failure: None,
+            warnings,
+            model_params,
+            controller_params,
+        };
+        s.observe();
+        Ok(s)
+    }
+
+    /// One controller step (plant and controller). After a failure every further step returns it.
+    pub fn step(&mut self) -> Result<(), Failure> {
+        if let Some(f) = &self.failure {
+            return Err(f.clone());
+        }
+        let result = match &mut self.engine {
+            Engine::Passive(p) => p.step().map_err(SimError::from),
+            Engine::Coupled(c) => c.step(),
+        };
+        if let Err(error) = result {
+            let f = Failure { time: self.time(), error };
+            self.failure = Some(f.clone());
+            return Err(f);
+        }
+        self.taken += 1;
+        self.observe();
+        Ok(())
+    }
+
+    /// Steps for `t` simulated seconds (rounded to whole steps), stopping at a failure.
+    pub fn run_for(&mut self, t: f64) -> Result<(), Failure> {
+        let n = (t / self.dt()).round().max(0.0) as usize;
+        for _ in 0..n {
+            self.step()?;
+        }
+        Ok(())
+    }
+
+    /// Steps to the spec's duration, calling `each(steps taken, steps in all)` after every
+    /// step (e.g. for a progress display); stops at a failure (see [`Session::failure`]).
+    pub fn run_with(&mut self, mut each: impl FnMut(usize, usize)) {
+        while self.taken < self.steps && self.step().is_ok() {
+            each(self.taken, self.steps);
+        }
+    }
+
+    /// Steps to the spec's duration (stops at a failure).
+    pub fn run(&mut self) {
+        self.run_with(|_, _| {});
+    }
+
+    /// The current value of a controller variable (by its path, e.g. `reactive.w`) or of a
+    /// plant output column (e.g. `com.x`, `string3.tension`).
+    pub fn value(&self, name: &str) -> Option<f64> {
+        if let (Some(c), Engine::Coupled(run)) = (&self.controller, &self.engine) {
+            if let Some(i) = c.network.variables.iter().position(|v| v.path == name) {
+                return Some(run.runner.value(VarId(i as u32)));
+            }
+        }
+        let plant = self.engine.plant();
+        plant.ports().iter().filter(|p| p.dir == Direction::Output).find_map(|p| {
+            let k = p.columns.iter().position(|c| c == name)?;
+            Some(plant.output(p.id())[k])
+        })
+    }
+
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.engine.plant().time()
+    }
+
+    /// The controller step, s.
+    pub fn dt(&self) -> f64 {
+        self.engine.plant().dt()
+    }
+
+    /// Steps taken, and the steps of the spec's duration.
+    pub fn progress(&self) -> (usize, usize) {
+        (self.taken, self.steps)
+    }
+
+    /// The failure that stopped the run, if any.
+    pub fn failure(&self) -> Option<&Failure> {
+        self.failure.as_ref()
+    }
+
+    /// Warnings of the load and start (unused defines, a controller that drives nothing).
+    pub fn warnings(&self) -> &[Diagnostic] {
+        &self.warnings
+    }
+
+    /// The spec the run was made from.
+    pub fn spec(&self) -> &SimSpec {
+        &self.spec
+    }
+
+    /// The loaded model (overrides and terrain applied).
+    pub fn model(&self) -> &ModelFile {
+        &self.model
+    }
+
+    /// The controller, when there is one.
+    pub fn controller(&self) -> Option<&Controller> {
+        self.controller.as_deref()
+    }
+
+    /// The `-p` overrides as split: (model, controller).
+    pub fn params(&self) -> (&[String], &[String]) {
+        (&self.model_params, &self.controller_params)
+    }
+
+    /// The sources of the controller, to render its diagnostics (empty for the passive robot).
+    pub fn sources(&self) -> Option<&SourceMap> {
+        self.controller.as_deref().map(|c| &c.sources)
+    }
+
+    /// What the run was made from, for its manifest.
+    pub fn run_info(&self) -> RunInfo<'_> {
+        let c = self.controller.as_deref();
+        RunInfo {
+            model_path: &self.spec.model,
+            model: &self.model,
+            controller_files: c.map_or(&[], |c| c.files.as_slice()),
+            scenario: self.spec.scenario.as_deref(),
+            defines: c.map_or(&[], |c| c.defines()),
+            params: Params { model: self.model_params.clone(), controller: self.controller_params.clone() },
+            seed: if c.is_some() { Some(self.spec.controller_seed()) } else { self.spec.seed },
+            duration: self.spec.duration,
+        }
+    }
+
+    /// What ran, for titles: the controller's file name (after the scenario's name when
+    /// there is one), or `passive robot`.
+    pub fn title(&self) -> String {
+        let Some(c) = self.controller.as_deref() else { return "passive robot".into() };
+        match self.spec.scenario.as_ref().and_then(|p| p.file_stem()) {
+            Some(stem) => format!("{} ({})", stem.to_string_lossy(), c.file_name()),
+            None => c.file_name(),
+        }
+    }
+
+    /// The rows recorded so far.
+    pub fn trace(&self) -> &Trace {
+        &self.trace
+    }
+
+    /// Ends the run: the trace, the figures and the failure, if any.
+    pub fn finish(self) -> Outcome {
+        let plant = self.engine.plant();
+        let speed = plant.bind("bodies.max_speed", Direction::Output).map(|id| plant.output(id)[0]);
+        let end = RunSummary {
+            steps: self.taken,
+            time: plant.time(),
+            com_start: self.com_start,
+            com_end: com(plant),
+            max_speed_end: speed.unwrap_or(f64::NAN),
+        };
+        Outcome { summary: self.tracker.summary(plant), trace: self.trace, failure: self.failure, end }
+    }
+
+    fn observe(&mut self) {
+        if self.record {
+            let r = &mut self.recorder;
+            r.row.clear();
+            let plant = self.engine.plant();
+            match r.passive {
+                Some(n) => r.row.extend_from_slice(&plant.outputs()[..n]),
+                None => {
+                    r.row.push(plant.time());
+                    for id in &r.ports {
+                        r.row.extend_from_slice(plant.output(*id));
+                    }
+                }
+            }
+            if let Engine::Coupled(c) = &self.engine {
+                r.row.extend(r.vars.iter().map(|v| c.runner.value(*v)));
+            }
+            self.trace.push(&r.row);
+        }
+        self.tracker.observe(self.engine.plant());
+    }
+}
+
+fn com(plant: &Plant) -> [f64; 3] {
+    plant.bind("com.pos", Direction::Output).map_or([f64::NAN; 3], |id| {
+        let v = plant.output(id);
+        [v[0], v[1], v[2]]
+    })
+}
+
+fn passive(plant: Plant) -> (Engine, Recorder) {
+    let n = crate::sim::trace_columns(&plant).len();
+    (Engine::Passive(plant), Recorder { ports: Vec::new(), vars: Vec::new(), passive: Some(n), row: Vec::new() })
+}
+
+fn coupled(
+    c: &Controller,
+    plant: Plant,
+    spec: &SimSpec,
+    warnings: &mut Vec<Diagnostic>,
+) -> Result<(Engine, Recorder), Failed> {
+    let fail = |ds: Vec<Diagnostic>| Failed::new(c.sources.clone(), ds);
+    let monitored = super::select::columns(&c.network, &spec.monitor)
+        .map_err(|m| Failed::usage(Diagnostic::error("E712", format!("-m: {m}"), crate::source::Span::DUMMY)))?;
+    let compiled = compiled_for(c, &plant).map_err(|e| fail(e.diagnostics()))?;
+    let run = Coupled::start(&compiled, plant, spec.controller_seed()).map_err(|e| fail(e.diagnostics()))?;
+    if run.bindings.writes.is_empty() {
+        warnings.push(super::warning(
+            "W601",
+            format!(
+                "`{}` drives no plant input (no `robot.*` variable marked `| out`): the robot stays passive",
+                c.path.display()
+            ),
+        ));
+    }
+    let mut ports = Vec::new();
+    for name in RECORDED_PORTS {
+        let id = run.plant.bind(name, Direction::Output).map_err(|e| Failed::message("E521", e.to_string()))?;
+        ports.push(id);
+    }
+    let commands: Vec<VarId> = run.bindings.writes.iter().flat_map(|b| b.vars.iter().copied()).collect();
+    let extra = monitored.into_iter().filter(|v| !commands.contains(v));
+    let vars = commands.iter().copied().chain(extra).collect();
+    Ok((Engine::Coupled(Box::new(run)), Recorder { ports, vars, passive: None, row: Vec::new() }))
+}
+
+/// The controller compiled for the plant's ports: the cached program when the ports match.
+fn compiled_for(c: &Controller, plant: &Plant) -> Result<Compiled, SimError> {
+    let mut cache = c.compiled.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some(hit) = cache.as_ref().filter(|k| k.fits(plant)) {
+        return Ok(hit.clone());
+    }
+    let fresh = Compiled::new(&c.network, plant.ports())?;
+    *cache = Some(fresh.clone());
+    Ok(fresh)
+}
+
+/// The column names: a passive run's output ports (`time` first), or time, the recorded
+/// ports' columns and the variables.
+fn columns(plant: &Plant, r: &Recorder, controller: Option<&Controller>) -> Vec<String> {
+    let mut out = Vec::new();
+    match r.passive {
+        Some(_) => out.extend(crate::sim::trace_columns(plant)),
+        None => {
+            out.push("time".to_string());
+            for id in &r.ports {
+                let info = plant.ports().iter().find(|p| p.dir == Direction::Output && p.id() == *id);
+                out.extend(info.into_iter().flat_map(|p| p.columns.iter().cloned()));
+            }
+        }
+    }
+    if let Some(c) = controller {
+        out.extend(r.vars.iter().map(|v| c.network.var(*v).path.clone()));
+    }
+    out
+}
