@@ -35,9 +35,9 @@ pub fn search_path() -> Vec<PathBuf> {
     roots
 }
 
-/// A shipped or user file named relative to the repository (`models/...`, `cdn/...`): the
-/// first hit on the [`search_path`], else the unpacked embedded copy, else the path as given
-/// (whose reading then fails with the usual located error).
+/// A shipped or user file (or folder) named relative to the repository (`models/...`,
+/// `cdn/...`): the first hit on the [`search_path`], else the unpacked embedded copy, else the
+/// path as given (whose reading then fails with the usual located error).
 pub fn locate(path: &Path) -> PathBuf {
     if path.is_absolute() || path.exists() {
         return path.to_path_buf();
@@ -50,7 +50,8 @@ pub fn locate(path: &Path) -> PathBuf {
     }
     let key = path.to_string_lossy().replace('\\', "/");
     let key = key.trim_start_matches("./");
-    if SHIPPED.iter().any(|(name, _)| *name == key) {
+    let folder = format!("{}/", key.trim_end_matches('/'));
+    if SHIPPED.iter().any(|(name, _)| *name == key || name.starts_with(&folder)) {
         if let Some(dir) = unpacked() {
             return dir.join(key);
         }
