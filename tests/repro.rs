@@ -72,6 +72,8 @@ fn manifest_records_what_the_run_was_made_of() {
         ("model", "models/icosahedron.toml"),
         ("controller", "cdn/controllers/reactive.cdn"),
         ("include", "cdn/lib/robot.cdn"),
+        ("include", "cdn/lib/heading.cdn"),
+        ("include", "cdn/lib/outer.cdn"),
     ];
     assert_eq!(files.len(), expect.len(), "{files:?}");
     for ((role, path, hash), (r, p)) in files.iter().zip(expect) {
