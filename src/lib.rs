@@ -10,6 +10,7 @@
 //! [`session::SimSpec`], [`session::Session`]) → `cli` (the command line).
 #![warn(missing_docs)]
 
+#[cfg(feature = "cli")]
 pub mod cli;
 pub mod compile;
 pub mod diagnostic;

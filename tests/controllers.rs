@@ -304,3 +304,27 @@ fn awo_cpg_keeps_rolling_after_learning() {
     let d = displacement_after(&out.trace, 50.0).expect("rows after 50 s");
     assert!(d > 10.0, "the AWO CPG alone moved the robot {d:.2} m in the 40 s after learning");
 }
+
+#[test]
+fn a_controller_compiled_once_reruns_bit_identical_to_a_fresh_load() {
+    // One loaded controller on two terrains: the second run reuses the program compiled for the
+    // first, with its own `| in` start values (node heights differ on a slope). Each must equal
+    // a run that loads and compiles the controller afresh (whose output the coupled goldens,
+    // recorded before programs were reused, pin down).
+    let spec = |terrain: &str| SimSpec { terrain: Some(terrain.into()), duration: 1.0, ..SimSpec::controller(HOPF) };
+    let shared = controller(&spec("flat"));
+    for terrain in ["flat", "slope:8", "bumps"] {
+        let mut reused = Session::with_controller(&spec(terrain), &shared).unwrap();
+        reused.run();
+        let mut fresh = Session::new(&spec(terrain)).unwrap();
+        fresh.run();
+        let (a, b) = (reused.finish().trace, fresh.finish().trace);
+        assert_eq!(a.rows(), 61);
+        assert!(a.to_csv() == b.to_csv(), "{terrain}: the reused program differs from a fresh compile");
+    }
+    let first = |t: &str| {
+        let s = Session::with_controller(&spec(t), &shared).unwrap();
+        s.value("node0.y").unwrap()
+    };
+    assert_ne!(first("flat"), first("slope:8"), "the terrains start the robot differently");
+}

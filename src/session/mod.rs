@@ -14,13 +14,16 @@
 //!
 //! Every error is a [`Failed`]: coded diagnostics with the sources to render them against.
 //!
-//! ```no_run
+//! ```
 //! use tensile::session::{Session, SimSpec};
-//! let spec = SimSpec { duration: 2.0, ..SimSpec::controller("cdn/controllers/reactive.cdn") };
+//! // Half a second of the reactive controller on the default robot and flat ground.
+//! let spec = SimSpec { duration: 0.5, ..SimSpec::controller("cdn/controllers/reactive.cdn") };
 //! let mut session = Session::new(&spec).expect("the controller loads");
 //! session.run();
+//! assert!(session.value("reactive.w").is_some());
 //! let outcome = session.finish();
-//! println!("{:.2} m", outcome.summary.distance);
+//! assert_eq!(outcome.trace.rows(), 31); // t = 0 and 30 steps of 1/60 s
+//! assert!(outcome.failure.is_none());
 //! ```
 
 pub mod controller;

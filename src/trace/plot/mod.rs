@@ -9,10 +9,12 @@
 //! written here.
 
 pub mod outputs;
+#[cfg(feature = "png")]
 mod png;
 pub mod standard;
 mod svg;
 
+#[cfg(feature = "png")]
 pub use png::to_png;
 pub use svg::to_svg;
 
