@@ -358,3 +358,37 @@ fn scenario_paths_are_found_beside_the_scenario_and_shipped_paths_from_anywhere(
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(elsewhere.join("c/trace.csv").is_file());
 }
+
+#[test]
+fn an_installed_binary_runs_the_shipped_defaults_from_an_empty_folder() {
+    // As after `cargo install`: the binary alone under PREFIX/bin, no source tree beside it,
+    // an empty current folder. The shipped model, controller, library and scenarios come
+    // from the copy built into the binary, unpacked once into the data folder.
+    let root = scratch("repro_installed");
+    let (bin, empty, data) = (root.join("prefix/bin"), root.join("empty"), root.join("data"));
+    std::fs::create_dir_all(&bin).unwrap();
+    std::fs::create_dir_all(&empty).unwrap();
+    std::fs::copy(env!("CARGO_BIN_EXE_tensile"), bin.join("tensile")).unwrap();
+    let run = |args: &[&str]| {
+        Command::new(bin.join("tensile"))
+            .args(args)
+            .current_dir(&empty)
+            .env("TENSILE_DATA_DIR", &data)
+            .env_remove("TENSILE_PATH")
+            .output()
+            .unwrap()
+    };
+    let o = run(&["sim", "--duration", "0.2", "-o", "out", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(empty.join("out/trace.csv").is_file());
+    assert!(data.join("cdn/lib/robot.cdn").is_file() && data.join("models/icosahedron.toml").is_file());
+    let manifest = std::fs::read_to_string(empty.join("out/manifest.json")).unwrap();
+    assert!(manifest.contains("\"cdn/controllers/reactive.cdn\""), "{manifest}");
+    let o = run(&["sim", "cdn/scenarios/hybrid-90.toml", "--duration", "0.1", "-o", "h", "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // A file the user has is taken from the current folder, before the shipped copy.
+    std::fs::create_dir_all(empty.join("models")).unwrap();
+    std::fs::write(empty.join("models/icosahedron.toml"), "not a model").unwrap();
+    let o = run(&["ports"]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+}

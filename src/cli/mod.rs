@@ -6,18 +6,18 @@
 //! error (and failed golden tests), 2 usage error. Runs themselves are `session`'s. Data goes
 //! to stdout or files; messages go to stderr. anyhow is used here only, never in the library.
 
-pub mod bench;
-pub mod bench_lang;
+mod bench;
+mod bench_lang;
 mod bench_plant;
 mod check;
-pub mod completions;
-pub mod experiments;
+mod completions;
+mod experiments;
 mod golden;
-pub mod plot;
-pub mod progress;
-pub mod robot;
-pub mod run;
-pub mod view;
+mod plot;
+mod progress;
+mod robot;
+mod run;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::io::IsTerminal;
