@@ -11,8 +11,8 @@
 pub mod cli;
 pub mod compile;
 pub mod diagnostic;
-pub mod expr;
 pub mod integrate;
+pub mod ir;
 pub mod model;
 pub mod physics;
 pub mod sim;

@@ -103,7 +103,7 @@ fn set_with_regex_and_regex_node_selectors() {
         r#"node "leg_left" { k = 1  q = 2 } node "leg_right" { k = 1  q = 2 } node "arm" { k = 1 }
         set /leg_.*\.k/ = 7 | out"#,
     );
-    assert_eq!(net.var(net.find("leg_left.k").unwrap()).expr, tensile::expr::Expr::Const(7.0));
+    assert_eq!(net.var(net.find("leg_left.k").unwrap()).expr, tensile::ir::Expr::Const(7.0));
     assert!(net.var(net.find("leg_right.k").unwrap()).flags.output);
     assert!(!net.var(net.find("arm.k").unwrap()).flags.output);
 }

@@ -5,7 +5,7 @@
 use crate::lang_vm::{add, bin, c, compile_err, mul, neg, sub, v, B};
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
-use tensile::expr::{BinOp, Expr, Func};
+use tensile::ir::{BinOp, Expr, Func};
 use tensile::model::network::{
     ActionKind, Block, BlockArg, BlockOp, Delay, Event, EventTarget, FileInput, Flags, Gate, Method, NodeId,
     StateMachine, VarId,

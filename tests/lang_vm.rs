@@ -5,8 +5,8 @@
 use proptest::prelude::*;
 use std::sync::Arc;
 use tensile::compile::compile;
-use tensile::expr::{BinOp, Expr, Func, UnOp};
 use tensile::integrate::Runner;
+use tensile::ir::{BinOp, Expr, Func, UnOp};
 use tensile::model::network::{Action, ActionKind, Flags, Method, Network, Node, NodeId, VarId, Variable};
 use tensile::source::{FileId, Span};
 

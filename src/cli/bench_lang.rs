@@ -5,8 +5,8 @@
 //! (they must agree to 1e-9; they do the same floating-point operations in the same order).
 
 use crate::compile::compile;
-use crate::expr::{BinOp, Expr};
 use crate::integrate::Runner;
+use crate::ir::{BinOp, Expr};
 use crate::model::network::{Action, ActionKind, Flags, Method, Network, Node, NodeId, VarId, Variable};
 use crate::source::Span;
 use std::fmt::Write as _;

@@ -29,7 +29,7 @@ pub fn load_and_compile(
     file: &std::path::Path,
     opts: &ModelOpts,
     color: bool,
-) -> anyhow::Result<Option<(Network, compile::program::Program)>> {
+) -> anyhow::Result<Option<(Network, compile::Program)>> {
     let lo = opts.load_options()?;
     let net = match crate::model::load_file(map, file, &lo) {
         Ok(n) => n,
@@ -98,7 +98,7 @@ pub fn states(net: &Network) -> Vec<VarId> {
         .collect()
 }
 
-fn display(net: &Network, program: compile::program::Program, sels: &[String]) -> anyhow::Result<()> {
+fn display(net: &Network, program: compile::Program, sels: &[String]) -> anyhow::Result<()> {
     let mut runner = Runner::new(Arc::new(program), net.method, 0);
     let values_ok = runner.begin(0.0).is_ok();
     let name = |v: VarId| net.var(v).path.clone();

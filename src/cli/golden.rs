@@ -15,7 +15,7 @@
 use super::check::load_and_compile;
 use super::run::{columns, simulate, Range};
 use super::{ModelOpts, Reported};
-use crate::compile::program::Program;
+use crate::compile::Program;
 use crate::model::network::{Method, Network, VarId};
 use crate::source::SourceMap;
 use crate::trace::CsvTrace;

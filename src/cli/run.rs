@@ -3,7 +3,7 @@
 
 use super::check::{load_and_compile, states};
 use super::{ModelOpts, Reported, UsageError};
-use crate::compile::program::Program;
+use crate::compile::Program;
 use crate::diagnostic::{render, Diagnostic};
 use crate::integrate::Runner;
 use crate::model::network::{Method, Network, VarId};

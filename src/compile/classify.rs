@@ -7,7 +7,8 @@
 
 use super::error;
 use crate::diagnostic::Diagnostic;
-use crate::model::network::{ActionKind, Network, VarId};
+use crate::ir::VarId;
+use crate::model::network::{ActionKind, Network};
 
 /// The role of a variable.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -4,7 +4,7 @@
 //! per instruction (`index  dst = op operands`) and a `; target` comment at the start of each
 //! span-table range. Slots print by name (`h1.x`, `h1.x'`, `tmp0`, constants by value).
 
-use super::program::{Block, Instr, Program, Target};
+use crate::ir::program::{Block, Instr, Program, Target};
 use std::fmt::{self, Display, Formatter};
 
 impl Display for Program {
@@ -108,9 +108,9 @@ impl Display for Listing<'_> {
             MulAdd { dst, a, b, c } => ("muladd".into(), dst, vec![a, b, c]),
             MulSub { dst, a, b, c } => ("mulsub".into(), dst, vec![a, b, c]),
             SubMul { dst, a, b, c } => ("submul".into(), dst, vec![a, b, c]),
-            Call1 { dst, f, a } => (format!("{f:?}").to_lowercase(), dst, vec![a]),
-            Call2 { dst, f, a, b } => (format!("{f:?}").to_lowercase(), dst, vec![a, b]),
-            Call3 { dst, f, a, b, c } => (format!("{f:?}").to_lowercase(), dst, vec![a, b, c]),
+            Call1 { dst, f, a } => (f.name().into(), dst, vec![a]),
+            Call2 { dst, f, a, b } => (f.name().into(), dst, vec![a, b]),
+            Call3 { dst, f, a, b, c } => (f.name().into(), dst, vec![a, b, c]),
             Select { dst, c, a, b } => ("select".into(), dst, vec![c, a, b]),
         };
         let args: Vec<String> = args.into_iter().map(n).collect();

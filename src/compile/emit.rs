@@ -1,15 +1,16 @@
 //! Expression lowering: one [`Expr`] tree to register-machine instructions.
 //!
 //! Owns: constant folding (only whole constant subtrees and constant conditions, computed
-//! with the same `vm::ops` functions the interpreter uses, so nothing is reordered), the
+//! with the same `ir::scalar` and `ir::builtins` functions the interpreter uses, so nothing is reordered), the
 //! constant pool, temporary allocation (a stack discipline: a node's temporaries are free
 //! once the node is computed) and instruction selection, including the two-rounding
 //! `MulAdd`/`MulSub`/`SubMul` forms. Temporaries and constants are emitted with tagged slot
 //! numbers that `lower` relocates once their counts are known.
 
-use super::program::{Instr, Slot};
-use crate::expr::{BinOp, Expr, UnOp};
-use crate::vm::ops::{self, Lowered};
+use crate::ir::builtins::{self, Lowered};
+use crate::ir::program::{Instr, Slot};
+use crate::ir::scalar as ops;
+use crate::ir::{BinOp, Expr, UnOp};
 use std::collections::BTreeMap;
 
 /// Tag of a temporary slot before relocation (low bits: temp index).
@@ -48,7 +49,7 @@ pub fn fold(e: &Expr) -> Expr {
             let consts: Option<Vec<f64>> =
                 args.iter().map(|a| if let Expr::Const(x) = a { Some(*x) } else { None }).collect();
             match consts {
-                Some(xs) => Expr::Const(ops::call(*f, &xs)),
+                Some(xs) => Expr::Const(builtins::call(*f, &xs)),
                 None => Expr::Call(*f, args),
             }
         }
@@ -108,7 +109,7 @@ impl<'a> Emitter<'a> {
     }
 
     /// The slot of variable `v`.
-    pub fn var_slot(&self, v: crate::model::network::VarId) -> Slot {
+    pub fn var_slot(&self, v: crate::ir::VarId) -> Slot {
         self.var_slot[v.0 as usize]
     }
 
@@ -161,7 +162,7 @@ impl<'a> Emitter<'a> {
             };
         }
         if let Expr::Call(f, args) = e {
-            if ops::lower(*f, args.len()) == Lowered::Identity {
+            if builtins::lower(*f, args.len()) == Lowered::Identity {
                 return self.compute(&args[0], dst, code);
             }
         }
@@ -199,11 +200,11 @@ impl<'a> Emitter<'a> {
             }
             Expr::Call(f, args) => {
                 let s: Vec<Slot> = args.iter().map(|a| self.operand(a, code)).collect();
-                match ops::lower(*f, args.len()) {
-                    Lowered::F1(f) => Instr::Call1 { dst: D, f, a: s[0] },
-                    Lowered::F2(crate::compile::program::Fn2::Pow) => Instr::Pow { dst: D, a: s[0], b: s[1] },
-                    Lowered::F2(f) => Instr::Call2 { dst: D, f, a: s[0], b: s[1] },
-                    Lowered::F3(f) => Instr::Call3 { dst: D, f, a: s[0], b: s[1], c: s[2] },
+                match builtins::lower(*f, args.len()) {
+                    Lowered::Call1(f) => Instr::Call1 { dst: D, f, a: s[0] },
+                    Lowered::Pow => Instr::Pow { dst: D, a: s[0], b: s[1] },
+                    Lowered::Call2(f) => Instr::Call2 { dst: D, f, a: s[0], b: s[1] },
+                    Lowered::Call3(f) => Instr::Call3 { dst: D, f, a: s[0], b: s[1], c: s[2] },
                     Lowered::Identity => Instr::Copy { dst: D, a: s[0] },
                 }
             }

@@ -1,6 +1,7 @@
-//! Compile and runtime error constructors, and the table of their codes.
+//! Compile error constructors, and the table of their codes.
 //!
-//! Owns the wording of every diagnostic compile and integrate report:
+//! Owns the wording of every diagnostic compile reports (the runtime's E4xx are
+//! `integrate::error`; integrate also reports E307 for an inconsistent program):
 //!
 //! - `E301` algebraic loop: a cycle among algebraic/direct variables and derivative sums
 //!   that does not pass through a state's value. Every member is named and labelled.
@@ -20,10 +21,6 @@
 //! - `E311` a file input whose table is empty, whose times are not strictly increasing, or
 //!   whose columns do not have one value per time.
 //! - `E312` an event whose `within` tolerance is not a positive finite number.
-//! - `E401` (runtime) a state became NaN or infinite.
-//! - `E402` (runtime) `inv` or `linsolve` of a singular matrix.
-//! - `E403` (runtime) `pinv`: the singular value decomposition did not converge (a matrix with
-//!   NaN or infinite elements).
 
 use crate::diagnostic::Diagnostic;
 use crate::source::Span;
@@ -103,13 +100,6 @@ pub fn sets_time(path: &str, span: Span) -> Diagnostic {
         .label("this action")
 }
 
-/// E401.
-pub fn non_finite(path: &str, value: f64, t: f64, span: Span) -> Diagnostic {
-    Diagnostic::error("E401", format!("state `{path}` became {value} at t = {t}"), span)
-        .label(format!("the equation of `{path}`"))
-        .hint("the state diverged; check the equation or reduce the step")
-}
-
 /// E309.
 pub fn block_shape(what: &str, span: Span) -> Diagnostic {
     Diagnostic::error("E309", format!("matrix operation with the wrong shape: {what}"), span)
@@ -132,18 +122,4 @@ pub fn bad_input(what: &str, span: Span) -> Diagnostic {
 pub fn bad_within(eps: f64, span: Span) -> Diagnostic {
     Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span)
         .label("this event")
-}
-
-/// E402.
-pub fn singular(op: &str, t: f64, span: Span) -> Diagnostic {
-    Diagnostic::error("E402", format!("`{op}` of a singular matrix at t = {t}"), span)
-        .label("this matrix is singular here")
-        .hint("use `pinv` for matrices that can lose rank, or keep the matrix away from singular configurations")
-}
-
-/// E403.
-pub fn svd_failed(t: f64, span: Span) -> Diagnostic {
-    Diagnostic::error("E403", format!("`pinv`: the singular value decomposition did not converge at t = {t}"), span)
-        .label("this matrix")
-        .hint("the matrix probably has NaN or infinite elements")
 }

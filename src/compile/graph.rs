@@ -9,8 +9,9 @@
 //! and the init graph (only `t`, `dt`, inputs and gates are given).
 
 use super::classify::{Classes, Kind};
-use crate::expr::Expr;
-use crate::model::network::{Network, VarId};
+use crate::ir::Expr;
+use crate::ir::VarId;
+use crate::model::network::Network;
 
 /// A node of a dependency graph.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -8,9 +8,10 @@ use super::classify::{Classes, Kind};
 use super::emit::{Emitter, CONST_TAG, INDEX_MASK, TEMP_TAG};
 use super::graph::{node_exprs, visit_reads, Graph, Node, Read};
 use super::nodes::{emit_node, Ctx};
-use super::program::{Block, Layout, MachineInfo, Program, Slot, StateInfo, DT_SLOT};
 use super::tables;
-use crate::model::network::{Network, VarId};
+use crate::ir::program::{Block, Layout, MachineInfo, Program, Slot, StateInfo, DT_SLOT};
+use crate::ir::VarId;
+use crate::model::network::Network;
 
 pub use super::nodes::node_span;
 

@@ -8,7 +8,7 @@
 //! Submodules: [`validate`] (ids, table shapes), [`classify`] (roles), [`graph`]
 //! (dependencies, SCCs), [`emit`] (expressions to instructions), [`nodes`] (the code of one
 //! graph node), [`tables`] (gates, delays, inputs, matrix operations, events), [`lower`]
-//! (layout and blocks), [`program`] (the data types), [`disasm`] (the listing).
+//! (layout and blocks), [`disasm`] (the listing). The data types are `ir::program`.
 
 pub mod classify;
 pub mod disasm;
@@ -17,15 +17,14 @@ pub mod error;
 pub mod graph;
 pub mod lower;
 pub mod nodes;
-pub mod program;
 pub mod tables;
 pub mod validate;
 
 use crate::diagnostic::Diagnostic;
+pub use crate::ir::Program;
 use crate::model::network::Network;
 use classify::{Classes, Kind};
 use graph::{Graph, Node};
-pub use program::Program;
 
 /// Compiles a network, reporting every error found.
 pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {

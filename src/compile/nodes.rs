@@ -9,8 +9,8 @@
 use super::classify::Classes;
 use super::emit::{self, Emitter};
 use super::graph::{has_ungated, Node};
-use super::program::{Block, Instr, Slot, SpanEntry, Target};
-use crate::expr::Expr;
+use crate::ir::program::{Block, Instr, Slot, SpanEntry, Target};
+use crate::ir::Expr;
 use crate::model::network::{ActionKind, Network};
 use crate::source::Span;
 

@@ -6,8 +6,8 @@
 //! comparison `a < b` becomes `b - a`, `&&` the minimum, `||` the maximum).
 
 use super::emit::{self, Emitter};
-use super::program::{Block, DelayCode, EventCode, GateCode, InputCode, MatCode, Slot, SpanEntry, Target};
-use crate::expr::{BinOp, Expr, Func, UnOp};
+use crate::ir::program::{Block, DelayCode, EventCode, GateCode, InputCode, MatCode, Slot, SpanEntry, Target};
+use crate::ir::{BinOp, Expr, Func, UnOp};
 use crate::model::network::{Gate, Network};
 
 /// The tables with their slots (event fire blocks are still empty).

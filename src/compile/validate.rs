@@ -7,8 +7,9 @@
 
 use super::error;
 use crate::diagnostic::Diagnostic;
-use crate::expr::{Expr, Func};
-use crate::model::network::{BlockOp, EventTarget, Network};
+use crate::ir::{BlockOp, EventTarget};
+use crate::ir::{Expr, Func};
+use crate::model::network::Network;
 use crate::source::Span;
 
 /// Every expression of the network with the span it is reported at.

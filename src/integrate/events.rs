@@ -19,8 +19,8 @@
 
 use super::rk::Part;
 use super::Runner;
-use crate::model::network::EventTarget;
-use crate::vm::ops::{b2f, truth};
+use crate::ir::scalar::{b2f, truth};
+use crate::ir::EventTarget;
 
 /// Crossings located per step at most.
 const MAX_SPLITS: usize = 8;

@@ -16,7 +16,7 @@
 //! the nearest earlier row; before the first row the first value. With `repeat`, time wraps
 //! into `[t_first, t_last)` with period `t_last - t_first`; otherwise the last row is held.
 
-use crate::compile::program::{DelayCode, InputCode};
+use crate::ir::program::{DelayCode, InputCode};
 use std::collections::VecDeque;
 
 /// The history of one delay.
@@ -85,7 +85,7 @@ pub(super) fn sample(inp: &InputCode, t: f64, slots: &mut [f64]) {
     let (first, last) = (times[0], times[times.len() - 1]);
     let mut t = t;
     if inp.repeat && last > first && (t > last || t < first) {
-        t = first + crate::vm::ops::fmod_floored(t - first, last - first);
+        t = first + crate::ir::scalar::fmod_floored(t - first, last - first);
     }
     let i = times.partition_point(|&x| x <= t);
     let base = inp.base as usize;

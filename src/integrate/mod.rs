@@ -4,7 +4,7 @@
 //! `dt` (reference 3.4, 3.5), time as `t_n = t_base + n·h` counted by integer steps (no drift),
 //! the random draws (ChaCha8, made at begin and after every step), discrete states
 //! ([`rk`]), constraint projections (run by the blocks), `delayed` histories and file inputs
-//! ([`history`]), state machines and events ([`events`]), and the runtime errors (E401
+//! ([`history`]), state machines and events ([`events`]), and the runtime errors ([`error`]: E401
 //! non-finite state, E402/E403 matrix operations). Nothing is allocated per step (nalgebra's
 //! `pinv`/`qr` excepted, see `vm::linalg`).
 //!
@@ -25,14 +25,15 @@
 //! starts at the same `t` and `dt` and nothing was written in between, they are reused as
 //! stage 1 (they are bit-identical to what stage 1 would compute).
 
+pub mod error;
 mod events;
 mod history;
 mod rk;
 
-use crate::compile::error;
-use crate::compile::program::{Program, DT_SLOT, T_SLOT};
+use crate::compile::error::malformed;
 use crate::diagnostic::Diagnostic;
-use crate::model::network::{BlockOp, Method, VarId};
+use crate::ir::program::{Program, DT_SLOT, T_SLOT};
+use crate::ir::{BlockOp, Method, VarId};
 use crate::vm::linalg::{MatError, MatScratch};
 use crate::vm::{self, Prepared};
 use rand_chacha::ChaCha8Rng;
@@ -87,8 +88,8 @@ fn machines_ok(p: &Program) -> bool {
     let n_states = |m: u32| p.machines.get(m as usize).map(|x| x.states.len());
     let ok = |m: u32, s: &[u32]| n_states(m).is_some_and(|n| s.iter().all(|&x| (x as usize) < n));
     let initial = p.machines.iter().all(|m| (m.initial as usize) < m.states.len());
-    let to = |e: &crate::compile::program::EventCode| match e.to {
-        crate::model::network::EventTarget::State(s) => ok(e.machine, &[s]),
+    let to = |e: &crate::ir::program::EventCode| match e.to {
+        crate::ir::EventTarget::State(s) => ok(e.machine, &[s]),
         _ => ok(e.machine, &[]),
     };
     initial
@@ -105,7 +106,7 @@ impl Runner {
         let n = l.n_slots as usize;
         let failed = vm::check(&program)
             .err()
-            .map(|e| error::malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
+            .map(|e| malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
         let nd = l.n_discrete.min(l.n_states) as usize;
         let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
         // Allocation order as before blocks had segments: slots, then the code (the memory
@@ -160,7 +161,7 @@ impl Runner {
             return Err(self
                 .failed
                 .clone()
-                .unwrap_or_else(|| error::malformed("invalid program".into(), crate::source::Span::DUMMY)));
+                .unwrap_or_else(|| malformed("invalid program".into(), crate::source::Span::DUMMY)));
         }
         (self.failed, self.terminated) = (None, false);
         self.slots.iter_mut().for_each(|s| *s = 0.0);

@@ -44,8 +44,8 @@ impl Runner {
     /// Integrates from `tn` over `h` with the runner's method.
     pub(super) fn advance(&mut self, tn: f64, h: f64, part: Part) {
         match self.method {
-            crate::model::network::Method::RungeKutta => self.rk4(tn, h, part),
-            crate::model::network::Method::Euler => self.euler(tn, h, part),
+            crate::ir::Method::RungeKutta => self.rk4(tn, h, part),
+            crate::ir::Method::Euler => self.euler(tn, h, part),
         }
         if part.apply && self.program.layout.n_discrete > 0 {
             let l = &self.program.layout;

@@ -13,7 +13,7 @@ use super::matrix::{self, Mat};
 use super::resolve::{Resolver, Scope};
 use super::tree::{TAction, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::expr::{Expr, Func};
+use crate::ir::{Expr, Func};
 use crate::model::network::*;
 use crate::syntax::ast::ConstraintKind;
 

@@ -8,7 +8,8 @@
 use super::expand::{self, Expansion, Scope};
 use super::tree::{find_var, TAction, TEdge, TFunc, TVar, Target, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::model::network::{ActionKind, Flags, Method};
+use crate::ir::Method;
+use crate::model::network::{ActionKind, Flags};
 use crate::source::{SourceMap, Span};
 use crate::syntax::ast::*;
 use std::collections::BTreeMap;

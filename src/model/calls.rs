@@ -11,8 +11,8 @@ use super::matrix::{self, Mat};
 use super::resolve::{Resolver, Scope};
 use super::tree::TFunc;
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::expr::{Expr, Func};
-use crate::model::network::{Block, BlockArg, BlockOp};
+use crate::ir::{BinOp, BlockOp, Expr, Func};
+use crate::model::network::{Block, BlockArg};
 use crate::source::Span;
 use crate::syntax::ast::ExprAst;
 
@@ -180,23 +180,15 @@ impl Resolver<'_> {
                 one(args).and_then(|m| matrix::reduce(f, &m)).map(Mat::scalar)
             }
             ("sum", 2) => {
-                return Some(self.elementwise(
-                    crate::expr::BinOp::Add,
-                    (&args[0].0, args[0].1),
-                    (&args[1].0, args[1].1),
-                ))
+                return Some(self.elementwise(BinOp::Add, (&args[0].0, args[0].1), (&args[1].0, args[1].1)))
             }
             ("product", 2) => {
-                return Some(self.elementwise(
-                    crate::expr::BinOp::Mul,
-                    (&args[0].0, args[0].1),
-                    (&args[1].0, args[1].1),
-                ))
+                return Some(self.elementwise(BinOp::Mul, (&args[0].0, args[0].1), (&args[1].0, args[1].1)))
             }
             ("sqsum", 2) => {
-                let sq = |m: &Mat| m.clone().map(|x| matrix::bin(crate::expr::BinOp::Mul, x.clone(), x));
+                let sq = |m: &Mat| m.clone().map(|x| matrix::bin(BinOp::Mul, x.clone(), x));
                 let (a, b) = (sq(&args[0].0), sq(&args[1].0));
-                return Some(self.elementwise(crate::expr::BinOp::Add, (&a, args[0].1), (&b, args[1].1)));
+                return Some(self.elementwise(BinOp::Add, (&a, args[0].1), (&b, args[1].1)));
             }
             ("csum", 1) => Some(matrix::csum(&args[0].0)),
             ("rsum", 1) => Some(matrix::rsum(&args[0].0)),
@@ -274,7 +266,7 @@ impl Resolver<'_> {
             d.hint = match f {
                 "log" => Some("Codyn has `ln` (natural logarithm) and `log10`".into()),
                 "mod" => Some("use the `%` operator (floored modulo)".into()),
-                _ => did_you_mean(f, Func::NAMES.iter().chain(MATRIX_NAMES).copied()),
+                _ => did_you_mean(f, Func::names().chain(MATRIX_NAMES.iter().copied())),
             };
             self.errors.push(d);
             return None;

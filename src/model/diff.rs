@@ -9,7 +9,7 @@
 use super::matrix::Mat;
 use super::resolve::Resolver;
 use crate::diagnostic::Diagnostic;
-use crate::expr::{BinOp, Expr, Func, UnOp};
+use crate::ir::{BinOp, Expr, Func, UnOp};
 use crate::source::Span;
 
 /// Deepest chain of algebraic variables followed.
@@ -112,7 +112,7 @@ impl Resolver<'_> {
         })
     }
 
-    fn d_var(&mut self, id: crate::model::network::VarId, span: Span, depth: usize) -> Option<Expr> {
+    fn d_var(&mut self, id: crate::ir::VarId, span: Span, depth: usize) -> Option<Expr> {
         let (s, k) = self.refs[id.0 as usize];
         match s {
             0 => return Some(c(1.0)),

@@ -6,6 +6,7 @@
 //! the leftmost generator varies slowest, as in bash.
 
 use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::ir::number::format_number;
 use crate::source::Span;
 use crate::syntax::ast::{ExprAst, ExprKind, Text};
 
@@ -207,18 +208,9 @@ fn calc(text: &str, span: Span) -> Result<String, Diagnostic> {
     Ok(format_number(v))
 }
 
-/// Formats a build-time number: `3` not `3.0`, otherwise shortest round-trip.
-pub fn format_number(v: f64) -> String {
-    if v.fract() == 0.0 && v.abs() < 1e15 {
-        format!("{}", v as i64)
-    } else {
-        format!("{v}")
-    }
-}
-
 /// Evaluates an expression made of numbers, constants, operators and math functions.
 pub fn const_eval(e: &ExprAst) -> Option<f64> {
-    use crate::expr::{BinOp::*, UnOp};
+    use crate::ir::{BinOp::*, UnOp};
     Some(match &e.kind {
         ExprKind::Num(v) => *v,
         ExprKind::Name(p) if p.len() == 1 => super::resolve::constant(&p[0])?,

@@ -9,7 +9,7 @@
 use super::matrix::{self, const_value, Mat};
 use super::resolve::{Resolver, Scope};
 use crate::diagnostic::Diagnostic;
-use crate::expr::{BinOp, Expr};
+use crate::ir::{BinOp, Expr};
 use crate::model::network::Delay;
 use crate::source::Span;
 use crate::syntax::ast::{ExprAst, ExprKind, IndexArg};

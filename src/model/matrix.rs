@@ -6,7 +6,7 @@
 //! runtime as such: every element is its own scalar expression, so a vector equation
 //! compiles to exactly the code of the same equations written per element.
 
-use crate::expr::{BinOp, Expr, Func};
+use crate::ir::{BinOp, Expr, Func};
 
 /// A matrix of scalar expressions, column-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -219,8 +219,8 @@ pub fn eye(n: usize) -> Mat {
 pub fn const_value(e: &Expr) -> Option<f64> {
     match e {
         Expr::Const(v) => Some(*v),
-        Expr::Unary(crate::expr::UnOp::Neg, a) => Some(-const_value(a)?),
-        Expr::Unary(crate::expr::UnOp::Plus, a) => const_value(a),
+        Expr::Unary(crate::ir::UnOp::Neg, a) => Some(-const_value(a)?),
+        Expr::Unary(crate::ir::UnOp::Plus, a) => const_value(a),
         Expr::Binary(op, a, b) => {
             let (a, b) = (const_value(a)?, const_value(b)?);
             Some(match op {

@@ -4,26 +4,12 @@
 //! all addressed by ids, every object with the span of its source. Templates, generators,
 //! includes and name lookup are already gone here.
 
-use crate::expr::Expr;
+use crate::ir::Expr;
 use crate::source::Span;
 
-/// Index of a variable in [`Network::variables`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct VarId(pub u32);
-
-/// Index of a node in [`Network::nodes`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
-pub struct NodeId(pub u32);
-
-/// The integration methods.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Method {
-    /// Classic fourth-order Runge-Kutta (tensile's default).
-    #[default]
-    RungeKutta,
-    /// Forward Euler (Codyn's default).
-    Euler,
-}
+// The ids and the kinds the compiled program shares live in `ir`; named here too, since the
+// network's fields use them.
+pub use crate::ir::{BlockOp, EventTarget, Method, NodeId, VarId};
 
 /// Variable flags (`| in out once integrated discrete`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -142,17 +128,6 @@ pub struct StateMachine {
     pub initial: u32,
 }
 
-/// Where an event takes its machine.
-#[derive(Clone, Debug, PartialEq)]
-pub enum EventTarget {
-    /// Stay in the current state (`event when ...`).
-    Stay,
-    /// Switch to this state.
-    State(u32),
-    /// Stop the simulation (`to terminate`).
-    Terminate,
-}
-
 /// `event "from" to "to" when "cond" [within eps] { set v = "e" }`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Event {
@@ -185,20 +160,6 @@ pub struct Delay {
     pub initial: Expr,
     /// Where it was written.
     pub span: Span,
-}
-
-/// Matrix operations that do not scalarize: evaluated as a whole, once per evaluation.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum BlockOp {
-    /// `inv(A)`, A square.
-    Inv,
-    /// `pinv(A)`: Moore-Penrose pseudo-inverse by SVD (singular values below
-    /// max(rows, cols) * eps * largest are treated as zero).
-    Pinv,
-    /// `linsolve(A, B)`: X with A X = B (A square; LU with partial pivoting).
-    Linsolve,
-    /// `qr(A)`: the m x (m + n) matrix [Q, R] of A = Q R (Q orthogonal m x m, R upper m x n).
-    Qr,
 }
 
 /// One matrix argument of a block: its elements in column-major order.

@@ -14,7 +14,7 @@
 use super::build::Builder;
 use super::tree::{TFunc, TInterface, Target, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::model::network::Method;
+use crate::ir::Method;
 use crate::source::Span;
 use crate::syntax::ast::*;
 

@@ -11,7 +11,7 @@
 use super::matrix::Mat;
 use super::tree::{TVar, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::expr::Expr;
+use crate::ir::Expr;
 use crate::model::network::*;
 use crate::source::Span;
 
@@ -315,7 +315,7 @@ impl<'t> Resolver<'t> {
         let mut d =
             Diagnostic::error("E220", format!("unknown name `{written}`"), span).label("not defined in this scope");
         d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
-        if d.hint.is_none() && crate::expr::Func::lookup(written).is_some() {
+        if d.hint.is_none() && crate::ir::Func::lookup(written).is_some() {
             d.hint = Some(format!("`{written}` is a function: call it as `{written}(...)`"));
         }
         self.errors.push(d);

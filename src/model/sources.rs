@@ -280,7 +280,7 @@ impl Builder<'_> {
         let k = self.inputs.len() as u32;
         let child = self.tree.child_or_new(n, &ns.text, name.span);
         for (c, col) in table.names.iter().enumerate() {
-            let fixed = Some(crate::expr::Expr::Input(k, c as u32));
+            let fixed = Some(crate::ir::Expr::Input(k, c as u32));
             let var = super::tree::TVar {
                 name: col.clone(),
                 value: None,

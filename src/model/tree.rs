@@ -34,7 +34,7 @@ pub struct TVar {
     /// Its constraint, values already macro-expanded: (kind, a, b).
     pub constraint: Option<(crate::syntax::ast::ConstraintKind, ValueText, Option<ValueText>)>,
     /// A value made by the builder rather than written (a file input column).
-    pub fixed: Option<crate::expr::Expr>,
+    pub fixed: Option<crate::ir::Expr>,
 }
 
 /// `alias = var in child`: the parent reads and acts on the child's variable as `alias`.

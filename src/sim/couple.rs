@@ -14,8 +14,8 @@
 
 use super::bind::{bind, Bindings};
 use crate::diagnostic::Diagnostic;
-use crate::expr::Expr;
 use crate::integrate::Runner;
+use crate::ir::Expr;
 use crate::model::network::Network;
 use crate::physics::{Plant, PlantError};
 use std::sync::Arc;

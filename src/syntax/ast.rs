@@ -319,7 +319,7 @@ pub struct File {
 }
 
 /// Unary operators of expressions.
-pub use crate::expr::{BinOp, UnOp};
+pub use crate::ir::{BinOp, UnOp};
 
 /// An expression as written, names unresolved.
 #[derive(Clone, Debug, PartialEq)]

@@ -64,22 +64,7 @@ impl CsvTrace {
     }
 }
 
-/// Formats a float the way every trace does: shortest round-trip (with an exponent below
-/// 1e-5 and from 1e16 on), `nan`, `inf`, `-inf`.
-pub fn write_float(buf: &mut Vec<u8>, v: f64) {
-    if v.is_nan() {
-        buf.extend_from_slice(b"nan");
-    } else if v.is_infinite() {
-        buf.extend_from_slice(if v > 0.0 { b"inf" } else { b"-inf" });
-    } else if v == 0.0 {
-        buf.extend_from_slice(if v.is_sign_negative() { b"-0" } else { b"0" });
-    } else if !(1e-5..1e16).contains(&v.abs()) {
-        // Shortest round-trip digits with an exponent, so a tiny or huge value stays short.
-        let _ = write!(buf, "{v:e}");
-    } else {
-        let _ = write!(buf, "{v}");
-    }
-}
+pub use crate::ir::number::write_float;
 
 fn csv_field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {

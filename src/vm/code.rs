@@ -8,8 +8,9 @@
 //! to the register form: `acc` holds exactly the stored value, and only commutative
 //! operands (`+`, `*`) are swapped.
 
-use super::ops;
-use crate::compile::program::{Fn1, Fn2, Fn3, Instr};
+use crate::ir::builtins::{call1, call2, call3, Func};
+use crate::ir::program::Instr;
+use crate::ir::scalar as ops;
 
 /// One interpreter operation: the program's instructions (same names, same meaning) and
 /// accumulator forms, where `acc` is the result of the previous operation. One flat enum, so
@@ -119,18 +120,18 @@ pub enum Op {
     },
     Call1 {
         dst: u32,
-        f: Fn1,
+        f: Func,
         a: u32,
     },
     Call2 {
         dst: u32,
-        f: Fn2,
+        f: Func,
         a: u32,
         b: u32,
     },
     Call3 {
         dst: u32,
-        f: Fn3,
+        f: Func,
         a: u32,
         b: u32,
         c: u32,
@@ -214,7 +215,7 @@ pub enum Op {
     /// `f(acc)`
     Call1Acc {
         dst: u32,
-        f: Fn1,
+        f: Func,
     },
 }
 
@@ -354,7 +355,7 @@ unsafe fn eval(op: &Op, s: &[f64], acc: f64) -> (u32, f64) {
         SubMulAccC { dst, a, b } => (dst, acc - g(a) * g(b)),
         SubMulAccA { dst, b, c } => (dst, g(c) - acc * g(b)),
         NegAcc { dst } => (dst, -acc),
-        Call1Acc { dst, f } => (dst, ops::call1(f, acc)),
+        Call1Acc { dst, f } => (dst, call1(f, acc)),
         Copy { dst, a } => (dst, g(a)),
         Neg { dst, a } => (dst, -g(a)),
         Not { dst, a } => (dst, ops::not(g(a))),
@@ -375,19 +376,9 @@ unsafe fn eval(op: &Op, s: &[f64], acc: f64) -> (u32, f64) {
         MulAdd { dst, a, b, c } => (dst, g(a) * g(b) + g(c)),
         MulSub { dst, a, b, c } => (dst, g(a) * g(b) - g(c)),
         SubMul { dst, a, b, c } => (dst, g(c) - g(a) * g(b)),
-        Call1 { dst, f, a } => (dst, ops::call1(f, g(a))),
+        Call1 { dst, f, a } => (dst, call1(f, g(a))),
         Call2 { dst, f, a, b } => (dst, call2(f, g(a), g(b))),
         Call3 { dst, f, a, b, c } => (dst, call3(f, g(a), g(b), g(c))),
         Select { dst, c, a, b } => (dst, if ops::truth(g(c)) { g(a) } else { g(b) }),
     }
-}
-
-#[inline(always)]
-fn call2(f: Fn2, a: f64, b: f64) -> f64 {
-    ops::call2(f, a, b)
-}
-
-#[inline(always)]
-fn call3(f: Fn3, a: f64, b: f64, c: f64) -> f64 {
-    ops::call3(f, a, b, c)
 }

@@ -9,8 +9,8 @@
 //! (m x m) and R (m x n) upper triangular, in nalgebra's Householder sign convention (the
 //! diagonal of R may be negative, as with LAPACK).
 
-use crate::compile::program::MatCode;
-use crate::model::network::BlockOp;
+use crate::ir::program::MatCode;
+use crate::ir::BlockOp;
 use nalgebra::DMatrix;
 
 /// Why an operation failed.

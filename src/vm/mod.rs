@@ -1,19 +1,18 @@
 //! vm: executes compiled instruction lists over a flat `f64` slot array.
 //!
-//! Owns: the interpreter loop ([`run`], [`Prepared`]), the scalar semantics of operators and
-//! built-ins ([`ops`]) and the whole-matrix kernels ([`linalg`]), over blocks prepared once
-//! into [`Code`]. A block with matrix operations is split into segments at its calls. It
+//! Owns: the interpreter loop ([`run`], [`Prepared`]) and the whole-matrix kernels
+//! ([`linalg`]), over blocks prepared once into [`Code`]; the scalar semantics of operators
+//! and built-ins it executes are `ir::scalar` and `ir::builtins`. A block with matrix operations is split into segments at its calls. It
 //! knows nothing about states, stages or time; `integrate` decides which block runs when.
 //! [`check`] verifies that every slot index of a program is in range; no allocation, hashing
 //! or name lookup happens per run (nalgebra's `pinv`/`qr` decompositions excepted).
 
 pub mod code;
 pub mod linalg;
-pub mod ops;
 
 pub use code::Code;
 
-use crate::compile::program::{Block, Instr, MatCode, Program};
+use crate::ir::program::{Block, Instr, MatCode, Program};
 use linalg::{MatError, MatScratch};
 
 /// A slot index out of range: the program does not fit its slot array.

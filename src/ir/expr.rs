@@ -1,10 +1,13 @@
 //! Resolved expressions: the data-only tree that model hands to compile.
 //!
-//! Owns: operators, the table of built-in functions (names, arity) and the [`Expr`] tree over
-//! variable ids. Names are already resolved here; no phase after model looks a name up.
-//! Evaluation lives in `vm`; this module only describes.
+//! Owns: the operators ([`UnOp`], [`BinOp`]: symbols, precedence) and the [`Expr`] tree over
+//! variable ids, with its printing. Names are already resolved here; no phase after model
+//! looks a name up. The built-ins are [`super::builtins`], the operators' values
+//! [`super::scalar`].
 
-use crate::model::network::VarId;
+use super::builtins::Func;
+use super::ids::VarId;
+use super::number::format_number;
 
 /// Unary operators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -48,120 +51,6 @@ pub enum BinOp {
     And,
     /// `a || b`
     Or,
-}
-
-/// Built-in functions (reference section 2.3, scalar part).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Func {
-    /// sin
-    Sin,
-    /// cos
-    Cos,
-    /// tan
-    Tan,
-    /// asin
-    Asin,
-    /// acos
-    Acos,
-    /// atan
-    Atan,
-    /// sinh
-    Sinh,
-    /// cosh
-    Cosh,
-    /// tanh
-    Tanh,
-    /// exp
-    Exp,
-    /// exp2
-    Exp2,
-    /// natural log
-    Ln,
-    /// log10
-    Log10,
-    /// sqrt, `√`
-    Sqrt,
-    /// 1/sqrt
-    Invsqrt,
-    /// abs
-    Abs,
-    /// floor
-    Floor,
-    /// ceil
-    Ceil,
-    /// C round: halves away from zero
-    Round,
-    /// error function
-    Erf,
-    /// sign by the sign bit: sign(0) = 1, sign(-0) = -1
-    Sign,
-    /// atan2(y, x)
-    Atan2,
-    /// pow(a, b)
-    Pow,
-    /// copysign(a, b)
-    Csign,
-    /// hypot(a, b); hypot(a) is |a| for a scalar
-    Hypot,
-    /// min(a, b); min(a) is a for a scalar
-    Min,
-    /// max(a, b); max(a) is a for a scalar
-    Max,
-    /// clip(x, lo, hi)
-    Clip,
-    /// cycle(x, lo, hi): wrap into [lo, hi]
-    Cycle,
-    /// lerp(a, lo, hi) = lo + (hi - lo) * a
-    Lerp,
-}
-
-impl Func {
-    /// Looks a built-in up by the name written in a `.cdn` expression, with its allowed
-    /// argument counts (min, max).
-    pub fn lookup(name: &str) -> Option<(Func, usize, usize)> {
-        use Func::*;
-        let f = match name {
-            "sin" => (Sin, 1, 1),
-            "cos" => (Cos, 1, 1),
-            "tan" => (Tan, 1, 1),
-            "asin" => (Asin, 1, 1),
-            "acos" => (Acos, 1, 1),
-            "atan" => (Atan, 1, 1),
-            "sinh" => (Sinh, 1, 1),
-            "cosh" => (Cosh, 1, 1),
-            "tanh" => (Tanh, 1, 1),
-            "exp" => (Exp, 1, 1),
-            "exp2" => (Exp2, 1, 1),
-            "ln" => (Ln, 1, 1),
-            "log10" => (Log10, 1, 1),
-            "sqrt" | "√" => (Sqrt, 1, 1),
-            "invsqrt" => (Invsqrt, 1, 1),
-            "abs" => (Abs, 1, 1),
-            "floor" => (Floor, 1, 1),
-            "ceil" => (Ceil, 1, 1),
-            "round" => (Round, 1, 1),
-            "erf" => (Erf, 1, 1),
-            "sign" => (Sign, 1, 1),
-            "atan2" => (Atan2, 2, 2),
-            "pow" => (Pow, 2, 2),
-            "csign" => (Csign, 2, 2),
-            "hypot" => (Hypot, 1, 2),
-            "min" => (Min, 1, 2),
-            "max" => (Max, 1, 2),
-            "clip" => (Clip, 3, 3),
-            "cycle" => (Cycle, 3, 3),
-            "lerp" => (Lerp, 3, 3),
-            _ => return None,
-        };
-        Some(f)
-    }
-
-    /// All built-in names, for "did you mean" hints.
-    pub const NAMES: &'static [&'static str] = &[
-        "sin", "cos", "tan", "asin", "acos", "atan", "sinh", "cosh", "tanh", "exp", "exp2", "ln", "log10", "sqrt",
-        "invsqrt", "abs", "floor", "ceil", "round", "erf", "sign", "atan2", "pow", "csign", "hypot", "min", "max",
-        "clip", "cycle", "lerp", "rand",
-    ];
 }
 
 /// A resolved expression.
@@ -250,13 +139,6 @@ impl BinOp {
     }
 }
 
-impl Func {
-    /// The name as written in `.cdn`.
-    pub fn name(self) -> String {
-        format!("{self:?}").to_lowercase()
-    }
-}
-
 impl BinOp {
     /// Binding strength (reference 2.1): higher binds tighter.
     pub fn precedence(self) -> u8 {
@@ -282,7 +164,7 @@ impl Expr {
 
     fn show(&self, name: &dyn Fn(VarId) -> String, outer: u8) -> String {
         let (text, prec) = match self {
-            Expr::Const(v) => (crate::model::expand::format_number(*v), if *v < 0.0 { 8 } else { 10 }),
+            Expr::Const(v) => (format_number(*v), if *v < 0.0 { 8 } else { 10 }),
             Expr::Var(v) => (name(*v), 10),
             Expr::Deriv(v) => (format!("{}'", name(*v)), 10),
             Expr::Unary(op, a) => (format!("{}{}", op.symbol(), a.show(name, 9)), 8),

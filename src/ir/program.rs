@@ -10,59 +10,12 @@
 //! are scalars today; a matrix-valued variable would get a run of consecutive slots and
 //! instructions with a length, without changing the layout scheme.
 
-use crate::model::network::{Method, VarId};
+use super::builtins::Func;
+use super::ids::VarId;
 use crate::source::Span;
 
 /// A slot index into the slot array.
 pub type Slot = u32;
-
-/// One-argument built-ins.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Fn1 {
-    Sin,
-    Cos,
-    Tan,
-    Asin,
-    Acos,
-    Atan,
-    Sinh,
-    Cosh,
-    Tanh,
-    Exp,
-    Exp2,
-    Ln,
-    Log10,
-    Sqrt,
-    Invsqrt,
-    Abs,
-    Floor,
-    Ceil,
-    Round,
-    Erf,
-    Sign,
-}
-
-/// Two-argument built-ins.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Fn2 {
-    Atan2,
-    Pow,
-    Csign,
-    Hypot,
-    Min,
-    Max,
-}
-
-/// Three-argument built-ins.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-#[allow(missing_docs)]
-pub enum Fn3 {
-    Clip,
-    Cycle,
-    Lerp,
-}
 
 /// One register-machine instruction: reads slots, writes slot `dst`. Operands are read
 /// before `dst` is written, so `dst` may equal an operand.
@@ -178,23 +131,23 @@ pub enum Instr {
         b: Slot,
         c: Slot,
     },
-    /// `dst = f(a)`
+    /// `dst = f(a)`, `f` a built-in taking one argument
     Call1 {
         dst: Slot,
-        f: Fn1,
+        f: Func,
         a: Slot,
     },
-    /// `dst = f(a, b)`
+    /// `dst = f(a, b)`, `f` a built-in taking two
     Call2 {
         dst: Slot,
-        f: Fn2,
+        f: Func,
         a: Slot,
         b: Slot,
     },
-    /// `dst = f(a, b, c)`
+    /// `dst = f(a, b, c)`, `f` a built-in taking three
     Call3 {
         dst: Slot,
-        f: Fn3,
+        f: Func,
         a: Slot,
         b: Slot,
         c: Slot,
@@ -297,6 +250,41 @@ impl Instr {
             }
         }
     }
+}
+
+/// The integration methods.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Classic fourth-order Runge-Kutta (tensile's default).
+    #[default]
+    RungeKutta,
+    /// Forward Euler (Codyn's default).
+    Euler,
+}
+
+/// Where an event takes its machine.
+#[derive(Clone, Debug, PartialEq)]
+pub enum EventTarget {
+    /// Stay in the current state (`event when ...`).
+    Stay,
+    /// Switch to this state.
+    State(u32),
+    /// Stop the simulation (`to terminate`).
+    Terminate,
+}
+
+/// Matrix operations that do not scalarize: evaluated as a whole, once per evaluation.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum BlockOp {
+    /// `inv(A)`, A square.
+    Inv,
+    /// `pinv(A)`: Moore-Penrose pseudo-inverse by SVD (singular values below
+    /// max(rows, cols) * eps * largest are treated as zero).
+    Pinv,
+    /// `linsolve(A, B)`: X with A X = B (A square; LU with partial pivoting).
+    Linsolve,
+    /// `qr(A)`: the m x (m + n) matrix [Q, R] of A = Q R (Q orthogonal m x m, R upper m x n).
+    Qr,
 }
 
 /// What a run of instructions computes.
@@ -460,7 +448,7 @@ pub struct EventCode {
     /// States in which it is armed (None: any).
     pub from: Option<Vec<u32>>,
     /// What happens when it fires.
-    pub to: crate::model::network::EventTarget,
+    pub to: EventTarget,
     /// Crossing tolerance.
     pub within: Option<f64>,
     /// Slot of the condition's truth (1 or 0), computed by `probe`.
@@ -507,7 +495,7 @@ pub struct InputCode {
 #[derive(Clone, Debug, PartialEq)]
 pub struct MatCode {
     /// The operation.
-    pub op: crate::model::network::BlockOp,
+    pub op: BlockOp,
     /// Each argument: first slot (elements column-major), rows, columns.
     pub args: Vec<(Slot, u32, u32)>,
     /// First result slot (column-major).
