@@ -16,7 +16,7 @@
 
 use super::simulate::{simulate, Range};
 use super::{Failed, SimSpec};
-use crate::compile::program::Program;
+use crate::ir::Program;
 use crate::model::network::{Method, Network, VarId};
 use crate::source::SourceMap;
 use crate::trace::Trace;

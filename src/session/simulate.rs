@@ -5,7 +5,7 @@
 //! steps), the run loop of a compiled network (a runtime error returns the rows so far; an
 //! event `to terminate` ends it after the step it fired in) and the choice of integrator.
 
-use crate::compile::program::Program;
+use crate::ir::Program;
 use crate::diagnostic::Diagnostic;
 use crate::integrate::Runner;
 use crate::model::network::{Method, Network, VarId};

@@ -14,8 +14,8 @@
 
 use super::bind::{bind, Bindings};
 use crate::diagnostic::Diagnostic;
-use crate::expr::Expr;
 use crate::integrate::Runner;
+use crate::ir::Expr;
 use crate::model::network::Network;
 use crate::physics::{Plant, PlantError};
 use std::sync::Arc;
@@ -65,7 +65,7 @@ impl SimError {
 /// compiled with those values as constants would.
 #[derive(Clone, Debug)]
 pub struct Compiled {
-    program: Arc<crate::compile::program::Program>,
+    program: Arc<crate::ir::Program>,
     /// The bindings to the plant's ports.
     pub bindings: Bindings,
     /// Per read binding, per variable: the index of its placeholder in the constant table.
@@ -118,7 +118,7 @@ impl Compiled {
     }
 
     /// The program with the placeholders replaced by the plant's outputs at its current time.
-    fn program_for(&self, plant: &Plant) -> Arc<crate::compile::program::Program> {
+    fn program_for(&self, plant: &Plant) -> Arc<crate::ir::Program> {
         let mut p = (*self.program).clone();
         for (b, idx) in self.bindings.reads.iter().zip(&self.placeholders) {
             for (&i, x) in idx.iter().zip(plant.output(b.id)) {

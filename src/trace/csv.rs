@@ -1,9 +1,9 @@
 //! trace/csv: the one writer and the one reader of the CSV trace format.
 //!
 //! The format: a header row of column names (quoted when they hold `,`, `"` or a newline),
-//! then one row per sample; floats in shortest round-trip form ([`write_float`]: an exponent
-//! below 1e-5 and from 1e16 on, `nan`, `inf`, `-inf`), so reading a trace back gives the
-//! very numbers that were written.
+//! then one row per sample; floats in shortest round-trip form ([`write_float`], the IR's
+//! number formatting: an exponent below 1e-5 and from 1e16 on, `nan`, `inf`, `-inf`), so
+//! reading a trace back gives the very numbers that were written.
 
 use super::{write_atomic, TableError, Trace};
 use std::io::{self, Write};
@@ -39,22 +39,7 @@ pub fn write_to(t: &Trace, path: &Path) -> io::Result<()> {
     write_atomic(path, &bytes)
 }
 
-/// Formats a float the way every trace does: shortest round-trip (with an exponent below
-/// 1e-5 and from 1e16 on), `nan`, `inf`, `-inf`.
-pub fn write_float(buf: &mut Vec<u8>, v: f64) {
-    if v.is_nan() {
-        buf.extend_from_slice(b"nan");
-    } else if v.is_infinite() {
-        buf.extend_from_slice(if v > 0.0 { b"inf" } else { b"-inf" });
-    } else if v == 0.0 {
-        buf.extend_from_slice(if v.is_sign_negative() { b"-0" } else { b"0" });
-    } else if !(1e-5..1e16).contains(&v.abs()) {
-        // Shortest round-trip digits with an exponent, so a tiny or huge value stays short.
-        let _ = write!(buf, "{v:e}");
-    } else {
-        let _ = write!(buf, "{v}");
-    }
-}
+pub use crate::ir::number::write_float;
 
 fn field(s: &str) -> String {
     if s.contains([',', '"', '\n']) {
