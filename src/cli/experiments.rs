@@ -77,14 +77,14 @@ struct Figures {
 }
 
 /// Runs one experiment into `OUT_DIR/NAME/` and returns its table row and figures.
-fn run_one(a: &ExperimentsArgs, s: &Scenario) -> anyhow::Result<(String, Figures)> {
+fn run_one(a: &ExperimentsArgs, s: &Scenario, r: &Reporter) -> anyhow::Result<(String, Figures)> {
     check_motors(s)?;
     let thesis = s.experiment.as_ref().map_or("", |e| e.thesis.as_str());
     let controller = s.controller.clone().unwrap_or_else(|| data::DEFAULT_CONTROLLER.to_string());
     let spec = s.spec().overlay(&Overlay { model: a.model.clone(), ..Overlay::default() });
     let duration = spec.duration;
     let mut session = Session::new(&spec).map_err(|f| {
-        eprint!("{}", f.render(false));
+        eprint!("{}", f.render(r.color));
         anyhow::anyhow!("{} does not start", s.name)
     })?;
     session.run();
@@ -162,7 +162,7 @@ pub fn experiments(a: &ExperimentsArgs, r: &Reporter) -> anyhow::Result<i32> {
     print!("{text}");
     let mut figures = std::collections::HashMap::new();
     for s in scenarios.iter().filter(|s| a.only.as_deref().is_none_or(|o| s.name.contains(o))) {
-        let (row, f) = run_one(a, s)?;
+        let (row, f) = run_one(a, s, r)?;
         println!("{row}");
         let _ = writeln!(text, "{row}");
         figures.insert(s.name.clone(), f);
