@@ -2,9 +2,9 @@
 //! manifest.json): `git rev-parse HEAD`, with `-dirty` when tracked files have changes, or
 //! `unknown` when git or the repository is absent. It never fails the build.
 //!
-//! It also lists the shipped data (the robot model, `cdn/lib`, the controllers and the
-//! scenarios: every `.cdn` and `.toml` file) into `OUT_DIR/shipped.rs`, which the library
-//! embeds (`session::data`), so an installed binary finds them without the source tree.
+//! It also lists the shipped data (`models/` and `cdn/`: every `.cdn`, `.toml`, `.csv` and
+//! `.txt` file, goldens included) into `OUT_DIR/shipped.rs`, which the library embeds
+//! (`session::data`), so an installed binary finds them without the source tree.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -14,20 +14,30 @@ fn git(root: &Path, args: &[&str]) -> Option<String> {
     o.status.success().then(|| String::from_utf8_lossy(&o.stdout).trim().to_string())
 }
 
-/// The folders whose `.cdn` and `.toml` files are shipped inside the binary.
-const SHIPPED: [&str; 4] = ["models", "cdn/lib", "cdn/controllers", "cdn/scenarios"];
+/// The folders whose data files are shipped inside the binary (searched recursively).
+const SHIPPED: [&str; 2] = ["models", "cdn"];
+
+/// The extensions of shipped data files: networks, models and scenarios, goldens, tables.
+const DATA: [&str; 4] = ["cdn", "toml", "csv", "txt"];
+
+fn collect(root: &Path, rel: &str, out: &mut Vec<String>) {
+    let Ok(entries) = std::fs::read_dir(root.join(rel)) else { return };
+    for e in entries.flatten() {
+        let p = e.path();
+        let name = format!("{rel}/{}", e.file_name().to_string_lossy());
+        if p.is_dir() {
+            collect(root, &name, out);
+        } else if p.extension().is_some_and(|x| DATA.iter().any(|d| x == *d)) {
+            out.push(name);
+        }
+    }
+}
 
 /// Writes `OUT_DIR/shipped.rs`: a slice of `(relative path, bytes)`, sorted by path.
 fn write_shipped(root: &Path) {
     let mut files: Vec<String> = Vec::new();
     for dir in SHIPPED {
-        let Ok(entries) = std::fs::read_dir(root.join(dir)) else { continue };
-        for e in entries.flatten() {
-            let p = e.path();
-            if p.is_file() && p.extension().is_some_and(|x| x == "cdn" || x == "toml") {
-                files.push(format!("{dir}/{}", e.file_name().to_string_lossy()));
-            }
-        }
+        collect(root, dir, &mut files);
     }
     files.sort();
     let mut out = String::from("&[\n");

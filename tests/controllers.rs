@@ -328,3 +328,34 @@ fn a_controller_compiled_once_reruns_bit_identical_to_a_fresh_load() {
     };
     assert_ne!(first("flat"), first("slope:8"), "the terrains start the robot differently");
 }
+
+#[test]
+fn sessions_move_between_threads_and_refuse_overrides_they_would_not_apply() {
+    fn send<T: Send>(_: &T) {}
+    let spec = SimSpec { duration: 0.1, ..SimSpec::controller("cdn/controllers/reactive.cdn") };
+    let shared = controller(&spec);
+    // A study runs sessions on worker threads: a session and the shared controller are Send.
+    let handle = {
+        let (spec, shared) = (spec.clone(), shared.clone());
+        std::thread::spawn(move || {
+            let mut s = Session::with_controller(&spec, &shared).unwrap();
+            send(&s);
+            s.run();
+            assert!(s.is_done());
+            s.finish().trace.rows()
+        })
+    };
+    assert_eq!(handle.join().unwrap(), 7, "0.1 s at 1/60 s: 6 steps, 7 rows");
+    // Overrides the controller was not loaded with are an error, not silently dropped.
+    let other = SimSpec { params: vec!["reactive.w=4".into()], ..spec.clone() };
+    let e = Session::with_controller(&other, &shared).err().expect("refused");
+    assert_eq!(e.diagnostics[0].code, "E714");
+    let other = SimSpec { defines: vec![("hx".into(), "0".into())], ..spec.clone() };
+    assert!(Session::with_controller(&other, &shared).is_err());
+    // A host write between steps: a parameter keeps the value it is given.
+    let mut s = Session::with_controller(&spec, &shared).unwrap();
+    assert!(s.set_value("reactive.w", 4.0));
+    s.step().unwrap();
+    assert_eq!(s.value("reactive.w"), Some(4.0));
+    assert!(!s.set_value("reactive.nothing", 1.0));
+}

@@ -31,7 +31,7 @@ pub fn load_and_compile(
     r: &Reporter,
 ) -> anyhow::Result<Option<(Network, crate::ir::Program)>> {
     let lo = opts.load_options()?;
-    let net = match crate::model::load_file(map, file, &lo) {
+    let net = match crate::model::load_file(map, &crate::session::data::locate(file), &lo) {
         Ok(n) => n,
         Err(ds) => return report(map, &ds, r),
     };

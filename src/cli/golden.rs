@@ -34,7 +34,9 @@ pub struct TestArgs {
 /// Runs `tensile test`.
 pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
     let mut files = Vec::new();
-    for p in &a.paths {
+    // Shipped paths (`cdn`, `cdn/examples/hopf.cdn`) are found from any folder.
+    let paths: Vec<PathBuf> = a.paths.iter().map(|p| crate::session::data::locate(p)).collect();
+    for p in &paths {
         collect(p, &mut files)?;
     }
     let opts = golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone() };
@@ -42,7 +44,7 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
     for f in &files {
         // `--bless` creates new goldens only for files named on the command line; inside
         // folders it updates the goldens that exist.
-        let named = a.paths.iter().any(|p| p == f);
+        let named = paths.iter().any(|p| p == f);
         let verdict = golden::check(f, &opts, named).map_err(anyhow::Error::new)?;
         match verdict {
             Verdict::Pass(msg) => {

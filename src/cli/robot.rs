@@ -27,10 +27,11 @@ pub struct SimArgs {
     /// The controller network (default: cdn/controllers/reactive.cdn), or a scenario file
     /// (`cdn/scenarios/NAME.toml`; options given here override its values).
     pub controller: Option<PathBuf>,
-    /// Run the passive robot (no controller; the motors hold their rest lengths).
-    #[arg(long, conflicts_with = "controller")]
+    /// Run the passive robot (no controller; the motors hold their rest lengths); with a
+    /// scenario, its world without its controller.
+    #[arg(long)]
     pub passive: bool,
-    /// Override a define of the controller: `-D w=4` (repeatable).
+    /// Override a define of the controller: `-D hx=0 -D hz=1` (repeatable).
     #[arg(short = 'D', long = "define", value_name = "NAME=VALUE")]
     pub defines: Vec<String>,
     /// Also record these controller variables (repeatable): `cpg.x`, `"osc{0:3}".ω`, `*`.
@@ -93,6 +94,12 @@ impl SimArgs {
     /// The spec of the run: a scenario's (when the positional argument is one) or the
     /// defaults', with the options given laid over it.
     pub fn spec(&self, r: &Reporter) -> anyhow::Result<SimSpec> {
+        if let (true, Some(p)) = (self.passive, &self.controller) {
+            if !scenario::is_scenario(p) {
+                let msg = format!("--passive runs no controller: give `{}` or --passive, not both", p.display());
+                return Err(super::UsageError(msg).into());
+            }
+        }
         let base = match &self.controller {
             Some(p) if scenario::is_scenario(p) => {
                 crate::session::Scenario::load(p).map_err(|f| r.failed(f))?.spec()
@@ -119,7 +126,7 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     let manifest = Manifest::of(&session.run_info(), std::env::args().collect())?;
     let title = session.title();
     let model = session.model().clone();
-    let controller = session.controller().map(|c| c.path.display().to_string());
+    let controller = session.controller().map(|c| crate::session::manifest::display_path(&c.path));
     if let (Some(f), Some(map)) = (session.failure(), session.sources()) {
         if matches!(f.error, crate::sim::couple::SimError::Controller(_)) {
             r.diagnostics(map, &[f.diagnostic()]);

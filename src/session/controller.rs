@@ -28,6 +28,10 @@ pub struct Controller {
     pub files: Vec<PathBuf>,
     /// Warnings of the load.
     pub warnings: Vec<Diagnostic>,
+    /// The define overrides it was loaded with, as given.
+    pub define_overrides: Vec<(String, String)>,
+    /// The variable overrides (`node.var=value`) it was loaded with, as given.
+    pub params: Vec<String>,
     /// The program compiled for the last plant ports it ran on.
     pub(crate) compiled: std::sync::Mutex<Option<Compiled>>,
 }
@@ -51,6 +55,8 @@ impl Controller {
             sources,
             files,
             warnings,
+            define_overrides: defines.to_vec(),
+            params: params.to_vec(),
             compiled: std::sync::Mutex::new(None),
         })
     }

@@ -86,12 +86,12 @@ pub struct Rapier {
 
 /// Why a manifest cannot be made: an input file that cannot be read.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot read {path}: {source}")]
+#[error("cannot read {}: {error}", path.display())]
 pub struct ManifestError {
     /// The file.
     pub path: PathBuf,
     /// Why.
-    pub source: std::io::Error,
+    pub error: std::io::Error,
 }
 
 /// What a run was made from.
@@ -121,7 +121,7 @@ impl Manifest {
         let mut add = |role: &str, p: &Path| -> Result<(), ManifestError> {
             let path = display_path(p);
             if !files.iter().any(|f: &FileEntry| f.path == path) {
-                let bytes = std::fs::read(p).map_err(|source| ManifestError { path: p.to_path_buf(), source })?;
+                let bytes = std::fs::read(p).map_err(|error| ManifestError { path: p.to_path_buf(), error })?;
                 files.push(FileEntry { role: role.into(), path, sha256: sha256_hex(&bytes) });
             }
             Ok(())

@@ -13,14 +13,14 @@ use std::path::{Path, PathBuf};
 
 /// A file that could not be written or removed.
 #[derive(Debug, thiserror::Error)]
-#[error("cannot {what} {}: {source}", path.display())]
+#[error("cannot {what} {}: {error}", path.display())]
 pub struct OutputError {
     /// `write` or `remove the old`.
     pub what: &'static str,
     /// The file.
     pub path: PathBuf,
     /// Why.
-    pub source: std::io::Error,
+    pub error: std::io::Error,
 }
 
 /// A run's output folder (created when missing).
@@ -43,9 +43,19 @@ impl OutputDir {
         "view.html",
     ];
 
-    /// The folder at `path`; a usage failure when `path` is a file.
+    /// The folder at `path`, created when missing (so a folder that cannot be made fails
+    /// before a run rather than after it); a usage failure when `path` is a file.
     pub fn new(path: impl Into<PathBuf>) -> Result<OutputDir, Failed> {
         let path = path.into();
+        if !path.exists() {
+            std::fs::create_dir_all(&path).map_err(|e| {
+                Failed::usage(crate::diagnostic::Diagnostic::error(
+                    "E713",
+                    format!("cannot create the output folder `{}`: {e}", path.display()),
+                    crate::source::Span::DUMMY,
+                ))
+            })?;
+        }
         if path.exists() && !path.is_dir() {
             return Err(Failed::usage(crate::diagnostic::Diagnostic::error(
                 "E713",
@@ -74,7 +84,7 @@ impl OutputDir {
         for name in Self::FILES {
             let path = self.path.join(name);
             if path.is_file() {
-                std::fs::remove_file(&path).map_err(|source| OutputError { what: "remove the old", path, source })?;
+                std::fs::remove_file(&path).map_err(|error| OutputError { what: "remove the old", path, error })?;
             }
         }
         Ok(())
@@ -83,7 +93,7 @@ impl OutputDir {
     /// Writes `DIR/name` atomically; returns its path.
     pub fn write(&self, name: &str, bytes: &[u8]) -> Result<PathBuf, OutputError> {
         let path = self.path.join(name);
-        write_atomic(&path, bytes).map_err(|source| OutputError { what: "write", path: path.clone(), source })?;
+        write_atomic(&path, bytes).map_err(|error| OutputError { what: "write", path: path.clone(), error })?;
         Ok(path)
     }
 

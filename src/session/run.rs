@@ -121,11 +121,26 @@ impl Session {
         Session::start(spec, controller)
     }
 
-    /// A run of an already loaded controller (its defines and overrides are the ones it was
-    /// loaded with; the spec's `controller`, `defines` and controller `params` are not read
-    /// again). The first run on a plant compiles it; later ones on plants with the same
-    /// ports reuse that program.
+    /// A run of an already loaded controller. Its defines and variable overrides are the
+    /// ones it was loaded with: a spec whose `defines` or controller `params` differ fails
+    /// (E714) rather than run without them (load a [`Controller`] with them instead). The
+    /// first run on a plant compiles the controller; later ones on plants with the same ports
+    /// reuse that program.
     pub fn with_controller(spec: &SimSpec, controller: &Arc<Controller>) -> Result<Session, Failed> {
+        let (_, params) = spec.split_params();
+        if spec.defines != controller.define_overrides || params != controller.params {
+            return Err(Failed::message(
+                "E714",
+                format!(
+                    "the spec's controller overrides (defines {:?}, params {:?}) differ from those `{}` was loaded with (defines {:?}, params {:?})",
+                    spec.defines,
+                    params,
+                    controller.file_name(),
+                    controller.define_overrides,
+                    controller.params
+                ),
+            ));
+        }
         Session::start(spec, Some(Arc::clone(controller)))
     }
 
@@ -219,8 +234,31 @@ impl Session {
         self.run_with(|_, _| {});
     }
 
-    /// The current value of a controller variable (by its path, e.g. `reactive.w`) or of a
-    /// plant output column (e.g. `com.x`, `string3.tension`).
+    /// Whether the run reached the spec's duration or stopped at a failure.
+    pub fn is_done(&self) -> bool {
+        self.failure.is_some() || self.taken >= self.steps
+    }
+
+    /// Sets a controller variable (by path; a matrix element is `path[r,c]`) between steps,
+    /// as a host write: a state, `| in` or `once` variable keeps the value until the
+    /// integrator changes it; an algebraic variable keeps it only when it depends on nothing
+    /// that changes (a parameter), else the next step recomputes it. Values computed from it
+    /// at the start (initial states) are not recomputed. Returns false when there is no such
+    /// variable (or no controller).
+    pub fn set_value(&mut self, name: &str, value: f64) -> bool {
+        let (Some(c), Engine::Coupled(run)) = (&self.controller, &mut self.engine) else { return false };
+        match c.network.variables.iter().position(|v| v.path == name) {
+            Some(i) => {
+                run.runner.set_value(VarId(i as u32), value);
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The current value of a controller variable (by its path, e.g. `reactive.w`; a matrix
+    /// element is `path[r,c]`) or of a plant output column (e.g. `com.x`, `string3.tension`),
+    /// looked up by name on each call.
     pub fn value(&self, name: &str) -> Option<f64> {
         if let (Some(c), Engine::Coupled(run)) = (&self.controller, &self.engine) {
             if let Some(i) = c.network.variables.iter().position(|v| v.path == name) {
@@ -293,7 +331,10 @@ impl Session {
             controller_files: c.map_or(&[], |c| c.files.as_slice()),
             scenario: self.spec.scenario.as_deref(),
             defines: c.map_or(&[], |c| c.defines()),
-            params: Params { model: self.model_params.clone(), controller: self.controller_params.clone() },
+            params: Params {
+                model: self.model_params.clone(),
+                controller: c.map_or_else(|| self.controller_params.clone(), |c| c.params.clone()),
+            },
             seed: if c.is_some() { Some(self.spec.controller_seed()) } else { self.spec.seed },
             duration: self.spec.duration,
         }
