@@ -381,7 +381,10 @@ fn an_installed_binary_runs_the_shipped_defaults_from_an_empty_folder() {
     let o = run(&["sim", "--duration", "0.2", "-o", "out", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(empty.join("out/trace.csv").is_file());
-    assert!(data.join("cdn/lib/robot.cdn").is_file() && data.join("models/icosahedron.toml").is_file());
+    let unpacked: Vec<_> = std::fs::read_dir(&data).unwrap().map(|e| e.unwrap().path()).collect();
+    assert_eq!(unpacked.len(), 1, "one VERSION-HASH folder: {unpacked:?}");
+    let tag = &unpacked[0];
+    assert!(tag.join("cdn/lib/robot.cdn").is_file() && tag.join("models/icosahedron.toml").is_file());
     let manifest = std::fs::read_to_string(empty.join("out/manifest.json")).unwrap();
     assert!(manifest.contains("\"cdn/controllers/reactive.cdn\""), "{manifest}");
     let o = run(&["sim", "cdn/scenarios/hybrid-90.toml", "--duration", "0.1", "-o", "h", "-q"]);

@@ -80,14 +80,20 @@ struct Figures {
 fn run_one(a: &ExperimentsArgs, s: &Scenario, r: &Reporter) -> anyhow::Result<(String, Figures)> {
     check_motors(s)?;
     let thesis = s.experiment.as_ref().map_or("", |e| e.thesis.as_str());
-    let controller = s.controller.clone().unwrap_or_else(|| data::DEFAULT_CONTROLLER.to_string());
     let spec = s.spec().overlay(&Overlay { model: a.model.clone(), ..Overlay::default() });
+    let controller = match (&spec.controller, &s.controller) {
+        (None, _) => "passive".to_string(),
+        (Some(_), Some(c)) => c.clone(),
+        (Some(_), None) => data::DEFAULT_CONTROLLER.to_string(),
+    };
     let duration = spec.duration;
     let mut session = Session::new(&spec).map_err(|f| {
         eprint!("{}", f.render(r.color));
         anyhow::anyhow!("{} does not start", s.name)
     })?;
+    super::robot::report_warnings(&session, r);
     session.run();
+    super::robot::report_failure(&session, r);
     let manifest = Manifest::of(&session.run_info(), std::env::args().collect())?;
     let model = session.model().clone();
     let out = session.finish();

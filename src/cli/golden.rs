@@ -36,6 +36,10 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
     let mut files = Vec::new();
     // Shipped paths (`cdn`, `cdn/examples/hopf.cdn`) are found from any folder.
     let paths: Vec<PathBuf> = a.paths.iter().map(|p| crate::session::data::locate(p)).collect();
+    if let Some(p) = paths.iter().find(|p| a.bless && crate::session::data::is_unpacked(p)) {
+        let msg = format!("--bless would write into tensile's unpacked copy of its shipped files ({}); bless in a checkout of the repository", p.display());
+        return Err(super::UsageError(msg).into());
+    }
     for p in &paths {
         collect(p, &mut files)?;
     }

@@ -127,11 +127,7 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     let title = session.title();
     let model = session.model().clone();
     let controller = session.controller().map(|c| crate::session::manifest::display_path(&c.path));
-    if let (Some(f), Some(map)) = (session.failure(), session.sources()) {
-        if matches!(f.error, crate::sim::couple::SimError::Controller(_)) {
-            r.diagnostics(map, &[f.diagnostic()]);
-        }
-    }
+    report_failure(&session, r);
     let outcome = session.finish();
     let scene = crate::sim::scene::scene(&model, &title, scene_bounds(&outcome.trace));
     let trace_path = out.write_run(&outcome, &manifest, &scene)?;
@@ -166,6 +162,15 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     };
     r.info(line);
     Ok(())
+}
+
+/// Prints the diagnostic of a controller that failed at run time (located in its sources).
+pub fn report_failure(session: &Session, r: &Reporter) {
+    if let (Some(f), Some(map)) = (session.failure(), session.sources()) {
+        if matches!(f.error, crate::sim::couple::SimError::Controller(_)) {
+            r.diagnostics(map, &[f.diagnostic()]);
+        }
+    }
 }
 
 /// Prints a session's warnings (not under `-q`).

@@ -6,10 +6,10 @@
 //! folder; else in each folder of `$TENSILE_PATH` (separated like `$PATH`); else in
 //! `share/tensile` beside the binary's folder (`PREFIX/bin/tensile` finds
 //! `PREFIX/share/tensile`); else, when it is one of the embedded files, in the data folder
-//! the embedded files are unpacked into (`$TENSILE_DATA_DIR`, else
+//! the embedded files are unpacked into (`$TENSILE_DATA_DIR/VERSION-HASH`, else
 //! `$XDG_DATA_HOME/tensile/VERSION-HASH`, else `~/.local/share/tensile/VERSION-HASH`, else the
-//! temporary folder), written once, atomically, so `cargo install --path .` then
-//! `tensile sim` works from an empty folder. No path of the build machine is used.
+//! temporary folder's), once per process, each file atomically, so `cargo install --path .`
+//! then `tensile sim` works from an empty folder. No path of the build machine is used.
 
 use sha2::{Digest, Sha256};
 use std::path::{Path, PathBuf};
@@ -71,12 +71,14 @@ pub fn roots() -> Vec<PathBuf> {
     out
 }
 
-/// The folder the embedded files unpack into (see the module doc).
+/// The folder the embedded files unpack into (see the module doc): always a `VERSION-HASH`
+/// folder, so two versions never share their files.
 pub fn data_dir() -> PathBuf {
+    static TAG: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    let tag = TAG.get_or_init(|| format!("{}-{}", env!("CARGO_PKG_VERSION"), &content_hash()[..12]));
     if let Some(d) = std::env::var_os("TENSILE_DATA_DIR") {
-        return PathBuf::from(d);
+        return PathBuf::from(d).join(tag);
     }
-    let tag = format!("{}-{}", env!("CARGO_PKG_VERSION"), &content_hash()[..12]);
     let base = std::env::var_os("XDG_DATA_HOME")
         .map(PathBuf::from)
         .or_else(|| std::env::var_os("HOME").map(|h| PathBuf::from(h).join(".local/share")))
@@ -95,17 +97,30 @@ fn content_hash() -> String {
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
-/// Unpacks the embedded files (once: a file already holding the same bytes is left alone);
-/// None when the folder cannot be written.
+/// Unpacks the embedded files, once per process (a file already holding the same bytes is
+/// left alone; each file is written atomically, so concurrent processes never see half a
+/// file); the folder, or None when one of its files cannot be written.
 fn unpacked() -> Option<PathBuf> {
-    let dir = data_dir();
-    for (name, bytes) in SHIPPED {
-        let p = dir.join(name);
-        if std::fs::read(&p).ok().as_deref() != Some(*bytes) {
-            crate::trace::write_atomic(&p, bytes).ok()?;
+    static DONE: std::sync::OnceLock<Option<PathBuf>> = std::sync::OnceLock::new();
+    DONE.get_or_init(|| {
+        let dir = data_dir();
+        for (name, bytes) in SHIPPED {
+            let p = dir.join(name);
+            if std::fs::read(&p).ok().as_deref() != Some(*bytes) {
+                crate::trace::write_atomic(&p, bytes).ok()?;
+            }
         }
-    }
-    Some(dir)
+        Some(dir)
+    })
+    .clone()
+}
+
+/// Whether `path` lies in the unpacked data folder (files there are rewritten from the
+/// embedded copy, so tensile never writes results into it).
+pub fn is_unpacked(path: &Path) -> bool {
+    let dir = data_dir();
+    let abs = |p: &Path| std::fs::canonicalize(p).unwrap_or_else(|_| p.to_path_buf());
+    abs(path).starts_with(abs(&dir))
 }
 
 #[cfg(test)]

@@ -92,8 +92,8 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
         return Ok(());
     }
     let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
-    // The seed drives the controller's `rand()` and the random terrain, as `tensile sim --seed`.
-    let spec = SimSpec { duration, model: a.model.clone(), seed: Some(a.seed), ..SimSpec::controller(f) };
+    // The seed drives the controller's `rand()`; the model's terrain keeps its own.
+    let spec = SimSpec { duration, model: a.model.clone(), rand_seed: Some(a.seed), ..SimSpec::controller(f) };
     let mut session = match super::Session::new(&spec) {
         Ok(s) => s,
         Err(e) => {

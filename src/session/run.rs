@@ -240,9 +240,10 @@ impl Session {
     }
 
     /// Sets a controller variable (by path; a matrix element is `path[r,c]`) between steps,
-    /// as a host write: a state, `| in` or `once` variable keeps the value until the
-    /// integrator changes it; an algebraic variable keeps it only when it depends on nothing
-    /// that changes (a parameter), else the next step recomputes it. Values computed from it
+    /// as a host write: a state or `once` variable keeps the value until the integrator
+    /// changes it; a `| in` variable until the next step reads the plant into it; an
+    /// algebraic variable keeps it only when it depends on nothing that changes (a
+    /// parameter), else the next step recomputes it. Values computed from it
     /// at the start (initial states) are not recomputed. Returns false when there is no such
     /// variable (or no controller).
     pub fn set_value(&mut self, name: &str, value: f64) -> bool {

@@ -263,7 +263,7 @@ fn check_model_overrides(file: FileId, text: &str, s: &Scenario, errors: &mut Ve
         if let Err(crate::diagnostic::Diagnostics(ds)) =
             crate::physics::load_model(&mut map, &model, override_, terrain)
         {
-            let first = &ds[0];
+            let Some(first) = ds.first() else { return };
             let mut d =
                 Diagnostic::error("E707", format!("{what}: {}", first.message), span).label("rejected by the model");
             d.hint = first.hint.clone();
@@ -378,6 +378,7 @@ impl Scenario {
             params: self.params.clone(),
             terrain: self.terrain.clone(),
             seed: self.seed,
+            rand_seed: None,
             duration: self.duration.unwrap_or(DEFAULT_DURATION),
             monitor: self.monitor.clone(),
             scenario: Some(self.path.clone()),

@@ -34,6 +34,9 @@ pub struct SimSpec {
     /// Seed of the random terrain and of the controller's `rand()`; None: [`DEFAULT_SEED`]
     /// for the controller, the model's terrain seed.
     pub seed: Option<u64>,
+    /// Seed of the controller's `rand()` alone (wins over `seed` for it; the terrain keeps
+    /// its own), e.g. to vary the controller's draws on one random terrain.
+    pub rand_seed: Option<u64>,
     /// Simulated seconds.
     pub duration: f64,
     /// Controller variables recorded beyond the commands (`-m` selectors).
@@ -68,6 +71,7 @@ impl Default for SimSpec {
             params: Vec::new(),
             terrain: None,
             seed: None,
+            rand_seed: None,
             duration: DEFAULT_DURATION,
             monitor: Vec::new(),
             scenario: None,
@@ -118,11 +122,15 @@ impl SimSpec {
 
     /// The spec with the explicit values of `o` laid over its own.
     pub fn overlay(mut self, o: &Overlay) -> SimSpec {
-        if o.passive {
-            self.controller = None;
-        }
         if let Some(m) = &o.model {
             self.model = m.clone();
+        }
+        if o.passive {
+            // The passive robot: the spec's world without its controller and what it set.
+            self.controller = None;
+            self.params = self.split_params().0;
+            self.defines.clear();
+            self.monitor.clear();
         }
         self.terrain = o.terrain.clone().or(self.terrain);
         self.seed = o.seed.or(self.seed);
@@ -145,7 +153,7 @@ impl SimSpec {
 
     /// The seed of the controller's `rand()`.
     pub fn controller_seed(&self) -> u64 {
-        self.seed.unwrap_or(DEFAULT_SEED)
+        self.rand_seed.or(self.seed).unwrap_or(DEFAULT_SEED)
     }
 
     /// Whether the duration is one a run accepts (finite, 0 to [`MAX_DURATION`] s).
