@@ -5,7 +5,9 @@
 //! The pipeline, one module per phase (see ARCHITECTURE.md):
 //! `syntax` (text to AST) → `model` (AST to flat [`model::network::Network`]) → `compile`
 //! (network to an instruction list) → `vm` (evaluates it) → `integrate` (RK4 / Euler) →
-//! `physics` (the rapier plant) → `sim` (coupled loop) → `trace` (output) → `cli`.
+//! `physics` (the rapier plant) → `sim` (coupled loop) → `trace` (output) → `cli`, the
+//! language phases all on `ir`, the data they share (ids, expressions, the built-in table,
+//! the compiled program).
 #![warn(missing_docs)]
 
 pub mod cli;

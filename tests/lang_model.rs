@@ -224,6 +224,52 @@ fn deep_nesting_stops() {
     fails(&src, "E102");
 }
 
+/// Expressions thousands of levels deep load, compile, run and print through the library on
+/// an ordinary thread (the test harness' threads have 2 MB of stack; the binary runs on its
+/// 8 MB main thread): a long sum is a left-deep chain, `?:` and `^` chains and repeated
+/// signs nest to the right, and the sum also goes through `s'`, a function, `delayed`, a
+/// constraint, an event condition and `$(...)`.
+#[test]
+fn deep_expressions_work_on_an_ordinary_thread() {
+    let terms = 2000;
+    let sum = vec!["t"; terms].join(" + ");
+    let ternary = (1..500).map(|i| format!("t < {i} ? {i}")).collect::<Vec<_>>().join(" : ") + " : 0";
+    let power = vec!["1"; 500].join(" ^ ");
+    let signs = "- ".repeat(1000) + "x";
+    let all = vec!["t >= 0"; 500].join(" && ");
+    let calc = vec!["1"; terms].join(" + ");
+    let src = format!(
+        r#"f(a) = "a * ({sum})"
+        node "n" {{ x = 1  s = "{sum}"  c = "{ternary}"  p = "{power}"  m = "{signs}"  d = "s'"
+            g = "f(2)"  l = "delayed[{sum}](1)"  q = "{sum}" ("0", "{sum} - t")  k = "$({calc})"  hits = 0
+            x' = "s + c + p + m + d + g + l + q + k"
+            event when "{all}" {{ set hits = "hits + {sum} - {sum}" }} }}"#
+    );
+    let n = net(&src);
+    assert_eq!(expr_of(&n, "n.s").len(), sum.len());
+    let p = tensile::compile::compile(&n).expect("compiles");
+    assert!(p.to_string().contains("stage:"));
+    let mut r = tensile::integrate::Runner::new(std::sync::Arc::new(p), n.method, 1);
+    r.begin(0.0).expect("begin");
+    r.step(0.5).expect("step");
+    let value = |path: &str| r.value(n.find(path).expect(path));
+    let total = terms as f64 * 0.5;
+    assert_eq!([value("n.s"), value("n.g"), value("n.q")], [total, 2.0 * total, total - 0.5]);
+    assert_eq!([value("n.c"), value("n.p"), value("n.d"), value("n.k")], [1.0, 1.0, terms as f64, terms as f64]);
+    assert_eq!([value("n.m"), value("n.l"), value("n.hits")], [value("n.x"), 0.0, 0.0]);
+}
+
+/// The binary runs on its ordinary main thread too: 50 000 signs and a 5 000-level `^` chain.
+#[test]
+fn binary_runs_deep_expressions() {
+    let file = crate::common::scratch("deep_binary").join("deep.cdn");
+    let power = vec!["1"; 5000].join(" ^ ");
+    std::fs::write(&file, format!("x = 1\ny = \"{}x + {power}\"\nx' = \"y\"\n", "-".repeat(50_000))).unwrap();
+    let o = crate::common::tensile(&["run", file.to_str().unwrap(), "-t", "0:0.5:0.5", "-m", "y", "-q"]);
+    assert!(o.status.success(), "{}", crate::common::stderr(&o));
+    assert!(crate::common::stdout(&o).starts_with("time,y\n0,2\n0.5,"), "{}", crate::common::stdout(&o));
+}
+
 #[test]
 fn groups_inside_edges_see_both_ends() {
     // @1 is the `to` side's group inside the body, @@1 the `from` side's.

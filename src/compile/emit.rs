@@ -10,6 +10,7 @@
 use crate::ir::builtins::{self, Lowered};
 use crate::ir::program::{Instr, Slot};
 use crate::ir::scalar as ops;
+use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr, UnOp};
 use std::collections::BTreeMap;
 
@@ -22,6 +23,10 @@ pub const INDEX_MASK: u32 = 0x3fff_ffff;
 
 /// Folds constant subtrees; drops unary `+`.
 pub fn fold(e: &Expr) -> Expr {
+    deep(|| fold_here(e))
+}
+
+fn fold_here(e: &Expr) -> Expr {
     match e {
         Expr::Const(_)
         | Expr::Var(_)
@@ -152,6 +157,10 @@ impl<'a> Emitter<'a> {
     }
 
     fn compute(&mut self, e: &Expr, dst: Option<Slot>, code: &mut Vec<Instr>) -> Slot {
+        deep(|| self.compute_here(e, dst, code))
+    }
+
+    fn compute_here(&mut self, e: &Expr, dst: Option<Slot>, code: &mut Vec<Instr>) -> Slot {
         if let Some(s) = self.leaf(e) {
             return match dst {
                 Some(d) if d != s => {

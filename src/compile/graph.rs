@@ -9,6 +9,7 @@
 //! and the init graph (only `t`, `dt`, inputs and gates are given).
 
 use super::classify::{Classes, Kind};
+use crate::ir::stack::deep;
 use crate::ir::Expr;
 use crate::ir::VarId;
 use crate::model::network::Network;
@@ -47,6 +48,10 @@ pub enum Read {
 
 /// Calls `f` on every read of `e`, in order of appearance.
 pub fn visit_reads(e: &Expr, f: &mut impl FnMut(Read)) {
+    deep(|| visit_reads_here(e, f))
+}
+
+fn visit_reads_here(e: &Expr, f: &mut impl FnMut(Read)) {
     match e {
         Expr::Const(_) => {}
         Expr::Var(v) => f(Read::Var(*v)),

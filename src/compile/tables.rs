@@ -7,6 +7,7 @@
 
 use super::emit::{self, Emitter};
 use crate::ir::program::{Block, DelayCode, EventCode, GateCode, InputCode, MatCode, Slot, SpanEntry, Target};
+use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr, Func, UnOp};
 use crate::model::network::{Gate, Network};
 
@@ -130,6 +131,10 @@ fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
 
 /// The signed distance of a condition: positive when it holds, crossing 0 where it changes.
 pub fn distance(e: &Expr) -> Expr {
+    deep(|| distance_here(e))
+}
+
+fn distance_here(e: &Expr) -> Expr {
     let abs = |x: Expr| Expr::Call(Func::Abs, vec![x]);
     match e {
         Expr::Binary(BinOp::Lt | BinOp::Le, a, b) => bin(BinOp::Sub, (**b).clone(), (**a).clone()),

@@ -7,6 +7,7 @@
 
 use super::error;
 use crate::diagnostic::Diagnostic;
+use crate::ir::stack::deep;
 use crate::ir::{BlockOp, EventTarget};
 use crate::ir::{Expr, Func};
 use crate::model::network::Network;
@@ -175,6 +176,10 @@ fn check_inputs(net: &Network, errs: &mut Vec<Diagnostic>) {
 }
 
 fn check_expr(net: &Network, e: &Expr, err: &mut impl FnMut(String)) {
+    deep(|| check_expr_here(net, e, err))
+}
+
+fn check_expr_here(net: &Network, e: &Expr, err: &mut impl FnMut(String)) {
     let n = net.variables.len();
     match e {
         Expr::Const(_) => {}

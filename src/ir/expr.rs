@@ -8,6 +8,7 @@
 use super::builtins::Func;
 use super::ids::VarId;
 use super::number::format_number;
+use super::stack::deep;
 
 /// Unary operators.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -53,8 +54,9 @@ pub enum BinOp {
     Or,
 }
 
-/// A resolved expression.
-#[derive(Clone, Debug, PartialEq)]
+/// A resolved expression. Cloning, comparing and dropping one are ordinary (the derived
+/// meaning), written out only to run through [`deep`] at every level.
+#[derive(Debug)]
 pub enum Expr {
     /// A number (constants such as `pi` are already folded to numbers).
     Const(f64),
@@ -86,7 +88,7 @@ impl Expr {
     /// Calls `f` on every variable this expression reads (`Var` and `Deriv`, with a flag
     /// telling which).
     pub fn visit_vars(&self, f: &mut impl FnMut(VarId, bool)) {
-        match self {
+        deep(|| match self {
             Expr::Const(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => {}
             Expr::Var(v) => f(*v, false),
             Expr::Deriv(v) => f(*v, true),
@@ -101,7 +103,7 @@ impl Expr {
                 b.visit_vars(f);
             }
             Expr::Call(_, args) => args.iter().for_each(|a| a.visit_vars(f)),
-        }
+        })
     }
 }
 
@@ -163,6 +165,10 @@ impl Expr {
     }
 
     fn show(&self, name: &dyn Fn(VarId) -> String, outer: u8) -> String {
+        deep(|| self.show_here(name, outer))
+    }
+
+    fn show_here(&self, name: &dyn Fn(VarId) -> String, outer: u8) -> String {
         let (text, prec) = match self {
             Expr::Const(v) => (format_number(*v), if *v < 0.0 { 8 } else { 10 }),
             Expr::Var(v) => (name(*v), 10),
@@ -188,6 +194,69 @@ impl Expr {
             format!("({text})")
         } else {
             text
+        }
+    }
+}
+
+impl Clone for Expr {
+    fn clone(&self) -> Expr {
+        use Expr::*;
+        deep(|| match self {
+            Const(v) => Const(*v),
+            Var(v) => Var(*v),
+            Deriv(v) => Deriv(*v),
+            Unary(op, a) => Unary(*op, a.clone()),
+            Binary(op, a, b) => Binary(*op, a.clone(), b.clone()),
+            Cond(c, a, b) => Cond(c.clone(), a.clone(), b.clone()),
+            Call(f, args) => Call(*f, args.clone()),
+            Rand(k) => Rand(*k),
+            Delayed(k) => Delayed(*k),
+            BlockOut(b, k) => BlockOut(*b, *k),
+            Input(k, c) => Input(*k, *c),
+        })
+    }
+}
+
+impl PartialEq for Expr {
+    fn eq(&self, other: &Expr) -> bool {
+        use Expr::*;
+        deep(|| match (self, other) {
+            (Const(x), Const(y)) => x == y,
+            (Var(x), Var(y)) | (Deriv(x), Deriv(y)) => x == y,
+            (Unary(o, a), Unary(p, b)) => o == p && a == b,
+            (Binary(o, a, b), Binary(p, c, d)) => o == p && a == c && b == d,
+            (Cond(c, a, b), Cond(d, e, f)) => c == d && a == e && b == f,
+            (Call(f, a), Call(g, b)) => f == g && a == b,
+            (Rand(x), Rand(y)) | (Delayed(x), Delayed(y)) => x == y,
+            (BlockOut(a, b), BlockOut(c, d)) | (Input(a, b), Input(c, d)) => a == c && b == d,
+            _ => false,
+        })
+    }
+}
+
+impl Drop for Expr {
+    fn drop(&mut self) {
+        // A child with children of its own is dropped inside `deep`, one level per call;
+        // leaves are left to the ordinary drop.
+        fn sub(e: &mut Expr) {
+            if matches!(e, Expr::Unary(..) | Expr::Binary(..) | Expr::Cond(..) | Expr::Call(..)) {
+                let e = std::mem::replace(e, Expr::Const(0.0));
+                deep(|| drop(e))
+            }
+        }
+        match self {
+            Expr::Unary(_, a) => sub(a),
+            Expr::Binary(_, a, b) => {
+                sub(a);
+                sub(b)
+            }
+            Expr::Cond(c, a, b) => {
+                sub(c);
+                sub(a);
+                sub(b)
+            }
+            Expr::Call(_, args) => args.iter_mut().for_each(sub),
+            _ => {}
         }
     }
 }

@@ -1,11 +1,12 @@
-//! ir: the data every phase after syntax shares, at the bottom of the module order.
+//! ir: the data the language phases share, at the bottom of the module order.
 //!
 //! Owns: the ids ([`ids`]), the resolved expression tree and its operators ([`expr`]), the
 //! one table of built-in functions ([`builtins`]: name, arity, instruction, evaluation), the
 //! scalar semantics of operators ([`scalar`]), the compiled program and its instruction set
-//! ([`program`]) and number formatting ([`number`]). It imports nothing but `source`, so
-//! syntax, model, compile, vm and integrate all read the same definitions without a cycle.
-//! Nothing here builds, compiles or runs anything.
+//! ([`program`]), number formatting ([`number`]) and stack room for the recursive walks over
+//! deep trees ([`stack`]). Of the crate it imports only `source`, so syntax, model, compile,
+//! vm and integrate all read the same definitions without a cycle. Nothing here builds,
+//! compiles or runs a network.
 
 pub mod builtins;
 pub mod expr;
@@ -13,6 +14,7 @@ pub mod ids;
 pub mod number;
 pub mod program;
 pub mod scalar;
+pub mod stack;
 
 pub use builtins::Func;
 pub use expr::{BinOp, Expr, UnOp};

@@ -4,7 +4,8 @@
 //! temporary lives in the flat `f64` slot array), the register-machine instruction set
 //! ([`Instr`]) and the instruction lists ([`Block`]) run at begin, at every integrator stage
 //! and after every step, with a side table from instruction ranges to the equations they
-//! came from. Nothing here evaluates; `vm` executes and `integrate` drives.
+//! came from, and the kinds it shares with the network ([`Method`], [`EventTarget`],
+//! [`BlockOp`]). Nothing here evaluates; `vm` executes and `integrate` drives.
 //!
 //! Every operand is a `u32` slot index, so a later JIT can consume the same lists. All values
 //! are scalars today; a matrix-valued variable would get a run of consecutive slots and

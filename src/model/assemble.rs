@@ -13,6 +13,7 @@ use super::matrix::{self, Mat};
 use super::resolve::{Resolver, Scope};
 use super::tree::{TAction, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::ir::stack::deep;
 use crate::ir::{Expr, Func};
 use crate::model::network::*;
 use crate::syntax::ast::ConstraintKind;
@@ -360,6 +361,10 @@ impl Resolver<'_> {
 
     /// Replaces provisional references by final ids.
     pub fn remap(&self, e: &mut Expr, base: &[u32]) {
+        deep(|| self.remap_here(e, base))
+    }
+
+    fn remap_here(&self, e: &mut Expr, base: &[u32]) {
         match e {
             Expr::Var(v) | Expr::Deriv(v) => *v = self.final_id(v.0, base),
             Expr::Unary(_, a) => self.remap(a, base),

@@ -179,9 +179,7 @@ impl Resolver<'_> {
             ("sum" | "product" | "sqsum" | "hypot" | "min" | "max", 1) => {
                 one(args).and_then(|m| matrix::reduce(f, &m)).map(Mat::scalar)
             }
-            ("sum", 2) => {
-                return Some(self.elementwise(BinOp::Add, (&args[0].0, args[0].1), (&args[1].0, args[1].1)))
-            }
+            ("sum", 2) => return Some(self.elementwise(BinOp::Add, (&args[0].0, args[0].1), (&args[1].0, args[1].1))),
             ("product", 2) => {
                 return Some(self.elementwise(BinOp::Mul, (&args[0].0, args[0].1), (&args[1].0, args[1].1)))
             }

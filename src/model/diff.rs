@@ -9,6 +9,7 @@
 use super::matrix::Mat;
 use super::resolve::Resolver;
 use crate::diagnostic::Diagnostic;
+use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr, Func, UnOp};
 use crate::source::Span;
 
@@ -91,6 +92,10 @@ impl Resolver<'_> {
     }
 
     fn d(&mut self, e: &Expr, span: Span, depth: usize) -> Option<Expr> {
+        deep(|| self.d_here(e, span, depth))
+    }
+
+    fn d_here(&mut self, e: &Expr, span: Span, depth: usize) -> Option<Expr> {
         if depth > MAX_DEPTH {
             return self.unsupported("a chain of variables this deep", span);
         }

@@ -7,6 +7,7 @@
 
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::number::format_number;
+use crate::ir::stack::deep;
 use crate::source::Span;
 use crate::syntax::ast::{ExprAst, ExprKind, Text};
 
@@ -210,6 +211,10 @@ fn calc(text: &str, span: Span) -> Result<String, Diagnostic> {
 
 /// Evaluates an expression made of numbers, constants, operators and math functions.
 pub fn const_eval(e: &ExprAst) -> Option<f64> {
+    deep(|| const_eval_here(e))
+}
+
+fn const_eval_here(e: &ExprAst) -> Option<f64> {
     use crate::ir::{BinOp::*, UnOp};
     Some(match &e.kind {
         ExprKind::Num(v) => *v,

@@ -9,6 +9,7 @@
 use super::matrix::{self, const_value, Mat};
 use super::resolve::{Resolver, Scope};
 use crate::diagnostic::Diagnostic;
+use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr};
 use crate::model::network::Delay;
 use crate::source::Span;
@@ -17,6 +18,10 @@ use crate::syntax::ast::{ExprAst, ExprKind, IndexArg};
 impl Resolver<'_> {
     /// Lowers an expression; None when an error was reported.
     pub fn lower(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
+        deep(|| self.lower_here(e, scope))
+    }
+
+    fn lower_here(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
         Some(match &e.kind {
             ExprKind::Num(v) => Mat::scalar(Expr::Const(*v)),
             ExprKind::Name(path) => self.name(path, e.span, scope)?,
@@ -200,6 +205,10 @@ impl Resolver<'_> {
 
     /// The constant value of an element, following constant variables.
     pub fn constant_of(&mut self, e: &Expr) -> Option<f64> {
+        deep(|| self.constant_of_here(e))
+    }
+
+    fn constant_of_here(&mut self, e: &Expr) -> Option<f64> {
         match e {
             Expr::Var(id) => {
                 let (s, k) = self.refs[id.0 as usize];

@@ -6,6 +6,7 @@
 //! runtime as such: every element is its own scalar expression, so a vector equation
 //! compiles to exactly the code of the same equations written per element.
 
+use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr, Func};
 
 /// A matrix of scalar expressions, column-major.
@@ -217,6 +218,10 @@ pub fn eye(n: usize) -> Mat {
 
 /// Folds an expression to a number when it is made of constants only.
 pub fn const_value(e: &Expr) -> Option<f64> {
+    deep(|| const_value_here(e))
+}
+
+fn const_value_here(e: &Expr) -> Option<f64> {
     match e {
         Expr::Const(v) => Some(*v),
         Expr::Unary(crate::ir::UnOp::Neg, a) => Some(-const_value(a)?),

@@ -5,6 +5,7 @@
 //! context of the place a statement is replayed in (templates are replayed many times).
 //! Expressions get their own tree ([`ExprAst`]), parsed from a value after expansion.
 
+use crate::ir::stack::deep;
 use crate::source::Span;
 
 /// A raw piece of text from the source: a quoted string (without quotes, escapes kept), or a
@@ -375,4 +376,44 @@ pub enum IndexArg {
     At(ExprAst),
     /// `a:b` (half-open), `:` (all), `a:` or `:b`.
     Range(Option<ExprAst>, Option<ExprAst>),
+}
+
+impl Drop for ExprKind {
+    fn drop(&mut self) {
+        // The children are dropped inside `deep`, one level per call, so dropping a tree
+        // thousands of levels deep never runs out of stack.
+        use ExprKind::*;
+        let take = |e: &mut Box<ExprAst>| std::mem::replace(&mut e.kind, Num(0.0));
+        match self {
+            Num(_) | Name(_) => {}
+            Unary(_, a) | Prime(a) | Square(a) | Transpose(a) => {
+                let a = take(a);
+                deep(|| drop(a))
+            }
+            Binary(_, a, b) | ElemMul(a, b) => {
+                let children = (take(a), take(b));
+                deep(|| drop(children))
+            }
+            Cond(c, a, b) => {
+                let children = (take(c), take(a), take(b));
+                deep(|| drop(children))
+            }
+            Call(_, args) => {
+                let args = std::mem::take(args);
+                deep(|| drop(args))
+            }
+            Matrix(rows) => {
+                let rows = std::mem::take(rows);
+                deep(|| drop(rows))
+            }
+            Index(a, args) => {
+                let children = (take(a), std::mem::take(args));
+                deep(|| drop(children))
+            }
+            Delayed { expr, initial, delay } => {
+                let children = (take(expr), initial.as_mut().map(take), take(delay));
+                deep(|| drop(children))
+            }
+        }
+    }
 }

@@ -3,6 +3,7 @@
 use super::ast::{BinOp, ExprAst, ExprKind, IndexArg, UnOp};
 use super::Rule;
 use crate::diagnostic::Diagnostic;
+use crate::ir::stack::deep;
 use crate::source::{FileId, Span};
 use pest::iterators::{Pair, Pairs};
 
@@ -31,7 +32,12 @@ pub(super) fn expression(mut pairs: Pairs<Rule>, pos: &Pos) -> Res {
     ternary(e.into_inner().next().expect("ternary"), pos)
 }
 
+/// Every nesting (`?:`, brackets, call arguments) passes through here: one [`deep`] step.
 fn ternary(p: Pair<Rule>, pos: &Pos) -> Res {
+    deep(|| ternary_here(p, pos))
+}
+
+fn ternary_here(p: Pair<Rule>, pos: &Pos) -> Res {
     let span = pos.span(&p);
     let mut it = p.into_inner();
     let c = binary_level(it.next().expect("condition"), pos)?;
@@ -112,7 +118,12 @@ fn unary(p: Pair<Rule>, pos: &Pos) -> Res {
     Ok(e)
 }
 
+/// `a ^ b ^ ...` nests through here: one [`deep`] step.
 fn power(p: Pair<Rule>, pos: &Pos) -> Res {
+    deep(|| power_here(p, pos))
+}
+
+fn power_here(p: Pair<Rule>, pos: &Pos) -> Res {
     let span = pos.span(&p);
     let mut it = p.into_inner();
     let base = postfix(it.next().expect("base"), pos)?;

@@ -30,7 +30,7 @@ pub const MAX_NESTING: usize = 200;
 pub fn parse_file(map: &SourceMap, file: FileId) -> Result<ast::File, Vec<Diagnostic>> {
     let text = &map.file(file).expect("file id comes from this map").text;
     check_nesting(text, file, 0)?;
-    let pairs = CdnParser::parse(Rule::file, text).map_err(|e| vec![pest_error_in(e, file, 0, text)])?;
+    let pairs = parse_with_room(Rule::file, text).map_err(|e| vec![pest_error_in(e, file, 0, text)])?;
     convert::file(pairs, file, text)
 }
 
@@ -41,9 +41,26 @@ pub fn parse_expr(text: &str, base: Option<usize>, whole: Span) -> Result<ast::E
     let offset = base.unwrap_or(0);
     let fix = |d: Diagnostic| if base.is_some() { d } else { relocate(d, whole) };
     check_nesting(text, file, offset).map_err(|mut v| fix(v.remove(0)))?;
-    let pairs = CdnParser::parse(Rule::expression, text).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
+    let pairs = parse_with_room(Rule::expression, text).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
     let pos = exprs::Pos { file, offset, whole: if base.is_some() { None } else { Some(whole) } };
     exprs::expression(pairs, &pos).map_err(fix)
+}
+
+/// Stack pest may need per byte of input: it recurses once per level of `?:`, `^` and
+/// brackets, at most about 150 bytes of stack per byte of `1^1^1...` (measured in release).
+const PARSE_STACK_PER_BYTE: usize = 512;
+
+/// Stack pest needs besides (it stops with an error when less than 64 KB are left).
+const PARSE_STACK_BASE: usize = 256 * 1024;
+
+/// The most stack a parse gets (the `tensile` binary once ran on a thread this large).
+const PARSE_STACK_MAX: usize = 512 * 1024 * 1024;
+
+/// Runs pest with the stack its recursion may need for `text`, so whether a text parses does
+/// not depend on the calling thread's stack.
+fn parse_with_room(rule: Rule, text: &str) -> Result<pest::iterators::Pairs<'_, Rule>, pest::error::Error<Rule>> {
+    let room = text.len().saturating_mul(PARSE_STACK_PER_BYTE).saturating_add(PARSE_STACK_BASE);
+    crate::ir::stack::with_room(room.min(PARSE_STACK_MAX), || CdnParser::parse(rule, text))
 }
 
 fn relocate(mut d: Diagnostic, whole: Span) -> Diagnostic {
