@@ -7,7 +7,9 @@
 //! (network to an instruction list) → `vm` (evaluates it) → `integrate` (RK4 / Euler) →
 //! `trace` (the typed trace, its CSV, plots, the replay page) → `physics` (the rapier plant)
 //! → `sim` (the coupled step, the run's figures) → `session` (a run as a library value:
-//! [`session::SimSpec`], [`session::Session`]) → `cli` (the command line).
+//! [`session::SimSpec`], [`session::Session`]) → `cli` (the command line); the language
+//! phases all on `ir`, the data they share (ids, expressions, the built-in table, the
+//! compiled program).
 #![warn(missing_docs)]
 
 #[cfg(feature = "cli")]
