@@ -147,12 +147,7 @@ fn subcommands() -> Vec<String> {
     let o = tensile_in(Path::new(ROOT), &["--help"]);
     let text = String::from_utf8_lossy(&o.stdout).into_owned();
     let section = text.split("Commands:").nth(1).expect("a Commands: section").split("\n\n").next().unwrap_or("");
-    section
-        .lines()
-        .filter_map(|l| l.split_whitespace().next())
-        .filter(|n| *n != "help")
-        .map(str::to_string)
-        .collect()
+    section.lines().filter_map(|l| l.split_whitespace().next()).filter(|n| *n != "help").map(str::to_string).collect()
 }
 
 #[test]

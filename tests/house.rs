@@ -90,7 +90,8 @@ fn crate_imports(text: &str) -> Vec<String> {
 /// `Order (bottom to top): `a` → `b` → ...`.
 fn documented_order() -> Vec<String> {
     let text = std::fs::read_to_string("ARCHITECTURE.md").expect("ARCHITECTURE.md");
-    let line = text.lines().find(|l| l.starts_with("Order (bottom to top):")).expect("ARCHITECTURE.md states the order");
+    let line =
+        text.lines().find(|l| l.starts_with("Order (bottom to top):")).expect("ARCHITECTURE.md states the order");
     line.split('`').skip(1).step_by(2).map(str::to_string).collect()
 }
 

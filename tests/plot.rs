@@ -5,8 +5,8 @@
 //! from the tick labels' text and positions, the PNG decoded by the `png` crate.
 
 use crate::common::{scratch, stderr, tensile};
-use tensile::trace::plot::{outputs, standard, to_svg, Figure, Panel, Series};
 use tensile::trace::csv::read as parse_trace;
+use tensile::trace::plot::{outputs, standard, to_svg, Figure, Panel, Series};
 
 const ROWS: usize = 101;
 

@@ -160,4 +160,3 @@ fn write_figure(fig: &Figure, out: &Path, format: Format, r: &Reporter) -> anyho
     r.info(format!("plot: wrote {}", out.display()));
     Ok(())
 }
-

@@ -101,9 +101,7 @@ impl SimArgs {
             }
         }
         let base = match &self.controller {
-            Some(p) if scenario::is_scenario(p) => {
-                crate::session::Scenario::load(p).map_err(|f| r.failed(f))?.spec()
-            }
+            Some(p) if scenario::is_scenario(p) => crate::session::Scenario::load(p).map_err(|f| r.failed(f))?.spec(),
             Some(p) => SimSpec::controller(p),
             None => SimSpec::default(),
         };
@@ -114,8 +112,8 @@ impl SimArgs {
 /// `tensile sim`.
 pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     let spec = args.spec(r)?;
-    let out = OutputDir::new(spec.outputs.dir.clone().unwrap_or_else(|| PathBuf::from("out")))
-        .map_err(|f| r.failed(f))?;
+    let out =
+        OutputDir::new(spec.outputs.dir.clone().unwrap_or_else(|| PathBuf::from("out"))).map_err(|f| r.failed(f))?;
     let mut session = Session::new(&spec).map_err(|f| r.failed(f))?;
     report_warnings(&session, r);
     let label = session.controller().map_or_else(|| "passive".to_string(), |c| c.file_name());

@@ -67,7 +67,6 @@ pub enum Verdict {
 #[error("{0}")]
 pub struct GoldenError(pub String);
 
-
 /// Simulated seconds of a new coupled golden (blessing a controller without one).
 pub const COUPLED_GOLDEN_SECONDS: f64 = 1.0;
 
@@ -124,7 +123,8 @@ fn row_major(t: &Trace) -> Vec<Vec<f64>> {
 
 /// A golden CSV read back: (header, rows).
 fn read_golden(path: &Path) -> Result<Table, GoldenError> {
-    let text = std::fs::read_to_string(path).map_err(|e| GoldenError(format!("cannot read {}: {e}", path.display())))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| GoldenError(format!("cannot read {}: {e}", path.display())))?;
     let t = crate::trace::csv::read(&text).map_err(|e| GoldenError(format!("{}: {e}", path.display())))?;
     Ok((t.columns.clone(), row_major(&t)))
 }
@@ -299,21 +299,17 @@ fn golden_csv(
     notes: &mut Vec<String>,
 ) -> Result<(), GoldenError> {
     let path = golden_path(f);
-    let existing = if path.exists() {
-        Some(read_golden(&path)?)
-    } else {
-        None
-    };
+    let existing = if path.exists() { Some(read_golden(&path)?) } else { None };
     let (range, sels) = match &existing {
         Some((header, rows)) if rows.len() >= 2 => {
             let step = rows[1][0] - rows[0][0];
             let to = rows[rows.len() - 1][0];
-            (
-                Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(GoldenError)?,
-                header[1..].to_vec(),
-            )
+            (Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(GoldenError)?, header[1..].to_vec())
         }
-        _ => (annotated.ok_or_else(|| GoldenError(format!("{}: golden needs at least two rows", path.display())))?, vec![]),
+        _ => (
+            annotated.ok_or_else(|| GoldenError(format!("{}: golden needs at least two rows", path.display())))?,
+            vec![],
+        ),
     };
     let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("{}: {m}", path.display())))?;
     let trace = match simulate(net, program.clone(), net.method, a.seed, range, &cols) {
@@ -386,7 +382,8 @@ fn bless(
             }
         }
     };
-    crate::trace::write_atomic(path, &trace.to_csv()).map_err(|e| GoldenError(format!("cannot write {}: {e}", path.display())))?;
+    crate::trace::write_atomic(path, &trace.to_csv())
+        .map_err(|e| GoldenError(format!("cannot write {}: {e}", path.display())))?;
     notes.push(msg);
     Ok(())
 }

@@ -101,7 +101,8 @@ impl OutputDir {
     /// stopped early), its manifest and its scene; returns the trace's path.
     pub fn write_run(&self, outcome: &Outcome, manifest: &Manifest, scene: &Scene) -> Result<PathBuf, OutputError> {
         let partial = outcome.failure.is_some();
-        let (t, s) = if partial { ("trace.partial.csv", "summary.partial.json") } else { ("trace.csv", "summary.json") };
+        let (t, s) =
+            if partial { ("trace.partial.csv", "summary.partial.json") } else { ("trace.csv", "summary.json") };
         self.clear()?;
         let trace = self.write(t, &outcome.trace.to_csv())?;
         self.write(s, summary_json(&outcome.summary).as_bytes())?;

@@ -5,9 +5,9 @@
 //! steps), the run loop of a compiled network (a runtime error returns the rows so far; an
 //! event `to terminate` ends it after the step it fired in) and the choice of integrator.
 
-use crate::ir::Program;
 use crate::diagnostic::Diagnostic;
 use crate::integrate::Runner;
+use crate::ir::Program;
 use crate::model::network::{Method, Network, VarId};
 use crate::trace::Trace;
 use std::sync::Arc;
@@ -95,4 +95,3 @@ pub fn method_for(net: &Network, flag: Option<&str>) -> Method {
         None => net.method,
     }
 }
-

@@ -49,9 +49,10 @@ impl SimError {
 
     /// The first diagnostic of [`SimError::diagnostics`].
     pub fn diagnostic(&self) -> Diagnostic {
-        self.diagnostics().into_iter().next().unwrap_or_else(|| {
-            Diagnostic::error("E600", self.to_string(), crate::source::Span::DUMMY)
-        })
+        self.diagnostics()
+            .into_iter()
+            .next()
+            .unwrap_or_else(|| Diagnostic::error("E600", self.to_string(), crate::source::Span::DUMMY))
     }
 }
 

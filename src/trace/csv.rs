@@ -98,4 +98,3 @@ fn parse_number(cell: &str) -> Option<f64> {
         _ => s.parse::<f64>().ok().filter(|v| v.is_finite()),
     }
 }
-

@@ -152,7 +152,10 @@ mod tests {
     use super::*;
 
     fn table() -> Trace {
-        super::super::csv::read("time,com.x,com.z,string0.tension,string12.tension,\"robot.heading[0 0]\"\n0,1,2,3,4,5\n").unwrap()
+        super::super::csv::read(
+            "time,com.x,com.z,string0.tension,string12.tension,\"robot.heading[0 0]\"\n0,1,2,3,4,5\n",
+        )
+        .unwrap()
     }
 
     #[test]

@@ -24,8 +24,8 @@
 
 pub mod scene;
 
-pub use scene::Scene;
 use super::Trace;
+pub use scene::Scene;
 use serde::Serialize;
 
 /// Replay frames per simulated second (about).
