@@ -23,6 +23,6 @@ pub mod physics;
 pub mod session;
 pub mod sim;
 pub mod source;
-pub mod syntax;
+pub(crate) mod syntax;
 pub mod trace;
-pub mod vm;
+pub(crate) mod vm;

@@ -10,15 +10,15 @@
 //! graph node), [`tables`] (gates, delays, inputs, matrix operations, events), [`lower`]
 //! (layout and blocks), [`disasm`] (the listing). The data types are `ir::program`.
 
-pub mod classify;
-pub mod disasm;
-pub mod emit;
-pub mod error;
-pub mod graph;
-pub mod lower;
-pub mod nodes;
-pub mod tables;
-pub mod validate;
+pub(crate) mod classify;
+pub(crate) mod disasm;
+pub(crate) mod emit;
+pub(crate) mod error;
+pub(crate) mod graph;
+pub(crate) mod lower;
+pub(crate) mod nodes;
+pub(crate) mod tables;
+pub(crate) mod validate;
 
 use crate::diagnostic::Diagnostic;
 pub use crate::ir::Program;

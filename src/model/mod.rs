@@ -14,18 +14,18 @@
 //! E260 unknown parameter, E261 bad define or parameter syntax.
 
 mod assemble;
-pub mod build;
+pub(crate) mod build;
 mod calls;
 mod diff;
-pub mod expand;
+pub(crate) mod expand;
 mod lower;
-pub mod matrix;
+pub(crate) mod matrix;
 pub mod network;
 mod objects;
-pub mod resolve;
+pub(crate) mod resolve;
 mod sources;
 mod template;
-pub mod tree;
+pub(crate) mod tree;
 
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::{FileId, SourceMap, Span};

@@ -46,7 +46,8 @@ pub struct TInterface {
     pub child: usize,
     /// The child's variable.
     pub var: String,
-    /// Where.
+    /// Where (no diagnostic reads it yet).
+    #[allow(dead_code)]
     pub span: Span,
 }
 
@@ -146,7 +147,8 @@ pub struct TEdge {
     pub vars: Vec<TVar>,
     /// Actions on variables of the output node.
     pub actions: Vec<TAction>,
-    /// Where.
+    /// Where (no diagnostic reads it yet).
+    #[allow(dead_code)]
     pub span: Span,
 }
 

@@ -25,15 +25,15 @@ pub mod baseline;
 pub mod geometry;
 pub mod laws;
 pub mod layout;
-pub mod load;
+pub(crate) mod load;
 pub mod model_file;
 pub mod plant;
 pub mod ports;
 mod rapier;
-pub mod spans;
+pub(crate) mod spans;
 pub mod terrain;
-pub mod terrain_arg;
-pub mod validate;
+pub(crate) mod terrain_arg;
+pub(crate) mod validate;
 
 pub use load::{load_model, load_model_str};
 

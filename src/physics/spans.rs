@@ -41,11 +41,6 @@ impl SpanIndex {
             }
         }
     }
-
-    /// Whether `path` itself was written in the file.
-    pub fn contains(&self, path: &str) -> bool {
-        self.entries.iter().any(|(k, _)| k == path)
-    }
 }
 
 /// The parent of a key path: `a.b[3]` → `a.b`, `a.b` → `a`, `a` → none.

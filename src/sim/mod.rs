@@ -6,7 +6,7 @@
 //! coupled step ([`couple`]), the run's figures ([`summary`]) and the replay page's scene of
 //! a run ([`scene`]). `session` builds runs out of these.
 
-pub mod bind;
+pub(crate) mod bind;
 pub mod couple;
 pub mod scene;
 pub mod summary;

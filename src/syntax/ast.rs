@@ -37,14 +37,6 @@ impl Value {
             Value::Multi(v) => &v[index % v.len()],
         }
     }
-
-    /// The span of the whole value.
-    pub fn span(&self) -> Span {
-        match self {
-            Value::Single(t) => t.span,
-            Value::Multi(v) => v[0].span.to(v[v.len() - 1].span),
-        }
-    }
 }
 
 /// A flag change `| +out -integrated once`.

@@ -243,20 +243,11 @@ impl Code {
         Code { ops, need }
     }
 
-    /// The number of slots the code reads or writes (one past the highest index).
-    pub fn slots_needed(&self) -> usize {
-        self.need
-    }
-
-    /// The operations.
-    pub fn ops(&self) -> &[Op] {
-        &self.ops
-    }
-
     /// Runs the code over `s`.
     ///
     /// # Panics
-    /// If `s` is shorter than [`Code::slots_needed`] (a caller bug; checked once per call).
+    /// If `s` is shorter than the slots the code reads or writes (a caller bug; checked once
+    /// per call).
     #[inline]
     pub fn run(&self, s: &mut [f64]) {
         assert!(s.len() >= self.need, "slot array too short for the code");

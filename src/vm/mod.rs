@@ -12,7 +12,7 @@ pub mod linalg;
 
 pub use code::Code;
 
-use crate::ir::program::{Block, Instr, MatCode, Program};
+use crate::ir::program::{Block, MatCode, Program};
 use linalg::{MatError, MatScratch};
 
 /// A slot index out of range: the program does not fit its slot array.
@@ -82,15 +82,6 @@ fn check_block(b: &Block, n_slots: u32, n_mats: usize) -> Result<(), BadSlot> {
         last = at;
     }
     Ok(())
-}
-
-/// Runs `code` over `s` once (prepares it first; for one-off use, not per step: a runner
-/// keeps its prepared [`Code`]).
-///
-/// # Panics
-/// If a slot of `code` is outside `s`.
-pub fn run(code: &[Instr], s: &mut [f64]) {
-    Code::new(code).run(s)
 }
 
 /// A block prepared for running: code segments, each followed by an optional matrix
