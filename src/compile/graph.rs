@@ -10,8 +10,7 @@
 
 use super::classify::{Classes, Kind};
 use crate::ir::stack::deep;
-use crate::ir::Expr;
-use crate::ir::VarId;
+use crate::ir::{Expr, VarId};
 use crate::model::network::Network;
 
 /// A node of a dependency graph.

@@ -8,8 +8,7 @@
 use super::error;
 use crate::diagnostic::Diagnostic;
 use crate::ir::stack::deep;
-use crate::ir::{BlockOp, EventTarget};
-use crate::ir::{Expr, Func};
+use crate::ir::{BlockOp, EventTarget, Expr, Func};
 use crate::model::network::Network;
 use crate::source::Span;
 

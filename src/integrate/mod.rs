@@ -4,9 +4,9 @@
 //! `dt` (reference 3.4, 3.5), time as `t_n = t_base + n·h` counted by integer steps (no drift),
 //! the random draws (ChaCha8, made at begin and after every step), discrete states
 //! ([`rk`]), constraint projections (run by the blocks), `delayed` histories and file inputs
-//! ([`history`]), state machines and events ([`events`]), and the runtime errors ([`error`]: E401
-//! non-finite state, E402/E403 matrix operations). Nothing is allocated per step (nalgebra's
-//! `pinv`/`qr` excepted, see `vm::linalg`).
+//! ([`history`]), state machines and events ([`events`]), and the runtime errors ([`error`]:
+//! E401 non-finite state, E402/E403 matrix operations). Nothing is allocated per step
+//! (nalgebra's `pinv`/`qr` excepted, see `vm::linalg`).
 //!
 //! Semantics per step from `t_n` with step `h`:
 //! - Delays are set for the step (`history`); file inputs hold their `t_n` sample.

@@ -257,7 +257,8 @@ impl Code {
     ///
     /// # Panics
     /// If `s` is shorter than [`Code::slots_needed`] (a caller bug; checked once per call).
-    #[inline]
+    // Out of line: inlined into `Prepared::run`, the dispatch loop measured about 15% slower.
+    #[inline(never)]
     pub fn run(&self, s: &mut [f64]) {
         assert!(s.len() >= self.need, "slot array too short for the code");
         let mut acc = 0.0;
