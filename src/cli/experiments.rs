@@ -8,8 +8,9 @@
 //! same motor limits [`MOTORS`] in its `[params]` (checked here, stated in the output),
 //! because the rolling speed is set by them and the thesis does not give them.
 
-use super::robot::{degrees, describe_terrain};
+use super::robot::degrees;
 use super::{Reported, Reporter};
+use crate::session::manifest::describe_terrain;
 use crate::session::output::{summary_json, OutputDir};
 use crate::session::{data, Manifest, Overlay, Scenario, Session};
 use crate::sim::summary::after_switch;

@@ -146,9 +146,9 @@ impl ModelOpts {
 pub fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String)>> {
     items
         .iter()
-        .map(|s| match s.split_once('=') {
-            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
-            _ => Err(anyhow::Error::new(UsageError(format!("{flag} expects NAME=VALUE, got `{s}`")))),
+        .map(|s| {
+            crate::session::spec::key_value(s)
+                .ok_or_else(|| anyhow::Error::new(UsageError(format!("{flag} expects NAME=VALUE, got `{s}`"))))
         })
         .collect()
 }

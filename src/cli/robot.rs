@@ -6,7 +6,8 @@
 //! and the one-line summary on stderr.
 
 use super::Reporter;
-use crate::physics::{layout, ModelFile};
+use crate::physics::layout;
+use crate::session::manifest::describe_terrain;
 use crate::session::{data, scenario, Manifest, OutputDir, Overlay, Session, SimSpec};
 use std::path::{Path, PathBuf};
 
@@ -200,9 +201,4 @@ pub fn degrees(x: f64) -> String {
     } else {
         format!("{x:.1}°")
     }
-}
-
-/// The terrain's short description.
-pub fn describe_terrain(model: &ModelFile) -> String {
-    crate::physics::terrain::Terrain::new(&model.terrain, [0.0, 0.0]).describe()
 }

@@ -77,9 +77,9 @@ impl Controller {
 pub fn load_options(defines: &[(String, String)], params: &[String]) -> Result<LoadOptions, Diagnostic> {
     let params = params
         .iter()
-        .map(|s| match s.split_once('=') {
-            Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.to_string())),
-            _ => Err(Diagnostic::error("E709", format!("-p expects NAME=VALUE, got `{s}`"), Span::DUMMY)),
+        .map(|s| {
+            super::spec::key_value(s)
+                .ok_or_else(|| Diagnostic::error("E709", format!("-p expects NAME=VALUE, got `{s}`"), Span::DUMMY))
         })
         .collect::<Result<Vec<_>, _>>()?;
     Ok(LoadOptions { defines: defines.to_vec(), params, library: library_dirs() })

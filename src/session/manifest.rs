@@ -141,7 +141,7 @@ impl Manifest {
             files,
             defines: info.defines.iter().cloned().collect(),
             params: info.params.clone(),
-            terrain: crate::physics::terrain::Terrain::new(&info.model.terrain, [0.0, 0.0]).describe(),
+            terrain: describe_terrain(info.model),
             seed: info.seed,
             time_steps: TimeSteps {
                 controller_dt: w.controller_dt,
@@ -160,6 +160,11 @@ impl Manifest {
     pub fn to_json(&self) -> String {
         serde_json::to_string_pretty(self).unwrap_or_default() + "\n"
     }
+}
+
+/// The terrain's short description (`flat`, `slope 8°`, ...), as the manifest states it.
+pub fn describe_terrain(model: &ModelFile) -> String {
+    crate::physics::terrain::Terrain::new(&model.terrain, [0.0, 0.0]).describe()
 }
 
 /// Lower-case hex sha256 of `bytes`.

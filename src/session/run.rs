@@ -111,14 +111,12 @@ pub fn load_model(spec: &SimSpec, model_params: &[String]) -> Result<ModelFile, 
 impl Session {
     /// Loads everything the spec names and starts the run at t = 0 (the first row recorded).
     pub fn new(spec: &SimSpec) -> Result<Session, Failed> {
+        let split = spec.split_params();
         let controller = match &spec.controller {
-            Some(path) => {
-                let (_, ctl_params) = spec.split_params();
-                Some(Arc::new(Controller::load(path, &spec.defines, &ctl_params)?))
-            }
+            Some(path) => Some(Arc::new(Controller::load(path, &spec.defines, &split.1)?)),
             None => None,
         };
-        Session::start(spec, controller)
+        Session::start(spec, controller, split)
     }
 
     /// A run of an already loaded controller. Its defines and variable overrides are the
@@ -127,8 +125,9 @@ impl Session {
     /// first run on a plant compiles the controller; later ones on plants with the same ports
     /// reuse that program.
     pub fn with_controller(spec: &SimSpec, controller: &Arc<Controller>) -> Result<Session, Failed> {
-        let (_, params) = spec.split_params();
-        if spec.defines != controller.define_overrides || params != controller.params {
+        let split = spec.split_params();
+        let params = &split.1;
+        if spec.defines != controller.define_overrides || *params != controller.params {
             return Err(Failed::message(
                 "E714",
                 format!(
@@ -141,10 +140,15 @@ impl Session {
                 ),
             ));
         }
-        Session::start(spec, Some(Arc::clone(controller)))
+        Session::start(spec, Some(Arc::clone(controller)), split)
     }
 
-    fn start(spec: &SimSpec, controller: Option<Arc<Controller>>) -> Result<Session, Failed> {
+    /// Starts a run with the `-p` overrides already split into (model, controller).
+    fn start(
+        spec: &SimSpec,
+        controller: Option<Arc<Controller>>,
+        (model_params, controller_params): (Vec<String>, Vec<String>),
+    ) -> Result<Session, Failed> {
         if !spec.duration_ok() {
             let max = super::spec::MAX_DURATION;
             return Err(Failed::usage(Diagnostic::error(
@@ -153,7 +157,6 @@ impl Session {
                 crate::source::Span::DUMMY,
             )));
         }
-        let (model_params, controller_params) = spec.split_params();
         if controller.is_none() && !controller_params.is_empty() {
             let keys = controller_params.join(", ");
             return Err(Failed::message("E711", format!("unknown model key(s) for the passive robot: {keys}")));
@@ -247,24 +250,24 @@ impl Session {
     /// at the start (initial states) are not recomputed. Returns false when there is no such
     /// variable (or no controller).
     pub fn set_value(&mut self, name: &str, value: f64) -> bool {
-        let (Some(c), Engine::Coupled(run)) = (&self.controller, &mut self.engine) else { return false };
-        match c.network.variables.iter().position(|v| v.path == name) {
-            Some(i) => {
-                run.runner.set_value(VarId(i as u32), value);
-                true
-            }
-            None => false,
-        }
+        let v = self.var(name);
+        let (Some(v), Engine::Coupled(run)) = (v, &mut self.engine) else { return false };
+        run.runner.set_value(v, value);
+        true
+    }
+
+    /// The controller variable at `path`.
+    fn var(&self, path: &str) -> Option<VarId> {
+        let c = self.controller.as_deref()?;
+        c.network.variables.iter().position(|v| v.path == path).map(|i| VarId(i as u32))
     }
 
     /// The current value of a controller variable (by its path, e.g. `reactive.w`; a matrix
     /// element is `path[r,c]`) or of a plant output column (e.g. `com.x`, `string3.tension`),
     /// looked up by name on each call.
     pub fn value(&self, name: &str) -> Option<f64> {
-        if let (Some(c), Engine::Coupled(run)) = (&self.controller, &self.engine) {
-            if let Some(i) = c.network.variables.iter().position(|v| v.path == name) {
-                return Some(run.runner.value(VarId(i as u32)));
-            }
+        if let (Some(v), Engine::Coupled(run)) = (self.var(name), &self.engine) {
+            return Some(run.runner.value(v));
         }
         let plant = self.engine.plant();
         plant.ports().iter().filter(|p| p.dir == Direction::Output).find_map(|p| {

@@ -363,17 +363,14 @@ impl Scenario {
 
     /// The run the scenario stands for (paths located beside it or on the data search path).
     pub fn spec(&self) -> SimSpec {
-        let pair = |s: &String| {
-            let (k, v) = s.split_once('=').unwrap_or((s.as_str(), ""));
-            (k.trim().to_string(), v.to_string())
-        };
         SimSpec {
             controller: match (&self.controller, self.passive) {
                 (_, true) => None,
                 (Some(c), false) => Some(locate(&self.path, c)),
                 (None, false) => Some(PathBuf::from(super::data::DEFAULT_CONTROLLER)),
             },
-            defines: self.defines.iter().map(pair).collect(),
+            // `flatten` wrote every define as `key=value`.
+            defines: self.defines.iter().filter_map(|d| super::spec::key_value(d)).collect(),
             model: self.model.as_ref().map_or_else(|| PathBuf::from(DEFAULT_MODEL), |m| locate(&self.path, m)),
             params: self.params.clone(),
             terrain: self.terrain.clone(),

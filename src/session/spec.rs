@@ -175,6 +175,14 @@ pub fn split_params(model_path: &Path, params: &[String]) -> (Vec<String>, Vec<S
     })
 }
 
+/// A `NAME=VALUE` argument as `(NAME, VALUE)` (the name trimmed); None without a name or `=`.
+pub fn key_value(s: &str) -> Option<(String, String)> {
+    match s.split_once('=') {
+        Some((k, v)) if !k.trim().is_empty() => Some((k.trim().to_string(), v.to_string())),
+        _ => None,
+    }
+}
+
 /// `NAME=VALUE` lists merged by name: the first list's, those of the second replacing any of
 /// the same name, then the second's others.
 pub fn merge(base: &[String], over: &[String]) -> Vec<String> {
