@@ -23,6 +23,7 @@ pub mod physics;
 pub mod session;
 pub mod sim;
 pub mod source;
+pub mod study;
 pub(crate) mod syntax;
 pub mod trace;
 pub(crate) mod vm;

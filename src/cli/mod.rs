@@ -17,6 +17,7 @@ mod plot;
 mod progress;
 mod robot;
 mod run;
+mod study;
 mod view;
 
 use clap::{Parser, Subcommand};
@@ -82,6 +83,25 @@ pub enum Command {
         "  tensile sim cdn/scenarios/NAME.toml",
     ))]
     Sim(robot::SimArgs),
+    /// Run a study's design of candidates under its conditions, in parallel: results.csv,
+    /// candidates.csv, manifest.json.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile sweep cdn/studies/reactive-gain.toml --jobs 2\n",
+        "  tensile sweep cdn/studies/reactive-gain.toml --resume            # after an interruption\n",
+        "  tensile sweep cdn/studies/reactive-gain.toml --shard 1/4 -o out/s1\n",
+        "  tensile sweep cdn/studies/reactive-gain.toml --merge out/s1 out/s2 out/s3 out/s4 -o out/all",
+    ))]
+    Sweep(study::SweepArgs),
+    /// Optimise a study's parameters with CMA-ES: history.csv, best.toml, convergence.svg.
+    #[command(after_help = concat!(
+        "Examples:\n",
+        "  tensile optimize cdn/studies/sine.toml\n",
+        "  tensile optimize cdn/studies/sine.toml --budget 40 --seed 2 -o out/sine\n",
+        "  tensile optimize cdn/studies/sine.toml -o out/sine --resume      # from its checkpoint\n",
+        "  tensile sim out/sine/best.toml                                    # the best run",
+    ))]
+    Optimize(study::OptimizeArgs),
     /// Run the thesis' experiments (every controller, the terrains) and write RESULTS.md.
     #[command(after_help = concat!(
         "Examples:\n",
@@ -232,6 +252,8 @@ pub fn main() -> i32 {
         Command::Ports(a) => robot::ports(a, &r).map(|_| 0),
         Command::Sim(a) => robot::sim(a, &r).map(|_| 0),
         Command::Bench(a) => bench::bench(a),
+        Command::Sweep(a) => study::sweep(a, &r),
+        Command::Optimize(a) => study::optimize(a, &r),
         Command::Experiments(a) => experiments::experiments(a, &r),
         Command::Plot(a) => plot::plot(a, &r).map(|_| 0),
         Command::View(a) => view::view(a, &r).map(|_| 0),

@@ -71,8 +71,9 @@ pub struct ExperimentInfo {
     pub switch: Option<f64>,
 }
 
+// Unknown top-level keys are reported by `unknown_keys` before serde sees the text (all of
+// them, located), so `Raw` lets through the extra tables of a study file.
 #[derive(Deserialize)]
-#[serde(deny_unknown_fields)]
 struct Raw {
     title: Option<String>,
     controller: Option<Spanned<String>>,
@@ -140,12 +141,18 @@ pub fn is_scenario(path: &Path) -> bool {
 
 /// Reads and checks the scenario at `path` (registered in `map` for diagnostics).
 pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic>> {
+    load_with(map, path, &[]).map(|(s, _, _)| s)
+}
+
+/// Reads and checks a scenario that may have the `extra` top-level tables too (a study
+/// file is a scenario extended); also gives its text and file id for the caller's own checks.
+pub fn load_with(map: &mut SourceMap, path: &Path, extra: &[&str]) -> Result<(Scenario, String, FileId), Vec<Diagnostic>> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         vec![Diagnostic::error("E704", format!("cannot read scenario `{}`: {e}", path.display()), Span::DUMMY)
             .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]
     })?;
     let file = map.add(path.display().to_string(), path, text.clone());
-    let unknown = unknown_keys(file, &text);
+    let unknown = unknown_keys(file, &text, extra);
     if !unknown.is_empty() {
         return Err(unknown);
     }
@@ -157,7 +164,7 @@ pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic
         errors.sort_by_key(|d| d.labels.first().map_or(0, |l| l.span.start));
     }
     if errors.is_empty() {
-        Ok(s)
+        Ok((s, text, file))
     } else {
         Err(errors)
     }
@@ -228,7 +235,7 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
 }
 
 /// `[params]` / `[defines]` as `key=value` strings, nested tables joined with dots.
-fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) -> Vec<String> {
+pub(crate) fn flatten(file: FileId, t: Spanned<toml::Table>, errors: &mut Vec<Diagnostic>) -> Vec<String> {
     let span = t.span();
     let mut out = Vec::new();
     let mut stack: Vec<(String, toml::Value)> = t.into_inner().into_iter().rev().collect::<Vec<_>>();
@@ -282,10 +289,10 @@ fn check_model_overrides(file: FileId, text: &str, s: &Scenario, errors: &mut Ve
 
 /// Every unknown key of a scenario at once (serde stops at the first), each located at its
 /// first `key =` line (or `[key]` header) in the text; empty when the text is not TOML.
-fn unknown_keys(file: FileId, text: &str) -> Vec<Diagnostic> {
+fn unknown_keys(file: FileId, text: &str, extra: &[&str]) -> Vec<Diagnostic> {
     let Ok(table) = text.parse::<toml::Table>() else { return Vec::new() };
     let tables: &[(&str, &[&str])] = &[("outputs", OUTPUT_KEYS), ("experiment", EXPERIMENT_KEYS)];
-    let top = KEYS;
+    let top: Vec<&str> = KEYS.iter().chain(extra).copied().collect();
     let mut bad: Vec<(Option<&str>, String, Vec<&str>)> = Vec::new();
     for (k, v) in &table {
         if !top.contains(&k.as_str()) {
@@ -312,7 +319,7 @@ fn unknown_keys(file: FileId, text: &str) -> Vec<Diagnostic> {
 
 /// The place of `key` (a `key =` line, or a `[key]` header) in the table `within` (None: the
 /// top level), found line by line.
-fn key_span(file: FileId, text: &str, within: Option<&str>, key: &str) -> Span {
+pub(crate) fn key_span(file: FileId, text: &str, within: Option<&str>, key: &str) -> Span {
     let mut table: Option<String> = None;
     let mut at = 0;
     for line in text.split_inclusive('\n') {
@@ -332,7 +339,7 @@ fn key_span(file: FileId, text: &str, within: Option<&str>, key: &str) -> Span {
     Span::new(file, 0, 0)
 }
 
-fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
+pub(crate) fn toml_error(file: FileId, e: &toml::de::Error) -> Diagnostic {
     let r = e.span().unwrap_or(0..0);
     let span = Span::new(file, r.start, r.end);
     let msg = e.message().trim().lines().map(str::trim).collect::<Vec<_>>().join("; ");
