@@ -90,8 +90,14 @@ fn command_line() -> Vec<String> {
     std::env::args().collect()
 }
 
+/// The first few searched values, `name=value`.
 fn named(study: &Study, values: &[String]) -> String {
-    study.dims.iter().zip(values).map(|(d, v)| format!("{}={v}", d.target.name())).collect::<Vec<_>>().join(" ")
+    const SHOWN: usize = 4;
+    let mut s: Vec<String> = study.dims.iter().zip(values).take(SHOWN).map(|(d, v)| format!("{}={v}", d.target.name())).collect();
+    if values.len() > SHOWN {
+        s.push(format!("and {} more", values.len() - SHOWN));
+    }
+    s.join(" ")
 }
 
 /// `tensile sweep`.
