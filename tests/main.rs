@@ -14,5 +14,6 @@ mod lang_vm;
 mod plot;
 mod repro;
 mod robot;
+mod study;
 mod ui;
 mod view;

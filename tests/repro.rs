@@ -233,7 +233,8 @@ fn every_experiment_is_a_scenario_with_the_shared_motor_limits() {
         assert!(Path::new(c).is_file(), "{c}");
     }
     orders.sort();
-    assert_eq!(orders, (1..=13).collect::<Vec<i64>>(), "13 experiments, each its own place");
+    assert!(orders.len() >= 13, "the thesis' 13 experiments at least");
+    assert_eq!(orders, (1..=orders.len() as i64).collect::<Vec<i64>>(), "each experiment its own place");
 }
 
 #[test]

@@ -122,6 +122,38 @@ fn run_one(a: &ExperimentsArgs, s: &Scenario, r: &Reporter) -> anyhow::Result<(S
     Ok((row, Figures { summary: out.summary, after }))
 }
 
+/// The table of optimised scenarios against their hand-tuned experiments (empty when none ran).
+fn comparison(scenarios: &[Scenario], figures: &std::collections::HashMap<String, Figures>) -> String {
+    let mut rows = String::new();
+    for s in scenarios {
+        let Some(e) = &s.experiment else { continue };
+        let (Some(base), Some(f)) = (&e.hand_tuned, figures.get(&s.name)) else { continue };
+        let measure = e.measure.as_deref().unwrap_or("distance");
+        let value = |f: &Figures| crate::study::objective::summary_fields(&f.summary).get(measure).copied();
+        let show = |v: Option<f64>| v.map_or_else(|| "?".to_string(), |v| format!("{v:.2} {}", unit(measure)));
+        let hand = figures.get(base).and_then(value);
+        let thesis = scenarios.iter().find(|x| &x.name == base).and_then(|x| x.experiment.as_ref()).map_or("", |x| x.thesis.as_str());
+        let study = e.study.as_deref().map_or(String::new(), |p| format!("`{p}`"));
+        let _ = writeln!(rows, "| {base} | {measure} | {} | {} | {} ({}) | {study} |", if thesis.is_empty() { &e.thesis } else { thesis }, show(hand), show(value(f)), s.name);
+    }
+    if rows.is_empty() {
+        return rows;
+    }
+    let mut t = String::from("\n## Hand-tuned and optimised\n\nThe hand-tuned row is the experiment above; the optimised one is the scenario `tensile optimize` wrote for the study named (its best candidate, run here again under the experiment's own condition). How each study was judged on conditions it never saw: docs/studies.md.\n\n| experiment | measure | thesis | hand-tuned | optimised (scenario) | study |\n|---|---|---|---|---|---|\n");
+    t.push_str(&rows);
+    t
+}
+
+fn unit(measure: &str) -> &'static str {
+    match measure {
+        "mean_speed" => "m/s",
+        "pp_share" | "pp_transitions" | "transitions_from_planar" => "",
+        "motor_energy_j" => "J",
+        "heading_error_deg" => "°",
+        _ => "m",
+    }
+}
+
 /// The notes with every `{NAME.FIELD}` replaced by that experiment's figure (FIELD: distance,
 /// speed, path, heading, after, after_angle); `?` for an experiment that did not run.
 fn fill(notes: &str, figures: &std::collections::HashMap<String, Figures>) -> String {
@@ -174,6 +206,9 @@ pub fn experiments(a: &ExperimentsArgs, r: &Reporter) -> anyhow::Result<i32> {
         let _ = writeln!(text, "{row}");
         figures.insert(s.name.clone(), f);
     }
+    let compared = comparison(&scenarios, &figures);
+    print!("{compared}");
+    text.push_str(&compared);
     let notes = fill(NOTES, &figures);
     text.push_str(&notes);
     print!("{notes}");

@@ -69,6 +69,12 @@ pub struct ExperimentInfo {
     pub thesis: String,
     /// When learning hands over to the CPG: the "after the switch" distance is measured from it.
     pub switch: Option<f64>,
+    /// For an optimised scenario: the hand-tuned experiment it is compared with.
+    pub hand_tuned: Option<String>,
+    /// For an optimised scenario: the study that found it.
+    pub study: Option<String>,
+    /// For an optimised scenario: the summary field compared (`distance`, `mean_speed`, `climb`, ...).
+    pub measure: Option<String>,
 }
 
 // Unknown top-level keys are reported by `unknown_keys` before serde sees the text (all of
@@ -103,6 +109,9 @@ struct RawExperiment {
     order: i64,
     thesis: String,
     switch: Option<f64>,
+    hand_tuned: Option<String>,
+    study: Option<String>,
+    measure: Option<String>,
 }
 
 /// The keys of a scenario's top level, of its `[outputs]` and of its `[experiment]` table.
@@ -121,7 +130,7 @@ const KEYS: &[&str] = &[
     "experiment",
 ];
 const OUTPUT_KEYS: &[&str] = &["dir", "plot", "view"];
-const EXPERIMENT_KEYS: &[&str] = &["order", "thesis", "switch"];
+const EXPERIMENT_KEYS: &[&str] = &["order", "thesis", "switch", "hand_tuned", "study", "measure"];
 
 /// A path written in the scenario at `scenario`: beside the scenario when it exists there,
 /// else relative to the repository (the current folder, then tensile's source tree).
@@ -230,7 +239,14 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
         out: outputs.dir.map(PathBuf::from),
         plot: outputs.plot.unwrap_or(false),
         view: outputs.view.unwrap_or(false),
-        experiment: raw.experiment.map(|e| ExperimentInfo { order: e.order, thesis: e.thesis, switch: e.switch }),
+        experiment: raw.experiment.map(|e| ExperimentInfo {
+            order: e.order,
+            thesis: e.thesis,
+            switch: e.switch,
+            hand_tuned: e.hand_tuned,
+            study: e.study,
+            measure: e.measure,
+        }),
     }
 }
 

@@ -329,11 +329,11 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
     let log = t.get("log").map(|v| v.as_bool());
     let step = num("step");
     let problem = if !(min.is_finite() && max.is_finite() && min < max) {
-        Some("needs finite bounds with min < max")
+        Some("min must be below max, both finite")
     } else if log == Some(None) {
         Some("`log` must be true or false")
     } else if log == Some(Some(true)) && min <= 0.0 {
-        Some("on a log scale both bounds must be > 0")
+        Some("a log scale needs both bounds > 0")
     } else if matches!(step, Some(None)) || step.flatten().is_some_and(|s| !(s.is_finite() && s > 0.0 && s <= max - min)) {
         Some("`step` must be a number > 0 and at most max - min")
     } else if log == Some(Some(true)) && step.is_some() {
@@ -342,7 +342,7 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         None
     };
     if let Some(p) = problem {
-        cx.err("E721", format!("the range of `{name}` {p}"), r, "bad range", hint);
+        cx.err("E721", format!("bad range for `{name}`: {p}"), r, "bad range", hint);
         return None;
     }
     Some(Dimension { target, domain: Domain::Range { min, max, log: log == Some(Some(true)), step: step.flatten() }, levels })
@@ -466,7 +466,11 @@ fn objective(
     for c in constraints {
         let Some(e) = expression(cx, &c.expr, known) else { continue };
         if !e.is_comparison() {
-            cx.err("E724", "a constraint must be a comparison such as `a <= b`", c.expr.span(), "not a comparison", "the violation a - b of `a <= b` is penalised when it is positive");
+            cx.errors.push(
+                Diagnostic::error("E724", "a constraint must be a comparison such as `a <= b`", e.span)
+                    .label("not a comparison")
+                    .hint("the violation a - b of `a <= b` is penalised when it is positive"),
+            );
             continue;
         }
         let weight = c.weight.as_ref().map_or(1.0, |w| *w.get_ref());

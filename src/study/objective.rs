@@ -70,6 +70,8 @@ pub fn summary_fields(s: &Summary) -> Fields {
 pub struct Expression {
     /// As written.
     pub text: String,
+    /// Where it is written.
+    pub span: Span,
     ast: ExprAst,
 }
 
@@ -127,7 +129,7 @@ impl Expression {
             d
         })?;
         check(&ast, known)?;
-        Ok(Expression { text: text.to_string(), ast })
+        Ok(Expression { text: text.to_string(), span, ast })
     }
 
     /// The value over `fields` (a name missing there is NaN).

@@ -185,13 +185,14 @@ pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(
 }
 
 fn another_study(out: &Path) -> Failed {
-    Failed::usage(
-        crate::diagnostic::Diagnostic::error(
+    Failed::new(
+        crate::source::SourceMap::new(),
+        vec![crate::diagnostic::Diagnostic::error(
             "E726",
             format!("`{}` holds the checkpoint of another study or seed; --resume continues only the same one", out.display()),
             crate::source::Span::DUMMY,
         )
-        .hint("run without --resume to start over in that folder, or give another -o"),
+        .hint("run without --resume to start over in that folder, or give another -o")],
     )
 }
 

@@ -146,13 +146,14 @@ fn check_resume(study: &Study, opts: &SweepOptions) -> Result<(), Failed> {
     if same {
         Ok(())
     } else {
-        Err(Failed::usage(
-            crate::diagnostic::Diagnostic::error(
+        Err(Failed::new(
+            crate::source::SourceMap::new(),
+            vec![crate::diagnostic::Diagnostic::error(
                 "E726",
                 format!("`{}` holds the results of another study or shard; --resume continues only the same one", opts.out.display()),
                 crate::source::Span::DUMMY,
             )
-            .hint("run without --resume to start over in that folder, or give another -o"),
+            .hint("run without --resume to start over in that folder, or give another -o")],
         ))
     }
 }
@@ -224,7 +225,7 @@ fn write_manifest(
 /// missing, incomplete or of another study.
 pub fn merge(study: &Study, dirs: &[PathBuf], out: &Path, command_line: Vec<String>) -> Result<SweepReport, Failed> {
     let names: Vec<String> = study.conditions.iter().map(|c| c.name.clone()).collect();
-    let fail = |msg: String| Failed::usage(crate::diagnostic::Diagnostic::error("E727", msg, crate::source::Span::DUMMY));
+    let fail = |msg: String| Failed::message("E727", msg);
     let mut done = BTreeMap::new();
     let mut shards = Vec::new();
     for d in dirs {
