@@ -9,6 +9,7 @@
 mod bench;
 mod bench_lang;
 mod bench_plant;
+mod bench_study;
 mod check;
 mod completions;
 mod experiments;
