@@ -316,6 +316,17 @@ fn quote(s: &str) -> String {
     serde_json::to_string(s).unwrap_or_default()
 }
 
+/// A `-p` key as a TOML key: dotted bare keys (`motors.max_velocity`, the scenarios' own
+/// form) when every part is a bare key, else the whole key quoted (`"gyro.τ_max"`).
+fn toml_key(k: &str) -> String {
+    let bare = |p: &str| !p.is_empty() && p.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-');
+    if k.split('.').all(bare) {
+        k.to_string()
+    } else {
+        quote(k)
+    }
+}
+
 /// A spec as scenario text.
 pub fn scenario_toml(spec: &SimSpec, dir: &str) -> String {
     use crate::session::manifest::display_path;
@@ -346,7 +357,7 @@ pub fn scenario_toml(spec: &SimSpec, dir: &str) -> String {
         for p in &spec.params {
             let (k, v) = crate::session::spec::key_value(p).unwrap_or_default();
             let v = if v.trim().parse::<f64>().is_ok_and(f64::is_finite) { v } else { quote(&v) };
-            t += &format!("{} = {v}\n", quote(&k));
+            t += &format!("{} = {v}\n", toml_key(&k));
         }
     }
     t + &format!("\n[outputs]\ndir = {}\n", quote(dir))
