@@ -24,8 +24,6 @@ import time
 import warnings
 from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple
 
-import tensile
-
 with warnings.catch_warnings():
     warnings.simplefilter("ignore")  # pycma warns when matplotlib is missing; it is not needed
     import cma
@@ -50,6 +48,8 @@ def params_of(x: Sequence[float]) -> Dict[str, float]:
 
 def fitness(x: Sequence[float], duration: float, terrain: str = "flat") -> Dict[str, Any]:
     """One evaluation: minus the distance rolled (CMA-ES minimises), with the figures."""
+    import tensile  # on the worker: the driver needs only Ray and pycma
+
     params = params_of(x)
     out = tensile.Simulation(terrain=terrain, params=params).run(duration, record=False)
     s = out.summary

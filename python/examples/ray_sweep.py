@@ -10,7 +10,8 @@ prints the distance each rolled. The same script runs on this machine and on a c
     ray job submit --working-dir . -- python python/examples/ray_sweep.py
 
 Every task builds its own :class:`tensile.Simulation` from plain arguments, so the tasks
-carry a few bytes and each worker loads the (shipped, embedded) controller itself. A run's
+carry a few bytes and each worker loads the (shipped, embedded) controller itself; tensile is
+imported on the workers only, so with ``--wheel`` the driver needs nothing but Ray. A run's
 numbers depend only on its arguments, never on the worker or the order, so the sweep equals
 a serial loop over the same grid (``python/tests/test_ray.py`` checks it).
 """
@@ -24,8 +25,6 @@ import os
 import sys
 import time
 from typing import Any, Dict, List, Optional, Sequence
-
-import tensile
 
 #: The grid: every combination of these values.
 GAINS = (5.0, 10.0, 15.0)
@@ -41,6 +40,8 @@ def grid(gains: Sequence[float] = GAINS, offsets: Sequence[float] = OFFSETS, ter
 
 def evaluate(point: Dict[str, Any], duration: float) -> Dict[str, Any]:
     """One run: the point with its figures (no trace is kept, only the summary)."""
+    import tensile  # on the worker: the driver needs only Ray (see connect's `wheel`)
+
     t0 = time.perf_counter()
     sim = tensile.Simulation(terrain=point["terrain"], params=point["params"], seed=point.get("seed", 1))
     out = sim.run(duration, record=False)

@@ -86,6 +86,9 @@ fn trace_out<'py>(py: Python<'py>, t: &Trace) -> PyResult<(Vec<String>, Bound<'p
     Ok((t.columns.clone(), arr.into_any()))
 }
 
+/// What a network run hands to Python: columns, array, a runtime failure or None.
+type NetOut<'py> = (Vec<String>, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>);
+
 /// A loaded and compiled network (`tensile.load`).
 #[pyclass(frozen, module = "tensile._tensile")]
 struct Network {
@@ -122,6 +125,7 @@ impl Network {
     /// error or None)` where the error is a DiagnosticError of a runtime failure (the rows
     /// before it are in the trace).
     #[pyo3(signature = (range, monitor = Vec::new(), integrator = None, seed = 1))]
+    #[allow(clippy::result_large_err)] // simulate's error carries the rows before it
     fn run<'py>(
         &self,
         py: Python<'py>,
@@ -129,7 +133,7 @@ impl Network {
         monitor: Vec<String>,
         integrator: Option<String>,
         seed: u64,
-    ) -> PyResult<(Vec<String>, Bound<'py, PyAny>, Option<Bound<'py, PyAny>>)> {
+    ) -> PyResult<NetOut<'py>> {
         let range = Range::parse(range, 0.001).map_err(PyValueError::new_err)?;
         if let Some(i) = integrator.as_deref().filter(|i| !["rk4", "euler"].contains(i)) {
             return Err(PyValueError::new_err(format!("integrator must be \"rk4\" or \"euler\", got {i:?}")));
@@ -216,15 +220,16 @@ fn finish<'py>(
     manifest_duration: Option<f64>,
 ) -> PyResult<RunOut<'py>> {
     let empty = SourceMap::new();
-    let (outcome, manifest, sources) = py.detach(|| -> Result<(Outcome, Manifest, SourceMap), String> {
-        let mut manifest = Manifest::of(&session.run_info(), command_line).map_err(|e| e.to_string())?;
-        if let Some(d) = manifest_duration {
-            manifest.duration = d;
-        }
-        let sources = session.sources().cloned().unwrap_or_default();
-        Ok((session.finish(), manifest, sources))
-    })
-    .map_err(PyValueError::new_err)?;
+    let (outcome, manifest, sources) = py
+        .detach(|| -> Result<(Outcome, Manifest, SourceMap), String> {
+            let mut manifest = Manifest::of(&session.run_info(), command_line).map_err(|e| e.to_string())?;
+            if let Some(d) = manifest_duration {
+                manifest.duration = d;
+            }
+            let sources = session.sources().cloned().unwrap_or_default();
+            Ok((session.finish(), manifest, sources))
+        })
+        .map_err(PyValueError::new_err)?;
     let (c, a) = trace_out(py, &outcome.trace)?;
     let failure = match &outcome.failure {
         None => None,
@@ -400,7 +405,11 @@ impl Stepper {
         match failure {
             None => Ok(None),
             Some((f, map)) => {
-                let map = if matches!(f.error, tensile::sim::couple::SimError::Controller(_)) { map } else { SourceMap::new() };
+                let map = if matches!(f.error, tensile::sim::couple::SimError::Controller(_)) {
+                    map
+                } else {
+                    SourceMap::new()
+                };
                 let e = diagnostic_error(py, &map, &[f.diagnostic()])?;
                 e.setattr("time", f.time)?;
                 Ok(Some(e))
