@@ -344,6 +344,8 @@ class Simulation:
         a = self._args
         if a["passive"] and a["controller"] is not None:
             raise ValueError("passive=True runs no controller: give a controller or passive=True, not both")
+        if a["scenario"] is not None and a["controller"] is not None:
+            raise ValueError("a scenario names its controller: use Simulation.from_scenario(path) without one")
         self._sim = _tensile.Sim(
             controller=a["controller"],
             scenario=a["scenario"],

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -79,15 +80,18 @@ def test_load_error_carries_its_location():
 
 
 def test_every_ui_diagnostic_renders_as_the_command_line_does():
-    checked = 0
-    for cdn in sorted((ROOT / "tests/ui").glob("*.cdn")):
+    files = sorted((ROOT / "tests/ui").glob("*.cdn"))
+    assert len(files) > 40
+    for cdn in files:
         golden = cdn.with_suffix(".stderr").read_text()
-        try:
-            tensile.load(cdn.relative_to(ROOT)).run(t=(0, 0.01, 0.1))
-        except tensile.DiagnosticError as err:
-            if err.rendered == golden:
-                checked += 1
-    assert checked >= 20
+        # A `## from:step:to` first line is the range the golden was made with.
+        first = cdn.read_text().splitlines()[0]
+        t = first[3:].strip() if first.startswith("## ") else "0:0.01:0.1"
+        with pytest.raises(tensile.DiagnosticError) as e:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", tensile.DiagnosticWarning)
+                tensile.load(cdn.relative_to(ROOT)).run(t=t)
+        assert e.value.rendered == golden, cdn.name
 
 
 def test_missing_file():

@@ -24,3 +24,15 @@ def test_public_names():
         assert hasattr(tensile, name), name
     assert (Path(tensile.__file__).parent / "py.typed").is_file()
     assert tensile.__version__ and tensile.GIT_REVISION
+
+
+def test_the_readme_example_runs(tmp_path, monkeypatch, capsys):
+    from conftest import ROOT
+
+    readme = (ROOT / "README.md").read_text()
+    block = readme.split("## From Python", 1)[1].split("```python\n", 1)[1].split("```", 1)[0]
+    assert len(block.strip().splitlines()) == 5
+    monkeypatch.chdir(tmp_path)  # from any folder: the shipped files are embedded
+    exec(compile(block, "README.md", "exec"), {})
+    printed = capsys.readouterr().out.splitlines()
+    assert printed[0].endswith(" m") and float(printed[0][:-2]) > 1.0

@@ -33,8 +33,10 @@ def assert_same_run(py: tensile.Outcome, cli_out):
     assert py.summary == summary
     assert py.trace.columns == columns
     assert same_bits(py.trace.values, rows)
-    strip = lambda m: {k: v for k, v in m.items() if k != "command_line"}
+    # The git revision is the build's (the extension's and the binary's may be built apart).
+    strip = lambda m: {k: v for k, v in m.items() if k not in ("command_line", "git_revision")}
     assert strip(py.manifest) == strip(manifest)
+    assert py.manifest["git_revision"] == tensile.GIT_REVISION
     # The binary's argv: its path, then the Python run's own line, then `-o DIR -q`.
     assert py.manifest["command_line"][1:] == manifest["command_line"][1:-3]
 
