@@ -359,3 +359,25 @@ fn sessions_move_between_threads_and_refuse_overrides_they_would_not_apply() {
     assert_eq!(s.value("reactive.w"), Some(4.0));
     assert!(!s.set_value("reactive.nothing", 1.0));
 }
+
+#[test]
+fn the_sine_controller_commands_its_formula() {
+    // cdn/controllers/sine.cdn: ℓ_i = ℓ̄_i + A sin(ω t + φ_i), defaults ℓ̄ = 0.45 (inner 0-11),
+    // 0.53 (outer 12-35), A = 0.1, ω = 3, φ = 0; the golden's commands against that by hand.
+    let mut rd = csv::Reader::from_path("cdn/controllers/sine.golden.csv").unwrap();
+    let h: Vec<String> = rd.headers().unwrap().iter().map(str::to_string).collect();
+    let time = h.iter().position(|c| c == "time").unwrap();
+    let mut rows = 0;
+    for r in rd.records() {
+        let r = r.unwrap();
+        let t: f64 = r[time].parse().unwrap();
+        for i in 0..36 {
+            let c = h.iter().position(|c| *c == format!("robot.strings.target[{i},0]")).unwrap();
+            let want = if i < 12 { 0.45 } else { 0.53 } + 0.1 * (3.0 * t).sin();
+            let got: f64 = r[c].parse().unwrap();
+            assert!((got - want).abs() < 1e-12, "t = {t}, string {i}: {got} against {want}");
+        }
+        rows += 1;
+    }
+    assert_eq!(rows, 61);
+}
