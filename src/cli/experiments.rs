@@ -130,7 +130,8 @@ fn comparison(scenarios: &[Scenario], figures: &std::collections::HashMap<String
         let (Some(base), Some(f)) = (&e.hand_tuned, figures.get(&s.name)) else { continue };
         let measure = e.measure.as_deref().unwrap_or("distance");
         let value = |f: &Figures| crate::study::objective::summary_fields(&f.summary).get(measure).copied();
-        let show = |v: Option<f64>| v.map_or_else(|| "?".to_string(), |v| format!("{v:.2} {}", unit(measure)));
+        let digits = if unit(measure) == "m/s" { 3 } else { 2 };
+        let show = |v: Option<f64>| v.map_or_else(|| "?".to_string(), |v| format!("{v:.digits$} {}", unit(measure)));
         let hand = figures.get(base).and_then(value);
         let thesis = scenarios.iter().find(|x| &x.name == base).and_then(|x| x.experiment.as_ref()).map_or("", |x| x.thesis.as_str());
         let study = e.study.as_deref().map_or(String::new(), |p| format!("`{p}`"));
