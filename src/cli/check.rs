@@ -93,6 +93,13 @@ fn display(net: &Network, program: crate::ir::Program, sels: &[String]) -> anyho
     let state_set = crate::session::select::states(net);
     let mut out = String::new();
     for sel in sels {
+        // `--display layout`: the positions `layout` statements gave (display only).
+        if sel == "layout" {
+            for (path, x, y) in &net.layout {
+                out.push_str(&format!("{} at {x}, {y}\n", if path.is_empty() { "(network)" } else { path }));
+            }
+            continue;
+        }
         let ids = crate::session::select::select(net, sel).map_err(|m| super::UsageError(format!("--display: {m}")))?;
         for id in ids {
             let v = net.var(id);

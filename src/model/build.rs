@@ -6,7 +6,7 @@
 //! block. Templates are registered and replayed by `template.rs`.
 
 use super::expand::{self, Expansion, Scope};
-use super::tree::{find_var, TAction, TEdge, TFunc, TVar, Target, Tree, ValueText};
+use super::tree::{find_var, TAction, TFunc, TVar, Target, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::Method;
 use crate::model::network::{ActionKind, Flags};
@@ -35,7 +35,15 @@ pub struct Builder<'m> {
     pub(super) template_stack: Vec<String>,
     pub(super) frames: Vec<Vec<(String, String)>>,
     pub(super) locked: Vec<(String, String)>,
-    pub(super) groups: Vec<Vec<String>>,
+    pub(super) groups: Vec<Expansion>,
+    /// `@x[+]` counters: the value a define was bumped to (read before the define itself).
+    pub(super) counters: std::cell::RefCell<BTreeMap<String, i64>>,
+    /// The node a template is being applied to and the children it had before (1.2: a
+    /// template's selectors see the template's own children only).
+    pub(super) template_scope: Vec<(usize, std::collections::BTreeSet<super::tree::Obj>)>,
+    /// The `from` set while a `to` selector runs (`from-set`).
+    pub(super) from_set: Vec<super::select::Elem>,
+
     pub(super) multi: Vec<usize>,
     pub(super) includes: Vec<PathBuf>,
     pub(super) include_names: Vec<String>,
@@ -59,6 +67,9 @@ pub struct Builder<'m> {
 impl Scope for Builder<'_> {
     fn define(&self, name: &str) -> Option<String> {
         self.used.borrow_mut().insert(name.to_string());
+        if let Some(v) = self.counters.borrow().get(name) {
+            return Some(v.to_string());
+        }
         if let Some((_, v)) = self.locked.iter().find(|(n, _)| n == name) {
             return Some(v.clone());
         }
@@ -72,7 +83,18 @@ impl Scope for Builder<'_> {
     }
 
     fn groups(&self, up: usize) -> Option<&[String]> {
-        self.groups.len().checked_sub(up + 1).map(|i| self.groups[i].as_slice())
+        self.groups.len().checked_sub(up + 1).map(|i| self.groups[i].groups.as_slice())
+    }
+
+    fn group_index(&self, up: usize, k: usize) -> Option<usize> {
+        let g = &self.groups[self.groups.len().checked_sub(up + 1)?];
+        (k < g.groups.len()).then(|| g.index.get(k).copied().unwrap_or(0))
+    }
+
+    fn bump(&self, name: &str, k: i64) -> Option<i64> {
+        let now = self.define(name).and_then(|v| v.trim().parse::<f64>().ok()).map_or(0, |v| v as i64);
+        self.counters.borrow_mut().insert(name.to_string(), now + k);
+        Some(now)
     }
 }
 
@@ -89,6 +111,9 @@ impl<'m> Builder<'m> {
             frames: vec![Vec::new()],
             locked,
             groups: Vec::new(),
+            counters: Default::default(),
+            from_set: Vec::new(),
+            template_scope: Vec::new(),
             multi: Vec::new(),
             includes: Vec::new(),
             include_names: Vec::new(),
@@ -134,7 +159,7 @@ impl<'m> Builder<'m> {
         }
     }
 
-    pub(super) fn with_context<R>(&mut self, groups: Vec<String>, index: usize, f: impl FnOnce(&mut Self) -> R) -> R {
+    pub(super) fn with_context<R>(&mut self, groups: Expansion, index: usize, f: impl FnOnce(&mut Self) -> R) -> R {
         self.groups.push(groups);
         self.multi.push(index);
         let r = f(self);
@@ -155,9 +180,13 @@ impl<'m> Builder<'m> {
     pub(super) fn item(&mut self, item: &Item, t: Target) {
         match (&item.kind, t) {
             (ItemKind::Node(d), Target::Node(n)) => self.node(d, n, &item.doc),
+            (ItemKind::Object(d), _) => self.object(d, t),
+            (ItemKind::Layout(items), _) => self.layout(items, t),
+            (ItemKind::LayoutAt(l), _) => self.layout_at(l, t),
+            (ItemKind::Apply { templates, to }, _) => self.apply(templates, to.as_ref(), t),
             (ItemKind::Edge(d), Target::Node(n)) => self.edge(d, n, item.span),
             (ItemKind::Templates(items), _) => self.register_templates(items, ""),
-            (ItemKind::Defines(defs), _) => defs.iter().for_each(|d| self.define_item(d)),
+            (ItemKind::Defines(defs), _) => defs.iter().for_each(|d| self.define_item(d, t)),
             (ItemKind::Include { path, once }, _) => self.include(path, *once, t),
             (ItemKind::Integrator(settings), _) => self.integrator(settings),
             (ItemKind::Var(v), _) => self.var_stmt(v, t, &item.doc, item.span),
@@ -180,132 +209,24 @@ impl<'m> Builder<'m> {
         }
     }
 
-    fn node(&mut self, d: &NodeDecl, parent: usize, doc: &[String]) {
-        if super::objects::is_regex(&d.name) {
-            // `node /re/ { }` reopens every existing child whose name matches.
-            for (k, (child, groups)) in self.regex_children(&d.name, parent).into_iter().enumerate() {
-                self.with_context(groups, k, |b| {
-                    b.apply_templates(&d.templates, Target::Node(child));
-                    b.items(&d.body, Target::Node(child));
-                });
-            }
-            return;
-        }
-        let Some(names) = self.expand(&d.name) else { return };
-        for (k, e) in names.into_iter().enumerate() {
-            if e.text.is_empty() || e.text.contains(['.', ' ']) {
-                self.errors.push(
-                    Diagnostic::error("E216", format!("invalid node name `{}`", e.text), d.name.span)
-                        .label("not a valid name"),
-                );
-                continue;
-            }
-            let child = self.tree.child_or_new(parent, &e.text, d.name.span);
-            self.tree.nodes[child].doc.extend(doc.iter().cloned());
-            self.with_context(e.groups, k, |b| {
-                b.apply_templates(&d.templates, Target::Node(child));
-                b.items(&d.body, Target::Node(child));
-            });
-        }
-    }
-
-    /// Nodes a selector names, relative to `scope`, with their expansion groups. A plain name
-    /// that matches nothing is an error; a generated one is skipped (chain ends).
-    pub(super) fn select(&mut self, sel: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
-        if super::objects::is_regex(sel) {
-            return self.regex_children(sel, scope);
-        }
-        let Some(exps) = self.expand(sel) else { return vec![] };
-        let mut out = Vec::new();
-        for e in exps {
-            match self.tree.find_node(scope, &e.text) {
-                Some(n) => out.push((n, e.groups)),
-                None if e.verbatim => {
-                    let names: Vec<String> =
-                        self.tree.nodes[scope].children.iter().map(|&c| self.tree.nodes[c].name.clone()).collect();
-                    let mut d =
-                        Diagnostic::error("E210", format!("no node `{}` here", e.text), sel.span).label("unknown node");
-                    d.hint = did_you_mean(&e.text, names.iter().map(|s| s.as_str()));
-                    self.errors.push(d);
-                }
-                None => {}
-            }
-        }
-        out
-    }
-
-    fn edge(&mut self, d: &EdgeDecl, scope: usize, span: Span) {
-        match &d.head {
-            EdgeHead::SelfEdge => {
-                self.apply_templates(&d.templates, Target::Node(scope));
-                self.items(&d.body, Target::Node(scope));
-            }
-            EdgeHead::On(sel) => {
-                for (k, (n, groups)) in self.select(sel, scope).into_iter().enumerate() {
-                    self.with_context(groups, k, |b| b.make_edge(d, None, scope, (n, n), k, span));
-                }
-            }
-            EdgeHead::FromTo { name, from, to } => {
-                let bidirectional = d.attrs.iter().any(|(a, _)| a == "bidirectional");
-                for (fi, (f, fg)) in self.select(from, scope).into_iter().enumerate() {
-                    self.with_context(fg, fi, |b| {
-                        for (ti, (t, tg)) in b.select(to, scope).into_iter().enumerate() {
-                            b.with_context(tg, if bidirectional { 0 } else { ti }, |b| {
-                                b.make_edge(d, name.as_ref(), scope, (f, t), 0, span);
-                                if bidirectional {
-                                    *b.multi.last_mut().expect("context pushed") = 1;
-                                    b.make_edge(d, name.as_ref(), scope, (t, f), 1, span);
-                                }
-                            });
-                        }
-                    });
-                }
-            }
-            EdgeHead::Named(_) => self.errors.push(
-                Diagnostic::error("E211", "this edge has no ends", span)
-                    .label("missing `from ... to ...`")
-                    .hint("write `edge from \"a\" to \"b\" { ... }`, `edge on \"a\" { ... }` or `edge self { ... }`; a named edge without ends is only allowed inside `templates {}`"),
-            ),
-        }
-    }
-
-    fn make_edge(
-        &mut self,
-        d: &EdgeDecl,
-        name: Option<&Text>,
-        scope: usize,
-        (from, to): (usize, usize),
-        _dir: usize,
-        span: Span,
-    ) {
-        let base = match name.and_then(|n| self.expand(n)).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0).text)) {
-            Some(n) => n,
-            None => format!("{}_to_{}", self.tree.nodes[from].name, self.tree.nodes[to].name),
-        };
-        let mut unique = base.clone();
-        let mut k = 2;
-        while self.tree.edges.iter().any(|e| e.scope == scope && e.name == unique) {
-            unique = format!("{base}_{k}");
-            k += 1;
-        }
-        let id = self.tree.edges.len();
-        self.tree.edges.push(TEdge { name: unique, scope, from, to, vars: vec![], actions: vec![], span });
-        let states = match &d.state {
-            Some(st) => self.expand(st).map(|v| v.into_iter().map(|e| e.text).collect()).unwrap_or_default(),
-            None => Vec::new(),
-        };
-        self.edge_states.push(states);
-        self.apply_edge_templates(&d.templates, id);
-        self.items(&d.body, Target::Edge(id));
-        self.edge_states.pop();
-    }
-
-    fn define_item(&mut self, d: &Define) {
+    pub(super) fn define_item(&mut self, d: &Define, t: Target) {
         let Some(name) = self.expand(&d.name).and_then(|mut v| v.pop()) else { return };
         let idx = self.multi.last().copied().unwrap_or(0);
         let raw = d.value.pick(idx).clone();
-        let value = match d.op {
-            DefineOp::Env => std::env::var(&raw.raw).unwrap_or_default(),
+        let value = match (d.op, &d.sel) {
+            (_, Some(sel)) => {
+                let this = match t {
+                    Target::Node(n) => super::tree::Obj::Node(n),
+                    Target::Edge(e) => super::tree::Obj::Edge(e),
+                };
+                let list = self.run_selector(sel, this);
+                self.names_value(&list)
+            }
+            // `$=` skips an unset variable; `?$=` also keeps a define already set.
+            (DefineOp::Env | DefineOp::EnvDefault, _) => match std::env::var(&raw.raw) {
+                Ok(v) => v,
+                Err(_) => return,
+            },
             _ => match expand::substitute_keep(&raw, self) {
                 Ok(v) => v,
                 Err(e) => {
@@ -316,7 +237,8 @@ impl<'m> Builder<'m> {
         };
         self.declared.insert(name.text.clone());
         let exists = self.define(&name.text).is_some();
-        if self.locked.iter().any(|(n, _)| *n == name.text) || (d.op == DefineOp::Default && exists) {
+        let default = matches!(d.op, DefineOp::Default | DefineOp::EnvDefault);
+        if self.locked.iter().any(|(n, _)| *n == name.text) || (default && exists) {
             return;
         }
         self.resolved.insert(name.text.clone(), value.clone());
@@ -328,14 +250,21 @@ impl<'m> Builder<'m> {
         let generated = names.len() > 1;
         for (k, e) in names.into_iter().enumerate() {
             let idx = if generated { k } else { self.multi.last().copied().unwrap_or(0) };
+            // A generated name's expansion is pushed before its value is expanded (Codyn
+            // 4.4): `"x_{1:3}" = "@1 * 2"`, the scope's groups one `@` further out.
+            let pushed = e.groups.len() > 1;
+            if pushed {
+                self.groups.push(e.clone());
+            }
             let value = match &s.assign {
-                Some((_, v)) => match self.value_text(v.pick(idx)) {
-                    Some(vt) => Some(vt),
-                    None => continue,
-                },
-                None => None,
+                Some((_, v)) => self.value_text(v.pick(idx)).map(Some),
+                None => Some(None),
             };
-            let Some(extra) = self.extra(s) else { continue };
+            let extra = self.extra(s);
+            if pushed {
+                self.groups.pop();
+            }
+            let (Some(value), Some(extra)) = (value, extra) else { continue };
             if !s.params.is_empty() {
                 self.function(s, &e.text, value, t, span);
                 continue;

@@ -23,6 +23,9 @@ pub struct Expansion {
     pub groups: Vec<String>,
     /// Whether the text is the raw source unchanged (so expression offsets map 1:1).
     pub verbatim: bool,
+    /// The index of each group (`@k[!]`): group 0 the product position, group k the item's
+    /// position in its generator.
+    pub index: Vec<usize>,
 }
 
 /// What `@` references can see.
@@ -33,6 +36,14 @@ pub trait Scope {
     fn define_names(&self) -> Vec<String>;
     /// Groups of the expansion `up` levels out (0 = innermost).
     fn groups(&self, up: usize) -> Option<&[String]>;
+    /// The index of group `k` of the expansion `up` levels out (`@k[!]`).
+    fn group_index(&self, up: usize, k: usize) -> Option<usize> {
+        self.groups(up).and_then(|g| (k < g.len()).then_some(0))
+    }
+    /// `@x[+k]`: the define's integer value (0 if undefined), then adds k to it.
+    fn bump(&self, _name: &str, _k: i64) -> Option<i64> {
+        None
+    }
 }
 
 const LBRACE: char = '\u{E000}';
@@ -44,15 +55,17 @@ const COLON: char = '\u{E003}';
 pub fn expand(t: &Text, scope: &dyn Scope) -> Result<Vec<Expansion>, Diagnostic> {
     let special = |c: char| matches!(c, '@' | '$' | '{' | '}' | '\\');
     if !t.raw.contains(special) {
-        return Ok(vec![Expansion { text: t.raw.clone(), groups: vec![t.raw.clone()], verbatim: true }]);
+        return Ok(vec![Expansion { text: t.raw.clone(), groups: vec![t.raw.clone()], verbatim: true, index: vec![0] }]);
     }
     let substituted = substitute(&t.raw, scope, t.span)?;
     let mut out = Vec::new();
-    for (text, groups) in braces(&substituted, t.span)? {
+    for (k, (text, groups, idx)) in braces(&substituted, t.span)?.into_iter().enumerate() {
         let text = unprotect(&text);
         let mut gs = vec![text.clone()];
         gs.extend(groups.iter().map(|g| unprotect(g)));
-        out.push(Expansion { text, groups: gs, verbatim: false });
+        let mut index = vec![k];
+        index.extend(idx);
+        out.push(Expansion { text, groups: gs, verbatim: false, index });
     }
     Ok(out)
 }
@@ -112,6 +125,14 @@ fn substitute(raw: &str, scope: &dyn Scope, span: Span) -> Result<String, Diagno
                 out.push_str(&text);
                 i = next;
             }
+            '$' if chars.get(i + 1) == Some(&'$') && chars.get(i + 2) == Some(&'(') => {
+                let close = closing(&chars, i + 2, ('(', ')'))
+                    .ok_or_else(|| Diagnostic::error("E202", "unclosed `$$(`", span).label("`$$(` without `)`"))?;
+                let inner: String = chars[i + 3..close].iter().collect();
+                let inner = substitute(&inner, scope, span)?;
+                out.push_str(&conditional(&inner, span)?);
+                i = close + 1;
+            }
             '$' if chars.get(i + 1) == Some(&'(') => {
                 let close = closing(&chars, i + 1, ('(', ')'))
                     .ok_or_else(|| Diagnostic::error("E202", "unclosed `$(`", span).label("`$(` without `)`"))?;
@@ -155,7 +176,8 @@ fn closing(chars: &[char], open: usize, pair: (char, char)) -> Option<usize> {
     None
 }
 
-/// `@name`, `@1`, `@@2`: returns the text and the index after the reference.
+/// `@name`, `@1`, `@@2`, `@[...]`, with an optional `[...]` suffix (`@1[!]`, `@x[2]`,
+/// `@x[~]`, `@x[+]`, ...): returns the text and the index after the reference.
 fn reference(chars: &[char], at: usize, scope: &dyn Scope, span: Span) -> Result<(String, usize), Diagnostic> {
     let mut i = at;
     let mut ats = 0;
@@ -164,38 +186,139 @@ fn reference(chars: &[char], at: usize, scope: &dyn Scope, span: Span) -> Result
         i += 1;
     }
     let start = i;
-    if i < chars.len() && chars[i].is_ascii_digit() {
+    // The reference text: digits, a name, or `[...]` (nested references expanded first).
+    let name: String = if chars.get(i) == Some(&'[') {
+        let close = closing(chars, i, ('[', ']'))
+            .ok_or_else(|| Diagnostic::error("E201", "unclosed `@[`", span).label("`@[` without `]`"))?;
+        let inner: String = chars[i + 1..close].iter().collect();
+        i = close + 1;
+        unprotect(&substitute(&inner, scope, span)?)
+    } else if i < chars.len() && chars[i].is_ascii_digit() {
         while i < chars.len() && chars[i].is_ascii_digit() {
             i += 1;
         }
-        let k: usize = chars[start..i].iter().collect::<String>().parse().unwrap_or(usize::MAX);
-        let group = scope.groups(ats - 1).and_then(|g| g.get(k)).cloned();
-        return group.map(|g| (g, i)).ok_or_else(|| {
-            Diagnostic::error("E201", format!("no expansion group {}{k} here", "@".repeat(ats)), span)
-                .label("unknown expansion group")
-                .hint("@k refers to the k-th generator of the enclosing name (@0 is the whole name); @@k looks one level further out")
-        });
+        chars[start..i].iter().collect()
+    } else {
+        while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
+            i += 1;
+        }
+        chars[start..i].iter().collect()
+    };
+    let mut suffix = None;
+    if chars.get(i) == Some(&'[') {
+        if let Some(close) = closing(chars, i, ('[', ']')) {
+            let inner: String = chars[i + 1..close].iter().collect();
+            suffix = Some(unprotect(&substitute(&inner, scope, span)?));
+            i = close + 1;
+        }
     }
-    while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
-        i += 1;
-    }
-    let name: String = chars[start..i].iter().collect();
     if name.is_empty() {
         return Err(Diagnostic::error("E201", "`@` must be followed by a define name or a group number", span)
             .label("here")
             .hint("write `\\@` for a literal `@`"));
     }
-    match scope.define(&name) {
-        Some(v) => Ok((v, i)),
-        None => {
-            let names = scope.define_names();
-            let mut d = Diagnostic::error("E201", format!("unknown define `@{name}`"), span).label("not defined");
-            d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or_else(|| {
-                Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`"))
-            });
-            Err(d)
+    if let Ok(k) = name.parse::<usize>() {
+        let up = ats - 1;
+        let Some(groups) = scope.groups(up) else { return Ok((String::new(), i)) };
+        let missing = || {
+            Diagnostic::error("E201", format!("no expansion group {}{k} here", "@".repeat(ats)), span)
+                .label("unknown expansion group")
+                .hint("@k refers to the k-th generator of the enclosing name (@0 is the whole name); @@k looks one level further out")
+        };
+        let text = match suffix.as_deref() {
+            Some("!") => scope.group_index(up, k).ok_or_else(missing)?.to_string(),
+            Some("~") => groups.len().to_string(),
+            Some("?") => u8::from(groups.get(k).is_some_and(|g| !g.is_empty())).to_string(),
+            _ => groups.get(k).cloned().ok_or_else(missing)?,
+        };
+        return Ok((text, i));
+    }
+    let Some(value) = lookup(scope, &name, suffix.as_deref()) else {
+        let names = scope.define_names();
+        let mut d = Diagnostic::error("E201", format!("unknown define `@{name}`"), span).label("not defined");
+        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or_else(|| {
+            Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`"))
+        });
+        return Err(d);
+    };
+    Ok((value, i))
+}
+
+/// A define reference with its optional `[...]` suffix (codyn-selectors.md 4.1).
+fn lookup(scope: &dyn Scope, name: &str, suffix: Option<&str>) -> Option<String> {
+    let Some(sfx) = suffix else {
+        return scope.define(name).or_else(|| indexed_name(scope, name));
+    };
+    if let Some(k) = sfx.strip_prefix('+') {
+        let k = if k.is_empty() { 1 } else if k == "+" { 2 } else { k.parse().ok()? };
+        return Some(scope.bump(name, k).unwrap_or(0).to_string());
+    }
+    let value = scope.define(name);
+    let list = |v: &str| -> Vec<String> {
+        let mut out = vec![v.to_string()];
+        if v.contains('{') {
+            if let Ok(items) = braces(v, Span::DUMMY) {
+                out.extend(items.into_iter().map(|(t, _, _)| unprotect(&t)));
+            }
+        }
+        out
+    };
+    match sfx {
+        "~" => Some(value.map_or(0, |v| list(&v).len() - 1).to_string()),
+        "?" => Some(u8::from(value.is_some_and(|v| !v.is_empty())).to_string()),
+        "," => Some(value.map(|v| list(&v)[1..].join(",")).unwrap_or_default()),
+        "-" => value,
+        s if s.starts_with('!') => {
+            let l = list(&value?);
+            Some(l.iter().position(|x| *x == s[1..]).map_or(-1, |p| p as i64).to_string())
+        }
+        s => {
+            let k: i64 = s.trim().parse().ok()?;
+            // A `<name>:` capture stores its groups as `name[k]`.
+            if let Some(v) = scope.define(&format!("{name}[{k}]")) {
+                return Some(v);
+            }
+            let l = list(&value?);
+            let idx = if k < 0 { l.len() as i64 + k } else { k };
+            l.get(usize::try_from(idx).ok()?).cloned()
         }
     }
+}
+
+/// `@xK` without a define `xK`: element K of the list define `x`.
+fn indexed_name(scope: &dyn Scope, name: &str) -> Option<String> {
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    if digits == 0 || digits == name.len() {
+        return None;
+    }
+    let (base, k) = name.split_at(name.len() - digits);
+    lookup(scope, base, Some(k))
+}
+
+/// `$$(cond, a, b)`: a if cond (computed, truncated to an integer) is non-zero, else b.
+fn conditional(inner: &str, span: Span) -> Result<String, Diagnostic> {
+    let mut parts = vec![String::new()];
+    let mut depth = 0i32;
+    for c in inner.chars() {
+        match c {
+            '(' | '[' | '{' => depth += 1,
+            ')' | ']' | '}' => depth -= 1,
+            ',' if depth == 0 && parts.len() < 3 => {
+                parts.push(String::new());
+                continue;
+            }
+            _ => {}
+        }
+        parts.last_mut().expect("non-empty").push(c);
+    }
+    if parts.len() != 3 {
+        return Err(Diagnostic::error("E202", "`$$(...)` takes a condition and two texts", span)
+            .label("expected `$$(cond, a, b)`"));
+    }
+    let c = calc(&unprotect(&parts[0]), span)?;
+    let on = c.parse::<f64>().map(|v| v.trunc() != 0.0).unwrap_or(false);
+    // The texts are kept verbatim, including spaces after the commas (as Codyn).
+    Ok(if on { parts.swap_remove(1) } else { parts.swap_remove(2) })
 }
 
 /// Evaluates `$(...)` arithmetic and formats the result (integers without a decimal point).
@@ -293,12 +416,12 @@ fn const_eval_here(e: &ExprAst) -> Option<f64> {
     })
 }
 
-type Piece = (String, Vec<String>);
+type Piece = (String, Vec<String>, Vec<usize>);
 
 /// Expands live braces: the cartesian product, leftmost generator slowest.
 fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
     let chars: Vec<char> = s.chars().collect();
-    let mut results: Vec<Piece> = vec![(String::new(), Vec::new())];
+    let mut results: Vec<Piece> = vec![(String::new(), Vec::new(), Vec::new())];
     let mut i = 0;
     while i < chars.len() {
         if chars[i] == '}' {
@@ -331,11 +454,13 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
             .hint("a generator this large is almost certainly a typo in a range bound"));
         }
         let mut next = Vec::with_capacity(total);
-        for (text, groups) in &results {
-            for item in &items {
+        for (text, groups, idx) in &results {
+            for (k, item) in items.iter().enumerate() {
                 let mut g = groups.clone();
                 g.push(item.clone());
-                next.push((format!("{text}{item}"), g));
+                let mut x = idx.clone();
+                x.push(k);
+                next.push((format!("{text}{item}"), g, x));
             }
         }
         results = next;
@@ -357,7 +482,7 @@ fn brace_items(inner: &str, span: Span) -> Result<Vec<String>, Diagnostic> {
     }
     let mut out = Vec::new();
     for a in alts {
-        for (text, _) in braces(&a, span)? {
+        for (text, _, _) in braces(&a, span)? {
             out.push(text);
         }
         if out.len() > MAX_EXPANSION {
@@ -394,7 +519,7 @@ fn split_top(s: &str) -> Vec<String> {
 fn repeat(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
     let Some((n, item)) = s.split_once('*') else { return Ok(None) };
     let Ok(n) = n.trim().parse::<usize>() else { return Ok(None) };
-    let once: Vec<String> = braces(item, span)?.into_iter().map(|(text, _)| text).collect();
+    let once: Vec<String> = braces(item, span)?.into_iter().map(|(text, _, _)| text).collect();
     if n.saturating_mul(once.len()) > MAX_EXPANSION {
         return Err(Diagnostic::error(
             "E204",

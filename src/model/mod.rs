@@ -18,11 +18,14 @@ pub(crate) mod build;
 mod calls;
 mod diff;
 pub(crate) mod expand;
+mod headers;
 mod lower;
 pub(crate) mod matrix;
 pub mod network;
 mod objects;
+mod pseudo;
 pub(crate) mod resolve;
+pub(crate) mod select;
 mod sources;
 mod template;
 pub(crate) mod tree;
@@ -74,7 +77,14 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     if !errors.is_empty() {
         return Err(errors);
     }
+    let layout = tree
+        .nodes
+        .iter()
+        .enumerate()
+        .filter_map(|(i, n)| n.layout.map(|(x, y)| (tree.path(i), x, y)))
+        .collect();
     let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
+    net.layout = layout;
     net.inputs = inputs;
     net.defines = defines;
     net.unused_defines = unused_defines;

@@ -234,6 +234,8 @@ pub struct Network {
     pub defines: Vec<(String, String)>,
     /// `-D` names that no file declares and nothing refers to (likely typos; the CLI warns).
     pub unused_defines: Vec<String>,
+    /// `layout` positions (display only): node path, x, y, in node order.
+    pub layout: Vec<(String, i64, i64)>,
 }
 
 impl Network {

@@ -26,8 +26,8 @@ pub fn is_regex(t: &Text) -> bool {
 impl Builder<'_> {
     /// Compiles a `/regex/` selector (anchored at both ends).
     pub(super) fn regex(&mut self, t: &Text) -> Option<regex::Regex> {
-        let body = &t.raw[1..t.raw.len() - 1];
-        match regex::Regex::new(&format!("^(?:{})$", body.replace("\\/", "/"))) {
+        let body = codyn_regex(&t.raw[1..t.raw.len() - 1]);
+        match regex::Regex::new(&format!("^(?:{body})$")) {
             Ok(r) => Some(r),
             Err(e) => {
                 self.errors.push(
@@ -41,13 +41,17 @@ impl Builder<'_> {
     }
 
     /// Children of `scope` whose names match a regex, with capture groups.
-    pub(super) fn regex_children(&mut self, t: &Text, scope: usize) -> Vec<(usize, Vec<String>)> {
+    pub(super) fn regex_children(&mut self, t: &Text, scope: usize) -> Vec<(usize, super::expand::Expansion)> {
         let Some(re) = self.regex(t) else { return vec![] };
         let mut out = Vec::new();
         for &c in &self.tree.nodes[scope].children {
             let name = &self.tree.nodes[c].name;
             if let Some(caps) = re.captures(name) {
-                out.push((c, caps.iter().map(|m| m.map(|m| m.as_str().to_string()).unwrap_or_default()).collect()));
+                let groups: Vec<String> =
+                    caps.iter().map(|m| m.map(|m| m.as_str().to_string()).unwrap_or_default()).collect();
+                let index = vec![out.len(); groups.len()];
+                let text = groups[0].clone();
+                out.push((c, super::expand::Expansion { text, groups, verbatim: false, index }));
             }
         }
         out
@@ -136,17 +140,38 @@ impl Builder<'_> {
     /// `set SELECTOR [= value] [| flags]` over the variables of this node and its descendants.
     pub(super) fn set_stmt(
         &mut self,
-        selector: &Text,
+        selector: &MultiSel,
         value: Option<&Value>,
         flags: &[FlagChange],
         t: Target,
         span: Span,
     ) {
         let Target::Node(n) = t else { return };
-        let targets = self.set_targets(selector, n);
+        let mut targets = Vec::new();
+        for sel in &selector.items {
+            // A plain name or a lone regex is matched against dotted variable paths (so
+            // `set "a.x"` and `set /leg_.*\.k/` reach into child nodes).
+            let single = match sel.steps.as_slice() {
+                [SelStep { capture: None, kind: StepKind::Regex(t), .. }] => Some(t),
+                _ => sel.plain_name(),
+            };
+            match single {
+                Some(name) => targets.extend(self.set_targets(name, n)),
+                None => {
+                    for e in self.run_selector(sel, super::tree::Obj::Node(n)) {
+                        if let super::tree::Obj::Var(Target::Node(node), k) = e.obj {
+                            targets.push((node, self.tree.nodes[node].vars[k].name.clone()));
+                        }
+                    }
+                }
+            }
+        }
         if targets.is_empty() {
-            self.errors
-                .push(Diagnostic::error("E212", "`set` matches no variable", selector.span).label("matches nothing"));
+            self.errors.push(
+                Diagnostic::error("E212", "`set` matches no variable", selector.span)
+                    .label("matches nothing")
+                    .hint("`set` needs at least one variable: check the names, or select with `| variables`"),
+            );
             return;
         }
         for (node, var) in targets {
@@ -188,6 +213,11 @@ impl Builder<'_> {
             return all.into_iter().filter(|(_, _, p)| re.is_match(p)).map(|(n, v, _)| (n, v)).collect();
         }
         let Some(names) = self.expand(selector) else { return vec![] };
+        if names.iter().any(|e| e.text.contains(['*', '?'])) {
+            // A glob over dotted paths: `*` any run of characters but `.`, `?` one of them.
+            let pats: Vec<regex::Regex> = names.iter().filter_map(|e| glob(&e.text)).collect();
+            return all.into_iter().filter(|(_, _, p)| pats.iter().any(|r| r.is_match(p))).map(|(n, v, _)| (n, v)).collect();
+        }
         all.into_iter().filter(|(_, _, p)| names.iter().any(|e| e.text == *p)).map(|(n, v, _)| (n, v)).collect()
     }
 
@@ -249,4 +279,38 @@ impl Builder<'_> {
             }
         }
     }
+}
+
+/// A glob (`*`, `?`) as an anchored regex over dotted paths.
+fn glob(g: &str) -> Option<regex::Regex> {
+    let mut re = String::from("^");
+    for c in g.chars() {
+        match c {
+            '*' => re.push_str("[^.]*"),
+            '?' => re.push_str("[^.]"),
+            c => re.push_str(&regex::escape(&c.to_string())),
+        }
+    }
+    re.push('$');
+    regex::Regex::new(&re).ok()
+}
+
+/// Codyn's regex escapes: `\\` is `\`, `\/ \@ \$` are the characters themselves, any other
+/// backslash is dropped (so `/n\\d/` is PCRE `n\d`), a bare `$` is dropped.
+fn codyn_regex(body: &str) -> String {
+    let mut out = String::new();
+    let mut chars = body.chars();
+    while let Some(c) = chars.next() {
+        match c {
+            '\\' => match chars.next() {
+                Some(n @ ('/' | '@' | '$')) => out.push_str(&regex::escape(&n.to_string())),
+                Some('\\') => out.push('\\'),
+                Some(n) => out.push(n),
+                None => {}
+            },
+            '$' => {}
+            c => out.push(c),
+        }
+    }
+    out
 }

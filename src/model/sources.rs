@@ -82,12 +82,19 @@ impl Builder<'_> {
     pub(super) fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
         let here =
             self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
-        let mut dirs = vec![here];
+        // An absolute name is itself (`join` keeps it); then the file's directory, the working
+        // directory, TENSILE_PATH, CODYN_IMPORT_PATH, then Codyn's installed library folders.
+        let mut dirs = vec![here, PathBuf::from(".")];
         for var in ["TENSILE_PATH", "CODYN_IMPORT_PATH"] {
             if let Ok(v) = std::env::var(var) {
                 dirs.extend(v.split(':').filter(|s| !s.is_empty()).map(PathBuf::from));
             }
         }
+        if let Ok(v) = std::env::var("XDG_DATA_HOME") {
+            dirs.push(PathBuf::from(v).join("codyn-3.0/library"));
+        }
+        let system = std::env::var("XDG_DATA_DIRS").unwrap_or_else(|_| "/usr/local/share:/usr/share".into());
+        dirs.extend(system.split(':').filter(|s| !s.is_empty()).map(|d| PathBuf::from(d).join("codyn-3.0/library")));
         // Last, the library folders of the load options (tensile's shipped `cdn/lib`), so a
         // controller anywhere can `include "robot.cdn"`.
         dirs.extend(self.library.iter().cloned());
@@ -182,6 +189,20 @@ impl Builder<'_> {
             .cloned()
             .collect();
         self.register_templates(&items, &full);
+        self.includes.pop();
+        self.include_names.pop();
+    }
+
+    /// `include` inside `templates {}`: the file's nodes and edges become templates.
+    pub(super) fn include_templates(&mut self, path: &Text, once: bool, prefix: &str) {
+        let Some((file, (canon, shown))) = self.read_cdn(path) else { return };
+        if once && self.required.contains(&canon) {
+            return;
+        }
+        self.required.push(canon.clone());
+        self.includes.push(canon);
+        self.include_names.push(shown);
+        self.register_templates(&file.items, prefix);
         self.includes.pop();
         self.include_names.pop();
     }

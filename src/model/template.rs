@@ -46,18 +46,22 @@ impl Builder<'_> {
                 }
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
                 ItemKind::Import { path, name } => self.import_templates(path, name, prefix),
-                ItemKind::Include { .. } | ItemKind::Defines(_) => {
+                // An included file is parsed with the grammar of the templates block: its
+                // nodes and edges become templates.
+                ItemKind::Include { path, once } => self.include_templates(path, *once, prefix),
+                ItemKind::Defines(defs) => defs.iter().for_each(|d| self.define_item(d, Target::Node(0))),
+                ItemKind::Layout(_) | ItemKind::LayoutAt(_) | ItemKind::Apply { .. } | ItemKind::Ignored | ItemKind::Doc => {}
+                _ => {
                     self.errors.push(
                         Diagnostic::error(
                             "E234",
-                            "only nodes and edges can be declared inside `templates {}`",
+                            "only nodes, edges, imports, includes and defines can be declared inside `templates {}`",
                             item.span,
                         )
                         .label("not a template")
-                        .hint("move includes and defines outside the templates block"),
+                        .hint("variables, `set`, interfaces, functions and events go inside a template node: `templates { node \"t\" { x = 1 } }`"),
                     );
                 }
-                _ => {}
             }
         }
     }
@@ -143,10 +147,29 @@ impl Builder<'_> {
                 continue;
             }
             if let Target::Node(n) = t {
+                // A template already applied is skipped (Codyn: `"t2" : "t1", "t1"` applies t1 once).
+                if self.tree.nodes[n].templates.contains(&name) {
+                    self.template_stack.pop();
+                    continue;
+                }
+            }
+            let mut scoped = false;
+            if let Target::Node(n) = t {
                 self.tree.nodes[n].doc.extend(doc);
+                self.tree.nodes[n].templates.push(name.clone());
+                // Codyn runs a template's selectors in the template node itself: what the
+                // instance held before does not count as the template's children.
+                if self.template_stack.len() == 1 {
+                    let before = self.children_of(super::tree::Obj::Node(n)).into_iter().collect();
+                    self.template_scope.push((n, before));
+                    scoped = true;
+                }
             }
             self.apply_templates(&decl.templates, t);
             self.items(&decl.body, t);
+            if scoped {
+                self.template_scope.pop();
+            }
             self.template_stack.pop();
         }
     }
@@ -158,6 +181,11 @@ impl Builder<'_> {
             if !self.enter(&name, parts) {
                 continue;
             }
+            if self.tree.edges[edge].templates.contains(&name) {
+                self.template_stack.pop();
+                continue;
+            }
+            self.tree.edges[edge].templates.push(name.clone());
             self.apply_edge_templates(&decl.templates, edge);
             self.items(&decl.body, Target::Edge(edge));
             self.template_stack.pop();

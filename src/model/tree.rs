@@ -86,6 +86,25 @@ pub struct TFunc {
     pub span: Span,
 }
 
+/// An object a selector can select (codyn-selectors.md 1.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Obj {
+    /// A node (0 is the network).
+    Node(usize),
+    /// An edge.
+    Edge(usize),
+    /// Variable k of a node or an edge.
+    Var(Target, usize),
+    /// Action k of a node's self-edge or of an edge.
+    Action(Target, usize),
+    /// Function k of a node.
+    Func(usize, usize),
+    /// Event k of a node.
+    Event(usize, usize),
+    /// Interface entry k of a node.
+    Iface(usize, usize),
+}
+
 /// A node while building.
 #[derive(Clone, Debug)]
 pub struct TNode {
@@ -95,6 +114,12 @@ pub struct TNode {
     pub parent: Option<usize>,
     /// Children indices in creation order.
     pub children: Vec<usize>,
+    /// Child nodes and the edges declared in it, in creation order (selectors' children).
+    pub objs: Vec<Obj>,
+    /// Templates applied to it, in application order (inherited ones included).
+    pub templates: Vec<String>,
+    /// `layout` position.
+    pub layout: Option<(i64, i64)>,
     /// Variables in definition order.
     pub vars: Vec<TVar>,
     /// Actions of its self-edge.
@@ -147,6 +172,8 @@ pub struct TEdge {
     pub vars: Vec<TVar>,
     /// Actions on variables of the output node.
     pub actions: Vec<TAction>,
+    /// Templates applied to it.
+    pub templates: Vec<String>,
     /// Where (no diagnostic reads it yet).
     #[allow(dead_code)]
     pub span: Span,
@@ -159,6 +186,9 @@ impl TNode {
             name,
             parent,
             children: vec![],
+            objs: vec![],
+            templates: vec![],
+            layout: None,
             vars: vec![],
             actions: vec![],
             functions: vec![],
@@ -195,7 +225,7 @@ pub struct Tree {
 }
 
 /// Where statements land: a node body or an edge body.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
 pub enum Target {
     /// A node (its variables and self-edge).
     Node(usize),
@@ -238,6 +268,7 @@ impl Tree {
         self.nodes.push(TNode::new(name.to_string(), Some(parent), span));
         self.index.insert((parent, name.to_string()), id);
         self.nodes[parent].children.push(id);
+        self.nodes[parent].objs.push(Obj::Node(id));
         id
     }
 

@@ -107,11 +107,89 @@ pub struct VarStmt {
     pub flags: Vec<FlagChange>,
 }
 
+/// A selector (codyn-selectors.md 1): steps applied in order to a list of objects.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Selector {
+    /// The steps; a `.` between items is a `children` step.
+    pub steps: Vec<SelStep>,
+    /// Where the whole selector is.
+    pub span: Span,
+}
+
+/// One step of a selector, optionally capturing its expansion as a define (`<name>:`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct SelStep {
+    /// `<name>:` before the step.
+    pub capture: Option<String>,
+    /// What the step does.
+    pub kind: StepKind,
+    /// Where.
+    pub span: Span,
+}
+
+/// The kinds of selector steps.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StepKind {
+    /// A name (string, identifier, `@ref`, `$(...)`; may generate several names).
+    Name(Text),
+    /// `/regex/`, anchored, capture groups pushed as an expansion.
+    Regex(Text),
+    /// A pseudo-selector (lower-cased) with its arguments.
+    Pseudo(String, Vec<SelArg>),
+}
+
+/// An argument of a pseudo-selector.
+#[derive(Clone, Debug, PartialEq)]
+pub enum SelArg {
+    /// A bare number (`subset(1, 2)`).
+    Number(Text),
+    /// A selector (also a string or a flag name, read as text where a text is expected).
+    Sel(Selector),
+}
+
+impl Selector {
+    /// The name when the selector is exactly one plain name step (a header that creates).
+    pub fn plain_name(&self) -> Option<&Text> {
+        match self.steps.as_slice() {
+            [SelStep { capture: None, kind: StepKind::Name(t), .. }] => Some(t),
+            _ => None,
+        }
+    }
+}
+
+/// `sel` or `[sel1, sel2, ...]` (a list picks one selector per object, cycling).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MultiSel {
+    /// The selectors.
+    pub items: Vec<Selector>,
+    /// Whether it was written as a bracket list.
+    pub list: bool,
+    /// Where.
+    pub span: Span,
+}
+
+/// One `layout [SEL] at X, Y [of SEL]` item (`:` instead of `,` is polar: r : theta).
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayoutItem {
+    /// The objects placed (None: the scope).
+    pub sel: Option<Selector>,
+    /// X (or r).
+    pub x: Value,
+    /// Y (or theta, radians).
+    pub y: Value,
+    /// `r : theta` rather than `x, y`.
+    pub polar: bool,
+    /// `of SEL`: relative to the mean position of these objects.
+    pub of: Option<Selector>,
+}
+
 /// `node NAME [: templates] { body }`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NodeDecl {
-    /// The name (may generate several nodes).
+    /// The name (may generate several nodes); for a selector header its source text.
     pub name: Text,
+    /// A selector header (`node | nodes { }`, `node /re/ { }`): reopens what it selects.
+    pub sel: Option<Selector>,
     /// Templates applied in order (each a dotted path of raw parts).
     pub templates: Vec<Vec<Text>>,
     /// The body.
@@ -123,17 +201,22 @@ pub struct NodeDecl {
 pub enum EdgeHead {
     /// `edge self`: the enclosing node's own self-edge.
     SelfEdge,
-    /// `edge on SEL`: a new self-edge on each selected node.
-    On(Text),
+    /// `edge [NAME] on SEL`: a new self-loop on each selected node.
+    On(Option<Text>, MultiSel),
+    /// `edge [NAME] all SEL`: every ordered pair of the selected nodes.
+    All(Option<Text>, MultiSel),
     /// `edge [NAME] from SEL to SEL`.
     FromTo {
         /// Optional name.
         name: Option<Text>,
         /// The input node selector.
-        from: Text,
+        from: MultiSel,
         /// The output node selector.
-        to: Text,
+        to: MultiSel,
     },
+    /// `edge SEL { }` (a selector that cannot be a name): reopens the selected edges (a node
+    /// stands for its self-edge).
+    Select(Selector),
     /// `edge NAME`: a template edge (inside `templates {}`), or a bare named edge.
     Named(Option<Text>),
 }
@@ -162,6 +245,8 @@ pub enum DefineOp {
     Default,
     /// `$=`: read an environment variable
     Env,
+    /// `?$=`: read an environment variable, only if the define is not set yet
+    EnvDefault,
 }
 
 /// `name = value` inside `defines {}`.
@@ -173,6 +258,8 @@ pub struct Define {
     pub op: DefineOp,
     /// The value.
     pub value: Value,
+    /// A selector value (`v = | children | variables`): the define holds the selected names.
+    pub sel: Option<Selector>,
 }
 
 /// Where an event takes its node.
@@ -289,8 +376,9 @@ pub enum ItemKind {
     },
     /// `set SELECTOR [= value] [| flags]`.
     Set {
-        /// The selector (a regex `/.../` or a name with generators) over variable paths.
-        selector: Text,
+        /// The selector over variables (a dotted name with generators and globs, a regex or
+        /// any selector).
+        selector: MultiSel,
         /// The value.
         value: Option<Value>,
         /// Flag changes.
@@ -298,6 +386,21 @@ pub enum ItemKind {
     },
     /// An event.
     Event(EventDecl),
+    /// `object SEL [: templates] { }`: reopens any selected object.
+    Object(NodeDecl),
+    /// `layout ...`: items (`LayoutAt`) and the defines and includes of a layout block.
+    Layout(Vec<Item>),
+    /// One layout item.
+    LayoutAt(LayoutItem),
+    /// `apply T, ... [to SEL]`: applies templates to existing objects.
+    Apply {
+        /// The templates.
+        templates: Vec<Vec<Text>>,
+        /// The objects (None: the scope).
+        to: Option<Selector>,
+    },
+    /// A statement accepted and ignored (`debug-print`).
+    Ignored,
     /// A doc block that attaches to the enclosing object (it was followed by another block).
     Doc,
 }

@@ -15,7 +15,7 @@ fn tight_end(p: &Pair<Rule>) -> usize {
     }
 }
 
-struct Cx<'a> {
+pub(super) struct Cx<'a> {
     file: FileId,
     text: &'a str,
     errors: Vec<Diagnostic>,
@@ -24,7 +24,7 @@ struct Cx<'a> {
 impl Cx<'_> {
     /// The span of a pair without the whitespace and comments pest consumed after its last
     /// token (an optional part that did not match still eats them).
-    fn span(&self, p: &Pair<Rule>) -> Span {
+    pub(super) fn span(&self, p: &Pair<Rule>) -> Span {
         Span::new(self.file, p.as_span().start(), tight_end(p))
     }
 
@@ -131,7 +131,7 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             cx.errors.push(
                 Diagnostic::error("E105", format!("`{kw}` is not supported by this version of tensile yet"), span)
                     .label("not supported yet")
-                    .note("`apply`, `unapply`, `delete`, `layout`, `object`, `parse`, output io objects and `link-library` are not supported; see README"),
+                    .note(unsupported_why(&kw)),
             );
             ItemKind::Unsupported(kw)
         }
@@ -154,6 +154,21 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
         Rule::input_decl => input_decl(cx, p),
         Rule::set_stmt => set_stmt(cx, p),
         Rule::event_decl => ItemKind::Event(event_decl(cx, p)),
+        Rule::object_decl => ItemKind::Object(node_decl(cx, p)),
+        Rule::layout_stmt => ItemKind::Layout(layout(cx, p)),
+        Rule::apply_stmt => {
+            let mut templates = Vec::new();
+            let mut to = None;
+            for q in p.into_inner() {
+                match q.as_rule() {
+                    Rule::template_ref => templates.push(q.into_inner().map(|part| text(cx, part)).collect()),
+                    Rule::selector => to = Some(super::select::selector(cx, q)),
+                    _ => {}
+                }
+            }
+            ItemKind::Apply { templates, to }
+        }
+        Rule::debug_print => ItemKind::Ignored,
         _ => return None,
     };
     Some(Item { kind, span, doc: Vec::new() })
@@ -164,13 +179,54 @@ fn block_items(cx: &mut Cx, block: Pair<Rule>) -> (Vec<Item>, Vec<String>) {
     body_items(cx, body)
 }
 
+/// `layout ITEM` or `layout { ... }`: its items, defines and includes.
+fn layout(cx: &mut Cx, p: Pair<Rule>) -> Vec<Item> {
+    let mut out = Vec::new();
+    let walk = |cx: &mut Cx, q: Pair<Rule>, out: &mut Vec<Item>| {
+        let span = cx.span(&q);
+        let kind = match q.as_rule() {
+            Rule::layout_item => ItemKind::LayoutAt(super::select::layout_item(cx, q)),
+            Rule::defines_block => ItemKind::Defines(
+                q.into_inner().filter(|r| r.as_rule() == Rule::define_item).map(|r| define(cx, r)).collect(),
+            ),
+            Rule::include_stmt => {
+                let mut it = q.into_inner();
+                let kw = it.next().expect("keyword");
+                ItemKind::Include { once: kw.as_rule() == Rule::require_kw, path: name(cx, it.next().expect("name")) }
+            }
+            _ => return,
+        };
+        out.push(Item { kind, span, doc: vec![] });
+    };
+    for q in p.into_inner() {
+        if q.as_rule() == Rule::layout_block {
+            for r in q.into_inner() {
+                walk(cx, r, &mut out);
+            }
+        } else {
+            walk(cx, q, &mut out);
+        }
+    }
+    out
+}
+
 fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
     let mut name_t = None;
+    let mut sel = None;
     let mut templates = Vec::new();
     let mut body = Vec::new();
     for q in p.into_inner() {
         match q.as_rule() {
-            Rule::name => name_t = Some(name(cx, q)),
+            Rule::selector => {
+                let s = super::select::selector(cx, q);
+                match s.plain_name() {
+                    Some(t) => name_t = Some(t.clone()),
+                    None => {
+                        name_t = Some(Text { raw: cx.text[s.span.start as usize..s.span.end as usize].to_string(), quoted: false, span: s.span });
+                        sel = Some(s);
+                    }
+                }
+            }
             Rule::template_list => templates = template_list(cx, q),
             Rule::block => {
                 let (items, docs) = block_items(cx, q);
@@ -182,7 +238,7 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
             _ => {}
         }
     }
-    NodeDecl { name: name_t.expect("node name"), templates, body }
+    NodeDecl { name: name_t.expect("node name"), sel, templates, body }
 }
 
 fn interface_item(cx: &mut Cx, p: Pair<Rule>) -> InterfaceItem {
@@ -222,7 +278,7 @@ fn set_stmt(cx: &mut Cx, p: Pair<Rule>) -> ItemKind {
     let mut flags = Vec::new();
     for q in p.into_inner() {
         match q.as_rule() {
-            Rule::name => selector = Some(name(cx, q)),
+            Rule::multi_sel => selector = Some(super::select::multi(cx, q)),
             Rule::value => value_v = Some(value(cx, q)),
             Rule::flags => flags = q.into_inner().map(|f| flag(cx, f)).collect(),
             _ => {}
@@ -239,9 +295,11 @@ fn edge_decl(cx: &mut Cx, p: Pair<Rule>) -> EdgeDecl {
     let mut body = Vec::new();
     for q in p.into_inner() {
         match q.as_rule() {
-            Rule::edge_attr => {
-                let sp = cx.span(&q);
-                attrs.push((q.into_inner().next().expect("attr").as_str().to_ascii_lowercase(), sp));
+            Rule::edge_attrs => {
+                for a in q.into_inner() {
+                    let sp = cx.span(&a);
+                    attrs.push((a.into_inner().next().expect("attr").as_str().to_ascii_lowercase(), sp));
+                }
             }
             Rule::edge_head => head = edge_head(cx, q),
             Rule::state_tag => state = Some(text(cx, q.into_inner().next().expect("state"))),
@@ -257,12 +315,36 @@ fn edge_head(cx: &mut Cx, p: Pair<Rule>) -> EdgeHead {
     let Some(q) = p.into_inner().next() else { return EdgeHead::Named(None) };
     match q.as_rule() {
         Rule::edge_self => EdgeHead::SelfEdge,
-        Rule::edge_on => EdgeHead::On(name(cx, q.into_inner().next().expect("selector"))),
+        Rule::edge_sel => EdgeHead::Select(super::select::selector(cx, q.into_inner().next().expect("selector"))),
+        Rule::edge_on | Rule::edge_all => {
+            let all = q.as_rule() == Rule::edge_all;
+            let (mut id, mut sel) = (None, None);
+            for r in q.into_inner() {
+                match r.as_rule() {
+                    Rule::name => id = Some(name(cx, r)),
+                    Rule::multi_sel => sel = Some(super::select::multi(cx, r)),
+                    _ => {}
+                }
+            }
+            let sel = sel.expect("selector");
+            if all {
+                EdgeHead::All(id, sel)
+            } else {
+                EdgeHead::On(id, sel)
+            }
+        }
         Rule::edge_from_to => {
-            let mut names: Vec<Text> = q.into_inner().map(|n| name(cx, n)).collect();
-            let to = names.pop().expect("to");
-            let from = names.pop().expect("from");
-            EdgeHead::FromTo { name: names.pop(), from, to }
+            let (mut id, mut sels) = (None, Vec::new());
+            for r in q.into_inner() {
+                match r.as_rule() {
+                    Rule::name => id = Some(name(cx, r)),
+                    Rule::multi_sel => sels.push(super::select::multi(cx, r)),
+                    _ => {}
+                }
+            }
+            let to = sels.pop().expect("to");
+            let from = sels.pop().expect("from");
+            EdgeHead::FromTo { name: id, from, to }
         }
         _ => EdgeHead::Named(Some(name(cx, q))),
     }
@@ -278,9 +360,16 @@ fn define(cx: &mut Cx, p: Pair<Rule>) -> Define {
     let op = match it.next().expect("op").as_str() {
         "?=" => DefineOp::Default,
         "$=" => DefineOp::Env,
+        "?$=" => DefineOp::EnvDefault,
         _ => DefineOp::Set,
     };
-    Define { name: n, op, value: value(cx, it.next().expect("value")) }
+    let v = it.next().expect("value");
+    if v.as_rule() == Rule::selector {
+        let s = super::select::selector(cx, v);
+        let raw = Text { raw: String::new(), quoted: true, span: s.span };
+        return Define { name: n, op, value: Value::Single(raw), sel: Some(s) };
+    }
+    Define { name: n, op, value: value(cx, v), sel: None }
 }
 
 fn var_stmt(cx: &mut Cx, p: Pair<Rule>) -> VarStmt {
@@ -435,7 +524,7 @@ fn flag(cx: &mut Cx, p: Pair<Rule>) -> FlagChange {
     FlagChange { name: name_s, on, span }
 }
 
-fn value(cx: &mut Cx, p: Pair<Rule>) -> Value {
+pub(super) fn value(cx: &mut Cx, p: Pair<Rule>) -> Value {
     let q = p.into_inner().next().expect("value child");
     match q.as_rule() {
         Rule::multi_value => Value::Multi(q.into_inner().map(|s| single(cx, s)).collect()),
@@ -452,10 +541,20 @@ fn name(cx: &mut Cx, p: Pair<Rule>) -> Text {
 }
 
 /// A string, calc, reference, number or identifier pair as raw text.
-fn text(cx: &mut Cx, p: Pair<Rule>) -> Text {
+pub(super) fn text(cx: &mut Cx, p: Pair<Rule>) -> Text {
     if p.as_rule() == Rule::string {
         let inner = p.into_inner().next().expect("string inner");
         return Text { raw: inner.as_str().to_string(), quoted: true, span: cx.span(&inner) };
     }
     Text { raw: p.as_str().to_string(), quoted: false, span: cx.span(&p) }
+}
+
+/// Why a statement of the full language is left out (docs/language.md, "Not supported").
+fn unsupported_why(kw: &str) -> &'static str {
+    match kw {
+        "unapply" | "delete" => "removing templates or objects after they were built would need the live template links Codyn keeps; tensile replays templates once, so build the network without what you would remove",
+        "parse" => "`parse \"file\" { defines }` is not supported; write the defines in a `defines { }` block, then `include` the file",
+        "link-library" => "native libraries are not loaded: a build must not run foreign code",
+        _ => "output and io objects (files, network streams) are not supported: use `tensile run --out` and `-m` for traces",
+    }
 }

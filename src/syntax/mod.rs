@@ -7,8 +7,10 @@
 //! It does not expand generators or resolve names (that is `model`).
 
 pub mod ast;
+mod columns;
 mod convert;
 mod exprs;
+mod select;
 
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, SourceMap, Span};
@@ -41,6 +43,7 @@ pub fn parse_expr(text: &str, base: Option<usize>, whole: Span) -> Result<ast::E
     let offset = base.unwrap_or(0);
     let fix = |d: Diagnostic| if base.is_some() { d } else { relocate(d, whole) };
     check_nesting(text, file, offset).map_err(|mut v| fix(v.remove(0)))?;
+    let text = &*columns::matrix_commas(text);
     let pairs = parse_with_room(Rule::expression, text).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
     let pos = exprs::Pos { file, offset, whole: if base.is_some() { None } else { Some(whole) } };
     exprs::expression(pairs, &pos).map_err(fix)
