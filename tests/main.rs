@@ -1,5 +1,6 @@
 //! The one integration-test binary: declares the test modules.
 mod cli;
+mod codyn;
 mod common;
 mod controllers;
 mod docs;

@@ -55,7 +55,12 @@ const COLON: char = '\u{E003}';
 pub fn expand(t: &Text, scope: &dyn Scope) -> Result<Vec<Expansion>, Diagnostic> {
     let special = |c: char| matches!(c, '@' | '$' | '{' | '}' | '\\');
     if !t.raw.contains(special) {
-        return Ok(vec![Expansion { text: t.raw.clone(), groups: vec![t.raw.clone()], verbatim: true, index: vec![0] }]);
+        return Ok(vec![Expansion {
+            text: t.raw.clone(),
+            groups: vec![t.raw.clone()],
+            verbatim: true,
+            index: vec![0],
+        }]);
     }
     let substituted = substitute(&t.raw, scope, t.span)?;
     let mut out = Vec::new();
@@ -236,9 +241,8 @@ fn reference(chars: &[char], at: usize, scope: &dyn Scope, span: Span) -> Result
     let Some(value) = lookup(scope, &name, suffix.as_deref()) else {
         let names = scope.define_names();
         let mut d = Diagnostic::error("E201", format!("unknown define `@{name}`"), span).label("not defined");
-        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str())).or_else(|| {
-            Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`"))
-        });
+        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str()))
+            .or_else(|| Some(format!("define it in a `defines {{ {name} = ... }}` block or with `-D {name}=VALUE`")));
         return Err(d);
     };
     Ok((value, i))
@@ -250,7 +254,13 @@ fn lookup(scope: &dyn Scope, name: &str, suffix: Option<&str>) -> Option<String>
         return scope.define(name).or_else(|| indexed_name(scope, name));
     };
     if let Some(k) = sfx.strip_prefix('+') {
-        let k = if k.is_empty() { 1 } else if k == "+" { 2 } else { k.parse().ok()? };
+        let k = if k.is_empty() {
+            1
+        } else if k == "+" {
+            2
+        } else {
+            k.parse().ok()?
+        };
         return Some(scope.bump(name, k).unwrap_or(0).to_string());
     }
     let value = scope.define(name);

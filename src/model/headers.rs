@@ -137,7 +137,7 @@ impl Builder<'_> {
         for (a, sp) in &d.attrs {
             if !matches!(a.as_str(), "bidirectional" | "no-self") {
                 self.errors.push(
-                    Diagnostic::error("E219", format!("edge attribute `{a}` is not supported"), *sp)
+                    Diagnostic::error("E208", format!("edge attribute `{a}` is not supported"), *sp)
                         .label("not supported")
                         .hint("tensile knows <bidirectional> and <no-self>; <probability(p)> wires at random, which a reproducible build does not do"),
                 );

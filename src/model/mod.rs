@@ -4,7 +4,8 @@
 //! their override order, includes, node and edge wiring, parameter overrides (`-p`), and name
 //! resolution. Errors are E2xx:
 //! E201 unknown define/group, E202 bad `$(...)`, E203 unbalanced braces, E204 runaway or bad
-//! generator, E205 several values where one is expected, E210 unknown node in a selector,
+//! generator, E205 several values where one is expected, E207 a pseudo-selector tensile leaves out, E208 an
+//! unsupported edge attribute, E210 unknown node in a selector,
 //! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad
 //! equation operator, E215 node inside an edge, E216 invalid name, E220 unknown name,
 //! E221 wrong arity, E222 unknown function, E223 derivative of an expression, E224 unknown
@@ -77,12 +78,8 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     if !errors.is_empty() {
         return Err(errors);
     }
-    let layout = tree
-        .nodes
-        .iter()
-        .enumerate()
-        .filter_map(|(i, n)| n.layout.map(|(x, y)| (tree.path(i), x, y)))
-        .collect();
+    let layout =
+        tree.nodes.iter().enumerate().filter_map(|(i, n)| n.layout.map(|(x, y)| (tree.path(i), x, y))).collect();
     let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
     net.layout = layout;
     net.inputs = inputs;

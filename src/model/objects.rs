@@ -216,7 +216,11 @@ impl Builder<'_> {
         if names.iter().any(|e| e.text.contains(['*', '?'])) {
             // A glob over dotted paths: `*` any run of characters but `.`, `?` one of them.
             let pats: Vec<regex::Regex> = names.iter().filter_map(|e| glob(&e.text)).collect();
-            return all.into_iter().filter(|(_, _, p)| pats.iter().any(|r| r.is_match(p))).map(|(n, v, _)| (n, v)).collect();
+            return all
+                .into_iter()
+                .filter(|(_, _, p)| pats.iter().any(|r| r.is_match(p)))
+                .map(|(n, v, _)| (n, v))
+                .collect();
         }
         all.into_iter().filter(|(_, _, p)| names.iter().any(|e| e.text == *p)).map(|(n, v, _)| (n, v)).collect()
     }

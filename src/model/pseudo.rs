@@ -29,7 +29,9 @@ impl Builder<'_> {
                 .iter()
                 .flat_map(|e| self.children_of(e.obj).into_iter().map(|c| Elem { obj: c, ..e.clone() }))
                 .collect(),
-            "parent" => list.iter().filter_map(|e| self.parent_of(e.obj).map(|p| Elem { obj: p, ..e.clone() })).collect(),
+            "parent" => {
+                list.iter().filter_map(|e| self.parent_of(e.obj).map(|p| Elem { obj: p, ..e.clone() })).collect()
+            }
             "self" if list.is_empty() => vec![Elem::bare(this)],
             "self" => list.iter().map(|e| Elem { obj: this, ..e.clone() }).collect(),
             "root" => vec![match list.first() {
@@ -165,7 +167,8 @@ impl Builder<'_> {
                         Obj::Edge(x) => self.tree.edges[x].templates.clone(),
                         _ => Vec::new(),
                     };
-                    let want: Vec<String> = args.iter().flat_map(|a| self.arg_text(a, &e).unwrap_or_default()).collect();
+                    let want: Vec<String> =
+                        args.iter().flat_map(|a| self.arg_text(a, &e).unwrap_or_default()).collect();
                     if applied.iter().any(|t| want.iter().any(|w| t == w || t.ends_with(&format!(".{w}")))) {
                         out.push(e);
                     }
@@ -196,7 +199,8 @@ impl Builder<'_> {
                     acc = Some(match acc {
                         None => r,
                         Some(a) => {
-                            let left: Vec<Elem> = a.iter().filter(|x| !r.iter().any(|y| y.obj == x.obj)).cloned().collect();
+                            let left: Vec<Elem> =
+                                a.iter().filter(|x| !r.iter().any(|y| y.obj == x.obj)).cloned().collect();
                             let right = r.iter().filter(|y| !a.iter().any(|x| x.obj == y.obj)).cloned();
                             left.into_iter().chain(right).collect()
                         }
@@ -274,7 +278,8 @@ impl Builder<'_> {
     /// `subset`/`siblings` arguments: (begin, max, step).
     fn positions(&mut self, args: &[SelArg], e: Option<&Elem>, default_b: i64) -> (i64, usize, i64) {
         let e = e.cloned().unwrap_or_else(|| Elem::bare(Obj::Node(0)));
-        let vals: Vec<String> = args.iter().map(|a| self.arg_text(a, &e).and_then(|v| v.into_iter().next()).unwrap_or_default()).collect();
+        let vals: Vec<String> =
+            args.iter().map(|a| self.arg_text(a, &e).and_then(|v| v.into_iter().next()).unwrap_or_default()).collect();
         let num = |s: &str| s.trim().parse::<f64>().ok().map(|v| v as i64);
         let (mut b, mut step) = (default_b, 1);
         match vals.first().map(|s| s.as_str()) {
@@ -329,7 +334,13 @@ impl Builder<'_> {
             Target::Edge(e) => &self.tree.edges[e].vars[k].flags,
         };
         let mut v = Vec::new();
-        for (on, name) in [(f.integrated, "integrated"), (f.input, "in"), (f.output, "out"), (f.once, "once"), (f.discrete, "discrete")] {
+        for (on, name) in [
+            (f.integrated, "integrated"),
+            (f.input, "in"),
+            (f.output, "out"),
+            (f.once, "once"),
+            (f.discrete, "discrete"),
+        ] {
             if on {
                 v.push(name);
             }

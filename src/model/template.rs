@@ -50,7 +50,11 @@ impl Builder<'_> {
                 // nodes and edges become templates.
                 ItemKind::Include { path, once } => self.include_templates(path, *once, prefix),
                 ItemKind::Defines(defs) => defs.iter().for_each(|d| self.define_item(d, Target::Node(0))),
-                ItemKind::Layout(_) | ItemKind::LayoutAt(_) | ItemKind::Apply { .. } | ItemKind::Ignored | ItemKind::Doc => {}
+                ItemKind::Layout(_)
+                | ItemKind::LayoutAt(_)
+                | ItemKind::Apply { .. }
+                | ItemKind::Ignored
+                | ItemKind::Doc => {}
                 _ => {
                     self.errors.push(
                         Diagnostic::error(

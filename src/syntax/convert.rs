@@ -222,7 +222,11 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
                 match s.plain_name() {
                     Some(t) => name_t = Some(t.clone()),
                     None => {
-                        name_t = Some(Text { raw: cx.text[s.span.start as usize..s.span.end as usize].to_string(), quoted: false, span: s.span });
+                        name_t = Some(Text {
+                            raw: cx.text[s.span.start as usize..s.span.end as usize].to_string(),
+                            quoted: false,
+                            span: s.span,
+                        });
                         sel = Some(s);
                     }
                 }
