@@ -25,10 +25,11 @@ def in_repo(monkeypatch: pytest.MonkeyPatch) -> Path:
 @pytest.fixture(scope="session")
 def cli() -> Path:
     """The `tensile` binary: $TENSILE_BIN, else target/release/tensile (built by the root
-    package's `cargo test --release`). Missing, the CLI comparisons are skipped, except under
-    CI=true where they fail."""
+    package's `cargo test --release`; under $CARGO_TARGET_DIR when that is set). Missing, the
+    CLI comparisons are skipped, except under CI=true where they fail."""
     env = os.environ.get("TENSILE_BIN")
-    path = Path(env) if env else ROOT / "target" / "release" / "tensile"
+    target = Path(os.environ.get("CARGO_TARGET_DIR") or ROOT / "target")
+    path = Path(env) if env else target / "release" / "tensile"
     if not path.is_file():
         found = shutil.which("tensile")
         if found and not env:
