@@ -168,7 +168,8 @@ fn every_subcommand_is_documented_with_examples() {
 }
 
 /// The subcommands whose doc examples are cheap enough to run here.
-const RUNNABLE: [&str; 10] = ["check", "run", "test", "ports", "sim", "sweep", "optimize", "plot", "view", "completions"];
+const RUNNABLE: [&str; 10] =
+    ["check", "run", "test", "ports", "sim", "sweep", "optimize", "plot", "view", "completions"];
 
 #[test]
 fn cli_examples_run() {

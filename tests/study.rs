@@ -83,7 +83,14 @@ fn sweeps_are_identical_for_any_jobs_and_any_sharding() {
     assert_eq!(results, read(&merged.join("results.csv")));
     assert_eq!(read(&one.join("candidates.csv")), read(&merged.join("candidates.csv")));
     // A merge with a shard missing is refused.
-    let o = tensile(&["sweep", "tests/studies/tiny.toml", "-o", root.join("bad").to_str().unwrap(), "--merge", shards[0].to_str().unwrap()]);
+    let o = tensile(&[
+        "sweep",
+        "tests/studies/tiny.toml",
+        "-o",
+        root.join("bad").to_str().unwrap(),
+        "--merge",
+        shards[0].to_str().unwrap(),
+    ]);
     assert!(!o.status.success() && stderr(&o).contains("E727"), "{}", stderr(&o));
 }
 
@@ -98,9 +105,27 @@ fn a_row_is_the_run_tensile_sim_gives_and_scores_as_written() {
     assert_eq!((r["reactive.w"].as_str(), r["reactive.γ"].as_str()), ("5", "-0.3"));
     let sim = dir.join("sim");
     run_ok(&[
-        "-q", "sim", "cdn/controllers/reactive.cdn", "--duration", "1", "--seed", "7", "-D", "hx=0", "-D", "hz=1",
-        "-p", "motors.max_velocity=0.5", "-p", "motors.max_acceleration=5", "-p", "reactive.w=5", "-p", "reactive.γ=-0.3",
-        "-o", sim.to_str().unwrap(),
+        "-q",
+        "sim",
+        "cdn/controllers/reactive.cdn",
+        "--duration",
+        "1",
+        "--seed",
+        "7",
+        "-D",
+        "hx=0",
+        "-D",
+        "hz=1",
+        "-p",
+        "motors.max_velocity=0.5",
+        "-p",
+        "motors.max_acceleration=5",
+        "-p",
+        "reactive.w=5",
+        "-p",
+        "reactive.γ=-0.3",
+        "-o",
+        sim.to_str().unwrap(),
     ]);
     let s: serde_json::Value = serde_json::from_str(&read(&sim.join("summary.json"))).unwrap();
     for k in ["distance", "motor_energy_j", "path_length", "heading_error_deg"] {
@@ -141,7 +166,9 @@ fn a_killed_sweep_resumes_to_the_same_results() {
     let dir = root.join("killed");
     let journal = dir.join("results.partial.csv");
     let rows_in = |p: &Path| std::fs::read_to_string(p).map_or(0, |t| t.lines().count());
-    kill_when(&["sweep", "tests/studies/tiny.toml", "-o", dir.to_str().unwrap(), "--jobs", "1"], || rows_in(&journal) >= 4);
+    kill_when(&["sweep", "tests/studies/tiny.toml", "-o", dir.to_str().unwrap(), "--jobs", "1"], || {
+        rows_in(&journal) >= 4
+    });
     assert!(!dir.join("results.csv").exists(), "a killed sweep writes no results.csv");
     // A row cut short as by a kill in the middle of a write is never read back.
     let mut j = std::fs::OpenOptions::new().append(true).open(&journal).unwrap();
@@ -214,7 +241,10 @@ fn a_failing_candidate_is_recorded_and_penalised_without_stopping_the_study() {
     let root = scratch("study_failing");
     let study = root.join("failing.toml");
     let text = read(Path::new("tests/studies/tiny.toml"))
-        .replace("controller = \"cdn/controllers/reactive.cdn\"", "controller = \"cdn/controllers/reactive.cdn\"\n# strings.k = -5 is refused by the model")
+        .replace(
+            "controller = \"cdn/controllers/reactive.cdn\"",
+            "controller = \"cdn/controllers/reactive.cdn\"\n# strings.k = -5 is refused by the model",
+        )
         .replace("\"reactive.γ\" = { min = -0.5, max = -0.1, levels = 3 }", "\"strings.k\" = { choices = [800, -5] }");
     std::fs::write(&study, text).unwrap();
     let out = root.join("out");

@@ -11,9 +11,9 @@
 //! the repetitions, interleaved.
 
 use crate::session::{Controller, Session};
+use crate::study::{self, Study};
 use std::collections::BTreeMap;
 use std::sync::Arc;
-use crate::study::{self, Study};
 use std::time::Instant;
 
 /// The study benchmarked.
@@ -75,7 +75,9 @@ fn time_bare(s: &Study, shared: bool) -> anyhow::Result<f64> {
                     let c = match loaded.get(&key) {
                         Some(c) => Arc::clone(c),
                         None => {
-                            let c = Arc::new(Controller::load(path, &spec.defines, &params).map_err(|f| anyhow::anyhow!("{f}"))?);
+                            let c = Arc::new(
+                                Controller::load(path, &spec.defines, &params).map_err(|f| anyhow::anyhow!("{f}"))?,
+                            );
                             loaded.insert(key, Arc::clone(&c));
                             c
                         }

@@ -133,9 +133,20 @@ fn comparison(scenarios: &[Scenario], figures: &std::collections::HashMap<String
         let digits = if unit(measure) == "m/s" { 3 } else { 2 };
         let show = |v: Option<f64>| v.map_or_else(|| "?".to_string(), |v| format!("{v:.digits$} {}", unit(measure)));
         let hand = figures.get(base).and_then(value);
-        let thesis = scenarios.iter().find(|x| &x.name == base).and_then(|x| x.experiment.as_ref()).map_or("", |x| x.thesis.as_str());
+        let thesis = scenarios
+            .iter()
+            .find(|x| &x.name == base)
+            .and_then(|x| x.experiment.as_ref())
+            .map_or("", |x| x.thesis.as_str());
         let study = e.study.as_deref().map_or(String::new(), |p| format!("`{p}`"));
-        let _ = writeln!(rows, "| {base} | {measure} | {} | {} | {} ({}) | {study} |", if thesis.is_empty() { &e.thesis } else { thesis }, show(hand), show(value(f)), s.name);
+        let _ = writeln!(
+            rows,
+            "| {base} | {measure} | {} | {} | {} ({}) | {study} |",
+            if thesis.is_empty() { &e.thesis } else { thesis },
+            show(hand),
+            show(value(f)),
+            s.name
+        );
     }
     if rows.is_empty() {
         return rows;

@@ -93,7 +93,8 @@ fn command_line() -> Vec<String> {
 /// The first few searched values, `name=value`.
 fn named(study: &Study, values: &[String]) -> String {
     const SHOWN: usize = 4;
-    let mut s: Vec<String> = study.dims.iter().zip(values).take(SHOWN).map(|(d, v)| format!("{}={v}", d.target.name())).collect();
+    let mut s: Vec<String> =
+        study.dims.iter().zip(values).take(SHOWN).map(|(d, v)| format!("{}={v}", d.target.name())).collect();
     if values.len() > SHOWN {
         s.push(format!("and {} more", values.len() - SHOWN));
     }
@@ -121,7 +122,8 @@ pub fn sweep(a: &SweepArgs, r: &Reporter) -> anyhow::Result<i32> {
     let mut best: Option<f64> = None;
     let rep = study::sweep(&study, &opts, |p| {
         let b = pb.get_or_insert_with(|| bar(r, p.total));
-        if p.record.status == study::eval::Status::Ok && best.is_none_or(|b| study.objective.better(p.record.score, b)) {
+        if p.record.status == study::eval::Status::Ok && best.is_none_or(|b| study.objective.better(p.record.score, b))
+        {
             best = Some(p.record.score);
         }
         if let Some(b) = b {

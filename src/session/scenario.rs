@@ -155,7 +155,11 @@ pub fn load(map: &mut SourceMap, path: &Path) -> Result<Scenario, Vec<Diagnostic
 
 /// Reads and checks a scenario that may have the `extra` top-level tables too (a study
 /// file is a scenario extended); also gives its text and file id for the caller's own checks.
-pub fn load_with(map: &mut SourceMap, path: &Path, extra: &[&str]) -> Result<(Scenario, String, FileId), Vec<Diagnostic>> {
+pub fn load_with(
+    map: &mut SourceMap,
+    path: &Path,
+    extra: &[&str],
+) -> Result<(Scenario, String, FileId), Vec<Diagnostic>> {
     let text = std::fs::read_to_string(path).map_err(|e| {
         vec![Diagnostic::error("E704", format!("cannot read scenario `{}`: {e}", path.display()), Span::DUMMY)
             .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]

@@ -116,7 +116,8 @@ impl Cmaes {
         let g = (self.generation + 1) as f64;
         let hsig_norm = ps.norm() / (1.0 - (1.0 - p.cs).powf(2.0 * g)).sqrt() / p.chi_n;
         let hsig = if hsig_norm < 1.4 + 2.0 / (n as f64 + 1.0) { 1.0 } else { 0.0 };
-        let pc = DVector::from_column_slice(&self.pc) * (1.0 - p.cc) + &yw * (hsig * (p.cc * (2.0 - p.cc) * p.mueff).sqrt());
+        let pc =
+            DVector::from_column_slice(&self.pc) * (1.0 - p.cc) + &yw * (hsig * (p.cc * (2.0 - p.cc) * p.mueff).sqrt());
         let mut c = self.cov_matrix() * (1.0 - p.c1 - p.cmu + (1.0 - hsig) * p.c1 * p.cc * (2.0 - p.cc));
         c += &pc * pc.transpose() * p.c1;
         for (y, w) in ys.iter().zip(&p.weights) {

@@ -140,7 +140,14 @@ impl<'a> Evaluator<'a> {
 
     /// Runs a candidate under any condition (the held-out ones too); `per` is the number of
     /// conditions of its set (for the run index).
-    pub fn run_under(&self, candidate: usize, condition: usize, cond: &Condition, per: usize, values: &[String]) -> Record {
+    pub fn run_under(
+        &self,
+        candidate: usize,
+        condition: usize,
+        cond: &Condition,
+        per: usize,
+        values: &[String],
+    ) -> Record {
         let mut spec = self.spec(values, cond);
         spec.record_trace = self.traces.is_some();
         let seed = spec.seed.unwrap_or(crate::session::spec::DEFAULT_SEED);
@@ -183,7 +190,12 @@ impl<'a> Evaluator<'a> {
                         fields.insert(d.target.name().to_string(), x);
                     }
                 }
-                for (k, v) in cond.defines.iter().cloned().chain(cond.params.iter().filter_map(|p| crate::session::spec::key_value(p))) {
+                for (k, v) in cond
+                    .defines
+                    .iter()
+                    .cloned()
+                    .chain(cond.params.iter().filter_map(|p| crate::session::spec::key_value(p)))
+                {
                     if let Ok(x) = v.trim().parse::<f64>() {
                         fields.insert(k, x);
                     }

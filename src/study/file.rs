@@ -300,7 +300,13 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         return None;
     };
     if let Some(bad) = t.keys().find(|k| !["min", "max", "log", "step", "levels", "choices"].contains(&k.as_str())) {
-        cx.err("E720", format!("unknown key `{bad}` in the dimension `{name}`"), r, "here", "the keys are min, max, log, step, levels, choices");
+        cx.err(
+            "E720",
+            format!("unknown key `{bad}` in the dimension `{name}`"),
+            r,
+            "here",
+            "the keys are min, max, log, step, levels, choices",
+        );
         return None;
     }
     let num = |k: &str| t.get(k).map(|v| v.as_float().or_else(|| v.as_integer().map(|i| i as f64)));
@@ -313,17 +319,30 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         }
     };
     if let Some(c) = t.get("choices") {
-        let items: Option<Vec<String>> = c.as_array().map(|a| a.iter().map(choice_text).collect::<Option<Vec<_>>>()).flatten();
+        let items: Option<Vec<String>> =
+            c.as_array().map(|a| a.iter().map(choice_text).collect::<Option<Vec<_>>>()).flatten();
         return match items {
             Some(items) if !items.is_empty() => Some(Dimension { target, domain: Domain::Choices(items), levels }),
             _ => {
-                cx.err("E721", format!("`choices` of `{name}` must be a non-empty list of numbers or strings"), r, "here", hint);
+                cx.err(
+                    "E721",
+                    format!("`choices` of `{name}` must be a non-empty list of numbers or strings"),
+                    r,
+                    "here",
+                    hint,
+                );
                 None
             }
         };
     }
     let (Some(Some(min)), Some(Some(max))) = (num("min"), num("max")) else {
-        cx.err("E721", format!("`{name}` needs `min` and `max` (numbers) or `choices`"), r, "incomplete dimension", hint);
+        cx.err(
+            "E721",
+            format!("`{name}` needs `min` and `max` (numbers) or `choices`"),
+            r,
+            "incomplete dimension",
+            hint,
+        );
         return None;
     };
     let log = t.get("log").map(|v| v.as_bool());
@@ -334,7 +353,9 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         Some("`log` must be true or false")
     } else if log == Some(Some(true)) && min <= 0.0 {
         Some("a log scale needs both bounds > 0")
-    } else if matches!(step, Some(None)) || step.flatten().is_some_and(|s| !(s.is_finite() && s > 0.0 && s <= max - min)) {
+    } else if matches!(step, Some(None))
+        || step.flatten().is_some_and(|s| !(s.is_finite() && s > 0.0 && s <= max - min))
+    {
         Some("`step` must be a number > 0 and at most max - min")
     } else if log == Some(Some(true)) && step.is_some() {
         Some("a log-scale range cannot have a step")
@@ -345,7 +366,11 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         cx.err("E721", format!("bad range for `{name}`: {p}"), r, "bad range", hint);
         return None;
     }
-    Some(Dimension { target, domain: Domain::Range { min, max, log: log == Some(Some(true)), step: step.flatten() }, levels })
+    Some(Dimension {
+        target,
+        domain: Domain::Range { min, max, log: log == Some(Some(true)), step: step.flatten() },
+        levels,
+    })
 }
 
 /// Compares names with their runs of digits as numbers.
@@ -414,7 +439,13 @@ fn conditions_or_none_named(cx: &mut Ctx, raw: Vec<Spanned<RawCondition>>, prefi
         }
         let name = c.name.unwrap_or_else(|| format!("{prefix}{}", i + 1));
         if out.iter().any(|o: &Condition| o.name == name) {
-            cx.err("E722", format!("two conditions are named `{name}`"), r, "the second", "give each condition its own `name`");
+            cx.err(
+                "E722",
+                format!("two conditions are named `{name}`"),
+                r,
+                "the second",
+                "give each condition its own `name`",
+            );
         }
         let defines = c.defines.map(|t| scenario::flatten(cx.file, t, &mut cx.errors)).unwrap_or_default();
         let params = c.params.map(|t| scenario::flatten(cx.file, t, &mut cx.errors)).unwrap_or_default();
@@ -475,7 +506,13 @@ fn objective(
         }
         let weight = c.weight.as_ref().map_or(1.0, |w| *w.get_ref());
         if !(weight.is_finite() && weight >= 0.0) {
-            cx.err("E724", "a constraint's `weight` must be a finite number >= 0", c.weight.map_or(0..0, |w| w.span()), "bad weight", "");
+            cx.err(
+                "E724",
+                "a constraint's `weight` must be a finite number >= 0",
+                c.weight.map_or(0..0, |w| w.span()),
+                "bad weight",
+                "",
+            );
         }
         cs.push(Constraint { expr: e, weight });
     }
@@ -538,7 +575,13 @@ fn optimize(cx: &mut Ctx, raw: Option<RawOptimize>, dims: &[Dimension]) -> Optim
         None => 0.3,
         Some(s) if s.get_ref().is_finite() && (1e-6..=1.0).contains(s.get_ref()) => *s.get_ref(),
         Some(s) => {
-            cx.err("E723", "`sigma` (the initial step in unit coordinates) must be from 1e-6 to 1", s.span(), "out of range", "0.3 is a third of each range");
+            cx.err(
+                "E723",
+                "`sigma` (the initial step in unit coordinates) must be from 1e-6 to 1",
+                s.span(),
+                "out of range",
+                "0.3 is a third of each range",
+            );
             0.3
         }
     };
@@ -558,12 +601,24 @@ fn start(cx: &mut Ctx, s: Spanned<toml::Value>, dims: &[Dimension]) -> Start {
             let mut point: Vec<f64> = vec![0.5; dims.len()];
             for (k, v) in t {
                 let Some(i) = dims.iter().position(|d| d.target.name() == k) else {
-                    cx.err("E723", format!("`start` names `{k}`, which the study does not search"), r.clone(), "unknown value", "");
+                    cx.err(
+                        "E723",
+                        format!("`start` names `{k}`, which the study does not search"),
+                        r.clone(),
+                        "unknown value",
+                        "",
+                    );
                     continue;
                 };
                 match choice_text(v).and_then(|text| dims[i].unit_of(&text)) {
                     Some(u) => point[i] = u,
-                    None => cx.err("E723", format!("the start value of `{k}` is outside its range or choices"), r.clone(), "out of range", ""),
+                    None => cx.err(
+                        "E723",
+                        format!("the start value of `{k}` is outside its range or choices"),
+                        r.clone(),
+                        "out of range",
+                        "",
+                    ),
                 }
             }
             Start::Point(point)

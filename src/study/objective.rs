@@ -211,10 +211,13 @@ fn check(e: &ExprAst, known: &[String]) -> Result<(), Diagnostic> {
             if known.contains(&name) || (p.len() == 1 && crate::model::resolve::constant(&name).is_some()) {
                 return Ok(());
             }
-            let mut d = Diagnostic::error("E724", format!("`{name}` is not a field of a run"), e.span)
-                .label("unknown name");
+            let mut d =
+                Diagnostic::error("E724", format!("`{name}` is not a field of a run"), e.span).label("unknown name");
             d.hint = did_you_mean(&name, known.iter().map(String::as_str)).or_else(|| {
-                Some(format!("the fields are the numbers of summary.json ({}) and the searched values", SUMMARY_FIELDS.join(", ")))
+                Some(format!(
+                    "the fields are the numbers of summary.json ({}) and the searched values",
+                    SUMMARY_FIELDS.join(", ")
+                ))
             });
             Err(d)
         }
@@ -231,7 +234,10 @@ fn check(e: &ExprAst, known: &[String]) -> Result<(), Diagnostic> {
             .label("wrong number of arguments")),
             None => Err(Diagnostic::error("E724", format!("`{f}` is not a function an objective may call"), e.span)
                 .label("unknown function")
-                .hint(did_you_mean(f, Func::names()).unwrap_or_else(|| "use the math functions of the .cdn language".into()))),
+                .hint(
+                    did_you_mean(f, Func::names())
+                        .unwrap_or_else(|| "use the math functions of the .cdn language".into()),
+                )),
         },
         _ => Err(Diagnostic::error("E724", "an objective is a scalar expression over a run's fields", e.span)
             .label("not allowed here")
@@ -279,7 +285,8 @@ mod tests {
 
     #[test]
     fn evaluates_over_fields() {
-        let e = expr("distance - 0.001 * motor_energy_j + max(a.b, 2)^2", &["distance", "motor_energy_j", "a.b"]).unwrap();
+        let e =
+            expr("distance - 0.001 * motor_energy_j + max(a.b, 2)^2", &["distance", "motor_energy_j", "a.b"]).unwrap();
         let f: Fields = [("distance".into(), 50.0), ("motor_energy_j".into(), 1000.0), ("a.b".into(), 3.0)].into();
         assert_eq!(e.eval(&f), 50.0 - 1.0 + 9.0);
         let c = expr("a.b <= 2", &["a.b"]).unwrap();

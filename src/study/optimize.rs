@@ -14,7 +14,7 @@
 use super::cmaes::Cmaes;
 use super::eval::{map, spec_of, Evaluator, Record, Status};
 use super::file::{Start, Study};
-use super::results;
+use super::results::{self, bad_folder, num};
 use super::space::Rng;
 use crate::session::{Failed, SimSpec};
 use crate::trace::plot::{Figure, Panel, Series};
@@ -97,14 +97,6 @@ pub struct OptimizeReport {
 
 const CHECKPOINT: &str = "checkpoint.json";
 
-fn bad_folder(out: &Path, e: impl std::fmt::Display) -> Failed {
-    Failed::usage(crate::diagnostic::Diagnostic::error(
-        "E713",
-        format!("cannot write the study folder `{}`: {e}", out.display()),
-        crate::source::Span::DUMMY,
-    ))
-}
-
 /// Folds a coordinate into `[0, 1]` by reflection at the bounds.
 pub fn reflect(x: f64) -> f64 {
     if !x.is_finite() {
@@ -130,7 +122,11 @@ fn start(study: &Study, seed: u64) -> Vec<f64> {
 }
 
 /// Runs the optimisation of `study`.
-pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(&Progress)) -> Result<OptimizeReport, Failed> {
+pub fn optimize(
+    study: &Study,
+    opts: &OptimizeOptions,
+    mut progress: impl FnMut(&Progress),
+) -> Result<OptimizeReport, Failed> {
     let seed = opts.seed.unwrap_or(study.optimize.seed);
     let budget = opts.budget.unwrap_or(study.optimize.budget);
     let ev = Evaluator::new(study);
@@ -139,7 +135,7 @@ pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(
     std::fs::create_dir_all(&opts.out).map_err(|e| bad_folder(&opts.out, e))?;
     let (mut cp, resumed) = match opts.resume.then(|| read_checkpoint(&opts.out)).flatten() {
         Some(cp) if cp.study_sha256 == study.hash && cp.seed == seed => (cp, true),
-        Some(_) => return Err(another_study(&opts.out)),
+        Some(_) => return Err(results::another_study(&opts.out, "study or seed")),
         None => {
             let es = Cmaes::new(x0, study.optimize.sigma, study.optimize.population);
             (Checkpoint { study_sha256: study.hash.clone(), seed, es, history: Vec::new() }, false)
@@ -148,7 +144,8 @@ pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(
     let per = study.conditions.len();
     while cp.history.len() + cp.es.lambda <= budget && !cp.es.converged(1e-12) {
         let g = cp.es.generation;
-        let points: Vec<Vec<f64>> = cp.es.ask(&mut Rng::new(seed, g + 1)).into_iter().map(|p| p.into_iter().map(reflect).collect()).collect();
+        let points: Vec<Vec<f64>> =
+            cp.es.ask(&mut Rng::new(seed, g + 1)).into_iter().map(|p| p.into_iter().map(reflect).collect()).collect();
         let values: Vec<Vec<String>> = points.iter().map(|p| ev.values(p)).collect();
         let first = cp.history.len();
         let items: Vec<usize> = (0..points.len() * per).collect();
@@ -165,7 +162,12 @@ pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(
                 }
             },
         );
-        let gen: Vec<Evaluated> = records.chunks(per).zip(points.iter().zip(&values)).enumerate().map(|(i, (rs, (p, v)))| evaluated(study, g, first + i, p, v, rs)).collect();
+        let gen: Vec<Evaluated> = records
+            .chunks(per)
+            .zip(points.iter().zip(&values))
+            .enumerate()
+            .map(|(i, (rs, (p, v)))| evaluated(study, g, first + i, p, v, rs))
+            .collect();
         let losses: Vec<f64> = gen.iter().map(|e| study.objective.loss(e.score)).collect();
         cp.es.tell(&points, &losses);
         cp.history.extend(gen);
@@ -174,33 +176,38 @@ pub fn optimize(study: &Study, opts: &OptimizeOptions, mut progress: impl FnMut(
         progress(&Progress { evaluations: cp.history.len(), budget, best, runs: (items.len(), items.len()) });
     }
     if cp.history.is_empty() {
-        return Err(Failed::message("E723", format!("the budget ({budget}) is smaller than one generation ({} candidates)", cp.es.lambda)));
+        return Err(Failed::message(
+            "E723",
+            format!("the budget ({budget}) is smaller than one generation ({} candidates)", cp.es.lambda),
+        ));
     }
     write_generation(study, &opts.out, &cp)?;
     let best = best_of(study, &cp.history).expect("not empty").clone();
     let holdout = holdout(study, &ev, &best, &opts.out, opts.jobs)?;
     write_best(study, &opts.out, &best, holdout)?;
     write_manifest(study, opts, &cp, &best, holdout, seed, budget)?;
-    Ok(OptimizeReport { out: opts.out.clone(), generations: cp.es.generation, evaluations: cp.history.len(), best, holdout, resumed })
-}
-
-fn another_study(out: &Path) -> Failed {
-    Failed::new(
-        crate::source::SourceMap::new(),
-        vec![crate::diagnostic::Diagnostic::error(
-            "E726",
-            format!("`{}` holds the checkpoint of another study or seed; --resume continues only the same one", out.display()),
-            crate::source::Span::DUMMY,
-        )
-        .hint("run without --resume to start over in that folder, or give another -o")],
-    )
+    Ok(OptimizeReport {
+        out: opts.out.clone(),
+        generations: cp.es.generation,
+        evaluations: cp.history.len(),
+        best,
+        holdout,
+        resumed,
+    })
 }
 
 fn read_checkpoint(out: &Path) -> Option<Checkpoint> {
     serde_json::from_str(&std::fs::read_to_string(out.join(CHECKPOINT)).ok()?).ok()
 }
 
-fn evaluated(study: &Study, generation: u64, candidate: usize, unit: &[f64], values: &[String], rs: &[Record]) -> Evaluated {
+fn evaluated(
+    study: &Study,
+    generation: u64,
+    candidate: usize,
+    unit: &[f64],
+    values: &[String],
+    rs: &[Record],
+) -> Evaluated {
     let scores: Vec<f64> = rs.iter().map(|r| r.score).collect();
     let bad: Vec<&Record> = rs.iter().filter(|r| r.status != Status::Ok).collect();
     Evaluated {
@@ -220,12 +227,6 @@ pub fn best_of<'h>(study: &Study, history: &'h [Evaluated]) -> Option<&'h Evalua
         Some(b) if !study.objective.better(e.score, b.score) => Some(b),
         _ => Some(e),
     })
-}
-
-fn num(v: f64) -> String {
-    let mut b = Vec::new();
-    crate::ir::number::write_float(&mut b, v);
-    String::from_utf8(b).unwrap_or_default()
 }
 
 /// history.csv, convergence.svg and the checkpoint, each written whole.
@@ -257,7 +258,8 @@ pub fn convergence(study: &Study, history: &[Evaluated]) -> Figure {
     let (mut xs, mut best, mut mean) = (Vec::new(), Vec::new(), Vec::new());
     let mut b: Option<f64> = None;
     for chunk in history.chunk_by(|a, c| a.generation == c.generation) {
-        let ok: Vec<f64> = chunk.iter().map(|e| e.score).filter(|s| s.is_finite() && *s != study.objective.failed).collect();
+        let ok: Vec<f64> =
+            chunk.iter().map(|e| e.score).filter(|s| s.is_finite() && *s != study.objective.failed).collect();
         for e in chunk {
             b = Some(match b {
                 Some(v) if !study.objective.better(e.score, v) => v,
@@ -277,7 +279,12 @@ pub fn convergence(study: &Study, history: &[Evaluated]) -> Figure {
         ],
         ..Panel::default()
     };
-    Figure { title: format!("tensile optimize {}: convergence", study.name), width: 800, height: 450, panels: vec![panel] }
+    Figure {
+        title: format!("tensile optimize {}: convergence", study.name),
+        width: 800,
+        height: 450,
+        panels: vec![panel],
+    }
 }
 
 /// Runs the best candidate under the held-out conditions, writing holdout.csv.
@@ -374,19 +381,13 @@ fn write_manifest(
 ) -> Result<(), Failed> {
     let names: Vec<&str> = study.dims.iter().map(|d| d.target.name()).collect();
     let finite = |v: f64| if v.is_finite() { serde_json::json!(v) } else { serde_json::Value::Null };
-    let m = serde_json::json!({
+    let fields = serde_json::json!({
         "kind": "optimize",
-        "tensile_version": env!("CARGO_PKG_VERSION"),
-        "git_revision": crate::session::manifest::GIT_REVISION,
-        "command_line": opts.command_line,
-        "study": crate::session::manifest::display_path(&study.path),
-        "study_sha256": study.hash,
         "seed": seed,
         "budget": budget,
         "population": cp.es.lambda,
         "generations": cp.es.generation,
         "evaluations": cp.history.len(),
-        "conditions": study.conditions.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
         "holdout_conditions": study.holdout.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
         "best": {
             "candidate": best.candidate,
@@ -396,6 +397,5 @@ fn write_manifest(
             "holdout_score": holdout.map(finite),
         },
     });
-    let text = serde_json::to_string_pretty(&m).unwrap_or_default() + "\n";
-    write_atomic(&opts.out.join("manifest.json"), text.as_bytes()).map_err(|e| bad_folder(&opts.out, e))
+    results::write_manifest(study, &opts.out, &opts.command_line, fields)
 }

@@ -35,15 +35,61 @@ pub fn header(study: &Study) -> Vec<String> {
     h
 }
 
-fn num(v: f64) -> String {
+/// A number in the trace's shortest round-trip form.
+pub(crate) fn num(v: f64) -> String {
     let mut b = Vec::new();
     write_float(&mut b, v);
     String::from_utf8(b).unwrap_or_default()
 }
 
+/// A study folder that cannot be written (E713).
+pub(crate) fn bad_folder(out: &Path, e: impl std::fmt::Display) -> crate::session::Failed {
+    crate::session::Failed::usage(crate::diagnostic::Diagnostic::error(
+        "E713",
+        format!("cannot write the study folder `{}`: {e}", out.display()),
+        crate::source::Span::DUMMY,
+    ))
+}
+
+/// `--resume` into a folder of another study (E726); `what` names what must match.
+pub(crate) fn another_study(out: &Path, what: &str) -> crate::session::Failed {
+    crate::session::Failed::new(
+        crate::source::SourceMap::new(),
+        vec![crate::diagnostic::Diagnostic::error(
+            "E726",
+            format!("`{}` holds the results of another {what}; --resume continues only the same one", out.display()),
+            crate::source::Span::DUMMY,
+        )
+        .hint("run without --resume to start over in that folder, or give another -o")],
+    )
+}
+
+/// Writes `out/manifest.json` whole: the study's common fields, then `fields`.
+pub(crate) fn write_manifest(
+    study: &Study,
+    out: &Path,
+    command_line: &[String],
+    fields: serde_json::Value,
+) -> Result<(), crate::session::Failed> {
+    let mut m = serde_json::json!({
+        "tensile_version": env!("CARGO_PKG_VERSION"),
+        "git_revision": crate::session::manifest::GIT_REVISION,
+        "command_line": command_line,
+        "study": crate::session::manifest::display_path(&study.path),
+        "study_sha256": study.hash,
+        "conditions": study.conditions.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
+    });
+    if let (Some(m), serde_json::Value::Object(f)) = (m.as_object_mut(), fields) {
+        m.extend(f);
+    }
+    let text = serde_json::to_string_pretty(&m).unwrap_or_default() + "\n";
+    crate::trace::write_atomic(&out.join("manifest.json"), text.as_bytes()).map_err(|e| bad_folder(out, e))
+}
+
 /// A record as the fields of its row (`conditions` names the condition column).
 pub fn row(r: &Record, conditions: &[String]) -> Vec<String> {
-    let mut out = vec![r.run.to_string(), r.candidate.to_string(), conditions.get(r.condition).cloned().unwrap_or_default()];
+    let mut out =
+        vec![r.run.to_string(), r.candidate.to_string(), conditions.get(r.condition).cloned().unwrap_or_default()];
     out.extend(r.values.iter().cloned());
     out.extend([r.seed.to_string(), r.status.as_str().to_string(), r.code.clone(), num(r.score)]);
     for f in SUMMARY_FIELDS {
@@ -104,7 +150,8 @@ impl Journal {
         let fresh = !resume || !path.is_file();
         // A row cut short by a kill is ended, so the next row starts on its own line.
         let cut = !fresh && std::fs::read(&path).is_ok_and(|b| b.last().is_some_and(|&c| c != b'\n'));
-        let mut file = std::fs::OpenOptions::new().create(true).append(!fresh).write(true).truncate(fresh).open(&path)?;
+        let mut file =
+            std::fs::OpenOptions::new().create(true).append(!fresh).write(true).truncate(fresh).open(&path)?;
         if fresh {
             let mut h = header(study);
             h.push(END.into());

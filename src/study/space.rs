@@ -114,7 +114,9 @@ impl Dimension {
     fn grid(&self) -> Vec<f64> {
         let n = match &self.domain {
             Domain::Choices(c) => return (0..c.len()).map(|i| (i as f64 + 0.5) / c.len() as f64).collect(),
-            Domain::Range { min, max, step: Some(s), log: false } => self.levels.min(((max - min) / s + 1e-9) as usize + 1),
+            Domain::Range { min, max, step: Some(s), log: false } => {
+                self.levels.min(((max - min) / s + 1e-9) as usize + 1)
+            }
             Domain::Range { .. } => self.levels,
         };
         if n <= 1 {
@@ -226,7 +228,10 @@ mod tests {
         assert_eq!(range(0.0, 1.0, false, Some(0.1)).text(0.31), "0.3");
         assert_eq!(range(1.0, 10.0, false, Some(1.0)).text(1.0), "10");
         let c = Dimension { domain: Domain::Choices(vec!["a".into(), "b".into()]), ..log.clone() };
-        assert_eq!((c.text(0.0), c.text(0.49), c.text(0.5), c.text(1.0)), ("a".into(), "a".into(), "b".into(), "b".into()));
+        assert_eq!(
+            (c.text(0.0), c.text(0.49), c.text(0.5), c.text(1.0)),
+            ("a".into(), "a".into(), "b".into(), "b".into())
+        );
         assert_eq!(c.unit_of("b"), Some(0.75));
         assert!((log.unit_of("10").unwrap() - 0.5).abs() < 1e-12);
     }

@@ -9,7 +9,7 @@
 
 use super::eval::{map, Evaluator, Record};
 use super::file::{Design, Study};
-use super::results::{self, CandidateRow, Journal};
+use super::results::{self, bad_folder, CandidateRow, Journal};
 use super::space;
 use crate::session::Failed;
 use crate::trace::write_atomic;
@@ -65,19 +65,14 @@ pub fn design(study: &Study) -> Result<Vec<Vec<f64>>, Failed> {
     let (n, s) = (study.dims.len(), &study.sweep);
     Ok(match s.design {
         Design::Grid => space::grid(&study.dims).ok_or_else(|| {
-            Failed::message("E723", format!("the grid has more than {} points; use fewer `levels` or design = \"lhs\"", space::MAX_GRID))
+            Failed::message(
+                "E723",
+                format!("the grid has more than {} points; use fewer `levels` or design = \"lhs\"", space::MAX_GRID),
+            )
         })?,
         Design::Random => space::random(n, s.samples, s.seed),
         Design::Lhs => space::latin_hypercube(n, s.samples, s.seed),
     })
-}
-
-fn bad_folder(out: &Path, e: impl std::fmt::Display) -> Failed {
-    Failed::usage(crate::diagnostic::Diagnostic::error(
-        "E713",
-        format!("cannot write the study folder `{}`: {e}", out.display()),
-        crate::source::Span::DUMMY,
-    ))
 }
 
 /// Runs the sweep of `study`.
@@ -102,7 +97,9 @@ pub fn sweep(study: &Study, opts: &SweepOptions, mut progress: impl FnMut(&Progr
     let jpath = opts.out.join(results::JOURNAL);
     let mut done: BTreeMap<usize, Record> =
         if opts.resume { results::read_records(&jpath, study, &names, true) } else { BTreeMap::new() };
-    done.retain(|run, r| r.candidate < points.len() && r.candidate % n == k - 1 && r.candidate * per + r.condition == *run);
+    done.retain(|run, r| {
+        r.candidate < points.len() && r.candidate % n == k - 1 && r.candidate * per + r.condition == *run
+    });
     let resumed = done.len();
     for stale in [results::RESULTS, results::CANDIDATES] {
         let _ = std::fs::remove_file(opts.out.join(stale));
@@ -146,15 +143,7 @@ fn check_resume(study: &Study, opts: &SweepOptions) -> Result<(), Failed> {
     if same {
         Ok(())
     } else {
-        Err(Failed::new(
-            crate::source::SourceMap::new(),
-            vec![crate::diagnostic::Diagnostic::error(
-                "E726",
-                format!("`{}` holds the results of another study or shard; --resume continues only the same one", opts.out.display()),
-                crate::source::Span::DUMMY,
-            )
-            .hint("run without --resume to start over in that folder, or give another -o")],
-        ))
+        Err(results::another_study(&opts.out, "study or shard"))
     }
 }
 
@@ -175,7 +164,8 @@ fn finish(
     let text = results::csv_text(&results::header(study), done.values().map(|r| results::row(r, &names)));
     write_atomic(&out.join(results::RESULTS), &text).map_err(|e| bad_folder(out, e))?;
     let rows = results::candidates(study, done);
-    write_atomic(&out.join(results::CANDIDATES), &results::candidates_csv(study, &rows)).map_err(|e| bad_folder(out, e))?;
+    write_atomic(&out.join(results::CANDIDATES), &results::candidates_csv(study, &rows))
+        .map_err(|e| bad_folder(out, e))?;
     let best = results::best(study, &rows);
     write_manifest(study, opts, out, candidates, best, true)?;
     Ok(SweepReport {
@@ -197,17 +187,11 @@ fn write_manifest(
     complete: bool,
 ) -> Result<(), Failed> {
     let names: Vec<&str> = study.dims.iter().map(|d| d.target.name()).collect();
-    let m = serde_json::json!({
+    let fields = serde_json::json!({
         "kind": "sweep",
-        "tensile_version": env!("CARGO_PKG_VERSION"),
-        "git_revision": crate::session::manifest::GIT_REVISION,
-        "command_line": opts.command_line,
-        "study": crate::session::manifest::display_path(&study.path),
-        "study_sha256": study.hash,
         "design": format!("{:?}", study.sweep.design).to_lowercase(),
         "design_seed": study.sweep.seed,
         "candidates": candidates,
-        "conditions": study.conditions.iter().map(|c| c.name.clone()).collect::<Vec<_>>(),
         "searched": names,
         "shard": shard_json(opts.shard),
         "complete": complete,
@@ -217,8 +201,7 @@ fn write_manifest(
             "score": if b.score.is_finite() { serde_json::json!(b.score) } else { serde_json::Value::Null },
         })),
     });
-    let text = serde_json::to_string_pretty(&m).unwrap_or_default() + "\n";
-    write_atomic(&out.join("manifest.json"), text.as_bytes()).map_err(|e| bad_folder(out, e))
+    results::write_manifest(study, out, &opts.command_line, fields)
 }
 
 /// Merges the folders of a sharded sweep of `study` into `out`; fails (E727) when a shard is
