@@ -262,7 +262,7 @@ fn build(cx: &mut Ctx, path: &Path, base: Scenario, raw: Raw) -> Option<Study> {
     // Params then defines, each in natural order (φ2 before φ10).
     dims.sort_by(|a, b| {
         let kind = |t: &Target| matches!(t, Target::Define(_));
-        kind(&a.target).cmp(&kind(&b.target)).then_with(|| natural(a.target.name(), b.target.name()))
+        kind(&a.target).cmp(&kind(&b.target)).then_with(|| super::space::natural(a.target.name(), b.target.name()))
     });
     let conditions = conditions(cx, raw.condition.unwrap_or_default(), "c");
     let holdout = conditions_or_none(cx, raw.holdout.unwrap_or_default());
@@ -371,35 +371,6 @@ fn dimension(cx: &mut Ctx, target: Target, v: Spanned<toml::Value>) -> Option<Di
         domain: Domain::Range { min, max, log: log == Some(Some(true)), step: step.flatten() },
         levels,
     })
-}
-
-/// Compares names with their runs of digits as numbers.
-pub fn natural(a: &str, b: &str) -> std::cmp::Ordering {
-    fn split(s: &str) -> Vec<(bool, String)> {
-        let mut out: Vec<(bool, String)> = Vec::new();
-        for c in s.chars() {
-            let d = c.is_ascii_digit();
-            match out.last_mut() {
-                Some((k, run)) if *k == d => run.push(c),
-                _ => out.push((d, c.to_string())),
-            }
-        }
-        out
-    }
-    let (x, y) = (split(a), split(b));
-    for (p, q) in x.iter().zip(&y) {
-        let o = match (p, q) {
-            ((true, m), (true, n)) => {
-                let (m, n) = (m.trim_start_matches('0'), n.trim_start_matches('0'));
-                m.len().cmp(&n.len()).then_with(|| m.cmp(n))
-            }
-            _ => p.1.cmp(&q.1),
-        };
-        if o.is_ne() {
-            return o;
-        }
-    }
-    x.len().cmp(&y.len()).then_with(|| a.cmp(b))
 }
 
 fn choice_text(v: &toml::Value) -> Option<String> {
