@@ -41,6 +41,11 @@ pub struct Classes {
     pub n_discrete: u32,
     /// Variables some event sets (their readers can change between steps).
     pub set_target: Vec<bool>,
+    /// For each element of a matrix variable whose constraint reads other elements of it:
+    /// the group's first element and size. The group is computed as one node (every
+    /// element's unconstrained value, then every constraint, then the assignments), so each
+    /// constraint reads the whole matrix unconstrained, as Codyn does.
+    pub group: Vec<Option<(VarId, u32)>>,
 }
 
 impl Classes {
@@ -109,13 +114,50 @@ pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
     }
     let mut set_target = vec![false; n];
     net.events.iter().flat_map(|e| e.sets.iter()).for_each(|(v, _)| set_target[v.0 as usize] = true);
-    let classes = Classes { kind, states, n_discrete, deriv_actions, direct_actions, set_target };
+    let group = constraint_groups(net, &kind);
+    let classes = Classes { kind, states, n_discrete, deriv_actions, direct_actions, set_target, group };
     check_derivs(net, &classes, &mut errs);
     if errs.is_empty() {
         Ok(classes)
     } else {
         Err(errs)
     }
+}
+
+/// The constrained matrix variables whose constraints read other elements of the matrix
+/// (elements are consecutive variables of one node, name and kind).
+fn constraint_groups(net: &Network, kind: &[Kind]) -> Vec<Option<(VarId, u32)>> {
+    let vars = &net.variables;
+    let mut group = vec![None; vars.len()];
+    let mut i = 0;
+    while i < vars.len() {
+        let v = &vars[i];
+        let len = v.element.map_or(1, |e| (e.rows * e.cols) as usize);
+        let same = |j: usize| {
+            let (w, k) = (&vars[j], j - i);
+            w.node == v.node
+                && w.name == v.name
+                && w.element.is_some_and(|e| (e.col * e.rows + e.row) as usize == k)
+                && std::mem::discriminant(&kind[j]) == std::mem::discriminant(&kind[i])
+                && w.constraint.is_some()
+        };
+        if len < 2 || i + len > vars.len() || !(i..i + len).all(same) {
+            i += 1;
+            continue;
+        }
+        let range = i as u32..(i + len) as u32;
+        let mut reads_other = false;
+        for j in i..i + len {
+            if let Some(c) = &vars[j].constraint {
+                c.visit_vars(&mut |u, d| reads_other |= !d && u.0 != j as u32 && range.contains(&u.0));
+            }
+        }
+        if reads_other {
+            (i..i + len).for_each(|j| group[j] = Some((VarId(i as u32), len as u32)));
+        }
+        i += len;
+    }
+    group
 }
 
 /// E304 for every `x'` with x not a state.

@@ -120,11 +120,11 @@ impl Graph {
         }
     }
 
-    /// The node a read depends on, if it is computed in this graph. `own` is the variable
-    /// whose constraint is being read (its raw value is not a dependency).
-    fn read_node(&self, c: &Classes, r: Read, own: Option<VarId>) -> Option<u32> {
+    /// The node a read depends on, if it is computed in this graph. `own` is the range of
+    /// variables whose constraint is being read (their raw values are not dependencies).
+    fn read_node(&self, c: &Classes, r: Read, own: Option<Own>) -> Option<u32> {
         let id = match r {
-            Read::Var(u) if Some(u) == own => return None,
+            Read::Var(u) if own.is_some_and(|(first, len)| (first.0..first.0 + len).contains(&u.0)) => return None,
             Read::Var(u) => match c.state_index(u) {
                 Some(s) if !self.init => self.id(Node::Proj(s)),
                 _ => u.0,
@@ -138,33 +138,73 @@ impl Graph {
     }
 }
 
+/// The variables a constraint may read unconstrained: its own, or its whole matrix group.
+pub type Own = (VarId, u32);
+
+/// The group of a value or projection node: (first element, size), if it is one.
+pub fn group_of(c: &Classes, n: Node) -> Option<(VarId, u32)> {
+    match n {
+        Node::Val(v) => c.group[v.0 as usize],
+        Node::Proj(i) => c.group[c.states[i as usize].0 as usize],
+        _ => None,
+    }
+}
+
+/// The same kind of node for another variable of a group.
+pub fn member_node(c: &Classes, n: Node, v: VarId) -> Node {
+    match (n, c.state_index(v)) {
+        (Node::Proj(_), Some(i)) => Node::Proj(i),
+        _ => Node::Val(v),
+    }
+}
+
 /// Whether a direct variable has an action that is always active.
 pub fn has_ungated(net: &Network, acts: &[usize]) -> bool {
     acts.iter().any(|&a| net.actions[a].gate.is_none())
 }
 
-/// The expressions a node is computed from, each with the variable whose raw value it may
-/// read without depending on it (a constraint's own variable).
-pub fn node_exprs<'a>(net: &'a Network, c: &Classes, n: Node) -> Vec<(&'a Expr, Option<VarId>)> {
-    let acts = |a: &[usize]| a.iter().map(|&a| (&net.actions[a].expr, None)).collect::<Vec<_>>();
-    match n {
+/// The expressions a node is computed from, each with the variables whose raw values it may
+/// read without depending on them (a constraint's own variable, or its matrix group). The
+/// first element of a group is computed from every element's expressions; the others from
+/// none (they depend on the first, see [`build`]).
+pub fn node_exprs<'a>(net: &'a Network, c: &Classes, n: Node) -> Vec<(&'a Expr, Option<Own>)> {
+    match group_of(c, n) {
+        Some((first, len)) if member_node(c, n, first) == n => (first.0..first.0 + len)
+            .flat_map(|v| own_exprs(net, c, member_node(c, n, VarId(v)), (first, len)))
+            .collect(),
+        Some(_) => Vec::new(),
+        None => match n {
+            Node::Val(v) => own_exprs(net, c, n, (v, 1)),
+            Node::Proj(i) => own_exprs(net, c, n, (c.states[i as usize], 1)),
+            _ => plain_exprs(net, c, n),
+        },
+    }
+}
+
+fn own_exprs<'a>(net: &'a Network, c: &Classes, n: Node, own: Own) -> Vec<(&'a Expr, Option<Own>)> {
+    let mut out = Vec::new();
+    let v = match n {
         Node::Val(v) => {
-            let var = net.var(v);
             let direct = &c.direct_actions[v.0 as usize];
-            let mut out = acts(direct);
+            out.extend(direct.iter().map(|&a| (&net.actions[a].expr, None)));
             if !has_ungated(net, direct) {
-                out.push((&var.expr, None));
+                out.push((&net.var(v).expr, None));
             }
-            out.extend(var.constraint.iter().map(|e| (e, Some(v))));
-            out
+            v
         }
-        Node::DSum(i) => acts(&c.deriv_actions[i as usize]),
-        Node::Proj(i) => {
-            let v = c.states[i as usize];
-            net.var(v).constraint.iter().map(|e| (e, Some(v))).collect()
-        }
+        Node::Proj(i) => c.states[i as usize],
+        _ => return plain_exprs(net, c, n),
+    };
+    out.extend(net.var(v).constraint.iter().map(|e| (e, Some(own))));
+    out
+}
+
+fn plain_exprs<'a>(net: &'a Network, c: &Classes, n: Node) -> Vec<(&'a Expr, Option<Own>)> {
+    match n {
+        Node::DSum(i) => c.deriv_actions[i as usize].iter().map(|&a| (&net.actions[a].expr, None)).collect(),
         Node::Delay(k) => vec![(&net.delays[k as usize].initial, None)],
         Node::Mat(b) => net.blocks[b as usize].args.iter().flat_map(|a| a.elems.iter()).map(|e| (e, None)).collect(),
+        Node::Val(_) | Node::Proj(_) => Vec::new(),
     }
 }
 
@@ -190,7 +230,14 @@ pub fn build(net: &Network, c: &Classes, init: bool) -> Graph {
             continue;
         }
         let mut deps = Vec::new();
-        for (e, own) in node_exprs(net, c, g.node(id)) {
+        let n = g.node(id);
+        if let Some((first, _)) = group_of(c, n) {
+            let head = g.id(member_node(c, n, first));
+            if head != id {
+                deps.push(head);
+            }
+        }
+        for (e, own) in node_exprs(net, c, n) {
             visit_reads(e, &mut |r| {
                 if let Some(d) = g.read_node(c, r, own) {
                     if !deps.contains(&d) {

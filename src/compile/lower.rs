@@ -6,7 +6,7 @@
 
 use super::classify::{Classes, Kind};
 use super::emit::{Emitter, CONST_TAG, INDEX_MASK, TEMP_TAG};
-use super::graph::{node_exprs, visit_reads, Graph, Node, Read};
+use super::graph::{group_of, node_exprs, visit_reads, Graph, Node, Read};
 use super::nodes::{emit_node, Ctx};
 use super::tables;
 use crate::ir::program::{Block, Layout, MachineInfo, Program, Slot, StateInfo, DT_SLOT};
@@ -143,9 +143,13 @@ fn varying(net: &Network, c: &Classes, g: &Graph, order: &[Node]) -> Vec<bool> {
     let mut var = vec![false; g.deps.len()];
     for &n in order {
         let id = g.id(n) as usize;
-        let mut changes = match n {
-            Node::DSum(_) | Node::Proj(_) => true,
-            Node::Val(v) => c.direct_actions[v.0 as usize].iter().any(|&a| net.actions[a].gate.is_some()),
+        let gated = |v: u32| c.direct_actions[v as usize].iter().any(|&a| net.actions[a].gate.is_some());
+        let mut changes = match (n, group_of(c, n)) {
+            (Node::DSum(_) | Node::Proj(_), _) => true,
+            (Node::Val(v), None) => gated(v.0),
+            // A matrix group: computed whole by its first element.
+            (Node::Val(v), Some((first, _))) if v != first => var[first.0 as usize],
+            (Node::Val(_), Some((first, len))) => (first.0..first.0 + len).any(gated),
             _ => false,
         };
         for (e, _) in node_exprs(net, c, n) {

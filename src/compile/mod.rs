@@ -63,6 +63,11 @@ fn is_init_only(c: &Classes, n: Node) -> bool {
 }
 
 fn node_name(net: &Network, c: &Classes, n: Node) -> String {
+    if let Some((first, _)) = graph::group_of(c, n) {
+        let path = &net.var(first).path;
+        let whole = path.split_once('[').map_or(path.as_str(), |(p, _)| p);
+        return format!("{whole} (all its elements: its constraint reads the whole matrix)");
+    }
     match n {
         Node::Val(v) => net.var(v).path.clone(),
         Node::DSum(i) => format!("{}'", net.var(c.states[i as usize]).path),

@@ -8,9 +8,9 @@
 
 use super::classify::Classes;
 use super::emit::{self, Emitter};
-use super::graph::{has_ungated, Node};
+use super::graph::{group_of, has_ungated, member_node, Node};
 use crate::ir::program::{Block, Instr, Slot, SpanEntry, Target};
-use crate::ir::Expr;
+use crate::ir::{Expr, VarId};
 use crate::model::network::{ActionKind, Network};
 use crate::source::Span;
 
@@ -47,37 +47,34 @@ pub fn node_span(net: &Network, c: &Classes, n: Node) -> Span {
 pub fn emit_node(em: &mut Emitter, cx: &Ctx, n: Node, b: &mut Block) {
     let start = b.code.len() as u32;
     let (net, c) = (cx.net, cx.c);
-    let target = match n {
-        Node::Val(v) => {
-            let slot = em.var_slot(v);
-            let acts = &c.direct_actions[v.0 as usize];
-            if acts.is_empty() {
-                em.expr_into(&emit::fold(&net.var(v).expr), slot, &mut b.code);
-            } else {
-                emit_direct(em, cx, acts, &net.var(v).expr, slot, &mut b.code);
-            }
-            em.reset_temps();
+    let target = match (n, group_of(c, n)) {
+        (Node::Val(_) | Node::Proj(_), Some(group)) => {
+            emit_group(em, cx, n, group, b);
+            Target::Value(group.0)
+        }
+        (Node::Val(v), None) => {
+            emit_raw(em, cx, v, &mut b.code);
             if let Some(k) = &net.var(v).constraint {
-                em.expr_into(&emit::fold(k), slot, &mut b.code);
+                em.expr_into(&emit::fold(k), em.var_slot(v), &mut b.code);
             }
             Target::Value(v)
         }
-        Node::DSum(i) => {
+        (Node::DSum(i), _) => {
             emit_sum(em, cx, &c.deriv_actions[i as usize], cx.derivs + i, &mut b.code);
             Target::Derivative(c.states[i as usize])
         }
-        Node::Proj(i) => {
+        (Node::Proj(i), _) => {
             let v = c.states[i as usize];
             if let Some(k) = &net.var(v).constraint {
                 em.expr_into(&emit::fold(k), em.var_slot(v), &mut b.code);
             }
             Target::Value(v)
         }
-        Node::Delay(k) => {
+        (Node::Delay(k), _) => {
             em.expr_into(&emit::fold(&net.delays[k as usize].initial), cx.delay_slot[k as usize], &mut b.code);
             Target::Delay(k)
         }
-        Node::Mat(m) => {
+        (Node::Mat(m), _) => {
             for (arg, &base) in net.blocks[m as usize].args.iter().zip(&cx.mat_args[m as usize]) {
                 for (j, e) in arg.elems.iter().enumerate() {
                     em.expr_into(&emit::fold(e), base + j as u32, &mut b.code);
@@ -91,6 +88,39 @@ pub fn emit_node(em: &mut Emitter, cx: &Ctx, n: Node, b: &mut Block) {
     em.reset_temps();
     let span = node_span(net, c, n);
     b.spans.push(SpanEntry { start, end: b.code.len() as u32, target, span });
+}
+
+/// The unconstrained value of `v` into its slot: its expression, or its direct actions.
+fn emit_raw(em: &mut Emitter, cx: &Ctx, v: VarId, code: &mut Vec<Instr>) {
+    let slot = em.var_slot(v);
+    let acts = &cx.c.direct_actions[v.0 as usize];
+    if acts.is_empty() {
+        em.expr_into(&emit::fold(&cx.net.var(v).expr), slot, code);
+    } else {
+        emit_direct(em, cx, acts, &cx.net.var(v).expr, slot, code);
+    }
+    em.reset_temps();
+}
+
+/// A matrix whose constraint reads other elements, computed whole by its first element's
+/// node (the other elements' nodes emit nothing): every element's unconstrained value (for a
+/// value node; a projection starts from the states), then every element's constraint into a
+/// temporary, then the assignments, so each constraint reads the matrix unconstrained.
+fn emit_group(em: &mut Emitter, cx: &Ctx, n: Node, (first, len): (VarId, u32), b: &mut Block) {
+    if member_node(cx.c, n, first) != n {
+        return;
+    }
+    let members = (first.0..first.0 + len).map(VarId);
+    if matches!(n, Node::Val(_)) {
+        members.clone().for_each(|v| emit_raw(em, cx, v, &mut b.code));
+    }
+    let temps: Vec<(Slot, Slot)> = members.clone().map(|v| (em.var_slot(v), em.temp())).collect();
+    for (v, &(_, t)) in members.zip(&temps) {
+        if let Some(k) = &cx.net.var(v).constraint {
+            em.expr_into(&emit::fold(k), t, &mut b.code);
+        }
+    }
+    b.code.extend(temps.into_iter().map(|(slot, t)| Instr::Copy { dst: slot, a: t }));
 }
 
 /// A direct variable: 0, then each active `+=` adds and each active `<=` overwrites, in

@@ -84,15 +84,16 @@ impl Builder<'_> {
                 }
                 out
             }
-            "nodes" => keep(list, |o| matches!(o, Obj::Node(n) if n != 0)),
+            "nodes" => keep(list, |o| matches!(o, Obj::Node(n) if n != 0 && !self.tree.nodes[n].import)),
+            "imports" => keep(list, |o| matches!(o, Obj::Node(n) if self.tree.nodes[n].import)),
             "edges" => keep(list, |o| matches!(o, Obj::Edge(_))),
             "variables" => keep(list, |o| matches!(o, Obj::Var(..))),
             "actions" => keep(list, |o| matches!(o, Obj::Action(..))),
             "functions" => keep(list, |o| matches!(o, Obj::Func(..))),
             "objects" => keep(list, |o| matches!(o, Obj::Node(_) | Obj::Edge(_) | Obj::Func(..) | Obj::Event(..))),
-            // Imports are plain nodes in tensile, and nothing built lives inside the template
-            // group; `ifstr`/`notstr` are broken in Codyn (always empty).
-            "imports" | "templates" | "ifstr" | "notstr" => Vec::new(),
+            // Nothing a selector reaches lives inside the template group (templates are
+            // replayed into instances); `ifstr`/`notstr` are broken in Codyn (always empty).
+            "templates" | "ifstr" | "notstr" => Vec::new(),
             "input" | "output" => list
                 .iter()
                 .filter_map(|e| match e.obj {

@@ -162,6 +162,7 @@ impl Builder<'_> {
         let Some(file) = self.read_cdn(path) else { return };
         let Some(ns) = self.expand(name).and_then(|mut v| v.pop()) else { return };
         let child = self.tree.child_or_new(n, &ns.text, name.span);
+        self.tree.nodes[child].import = true;
         let (canon, shown) = file.1;
         self.includes.push(canon);
         self.include_names.push(shown);

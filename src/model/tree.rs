@@ -138,6 +138,9 @@ pub struct TNode {
     pub span: Span,
     /// Doc lines.
     pub doc: Vec<String>,
+    /// Made by `import "file" as "name"` (Codyn's Import class: `imports` keeps it, `nodes`
+    /// does not).
+    pub import: bool,
 }
 
 /// An event while building (texts already macro-expanded).
@@ -198,6 +201,7 @@ impl TNode {
             interfaces: vec![],
             span,
             doc: vec![],
+            import: false,
         }
     }
 

@@ -180,6 +180,37 @@ fn primary(p: Pair<Rule>, pos: &Pos) -> Res {
             }
             Ok(ExprAst { kind: ExprKind::Matrix(rows), span })
         }
+        Rule::e_symbolic => {
+            let mut it = q.into_inner();
+            let op = it.next().expect("symbolic operator").as_str();
+            let mut parts = it.map(|x| ternary(x, pos)).collect::<Result<Vec<_>, _>>()?;
+            if op == "simplify" && parts.len() == 1 {
+                return Ok(parts.pop().expect("one part"));
+            }
+            Err(Diagnostic::error("E105", format!("the symbolic operator `{op}[...]` is not supported"), span)
+                .label("Codyn's symbolic operator")
+                .hint("write the derivative out by hand (`expr'` and `dt[expr]` give time derivatives); `simplify[expr]` is expr"))
+        }
+        Rule::e_dt => {
+            let mut it = q.into_inner();
+            let mut e = ternary(it.next().expect("dt expression"), pos)?;
+            let order = match it.next() {
+                Some(n) => match n.as_str().parse::<u32>() {
+                    Ok(k @ 1..=8) => k,
+                    _ => {
+                        let at = pos.span(&n);
+                        return Err(Diagnostic::error("E103", format!("bad derivative order `{}`", n.as_str()), at)
+                            .label("an order from 1 to 8")
+                            .hint("`dt[x, 2]` is the second time derivative of x"));
+                    }
+                },
+                None => 1,
+            };
+            for _ in 0..order {
+                e = ExprAst { kind: ExprKind::Prime(Box::new(e)), span };
+            }
+            Ok(e)
+        }
         Rule::e_delayed => {
             let parts = q.into_inner().map(|x| ternary(x, pos)).collect::<Result<Vec<_>, _>>()?;
             let mut it = parts.into_iter();
