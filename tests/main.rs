@@ -13,6 +13,7 @@ mod lang_objects;
 mod lang_runtime;
 mod lang_vm;
 mod plot;
+mod record;
 mod repro;
 mod robot;
 mod study;

@@ -203,7 +203,7 @@ impl Sim {
     fn session(&self, duration: f64, record: bool, monitor: &[String]) -> Result<Session, Failed> {
         let mut spec = self.spec.clone();
         spec.duration = duration;
-        spec.record_trace = record;
+        spec.record = if record { tensile::session::Record::default() } else { tensile::session::Record::none() };
         spec.monitor.extend(monitor.iter().cloned());
         match &self.controller {
             Some(c) => Session::with_controller(&spec, c),

@@ -12,8 +12,9 @@ use std::time::Instant;
 /// Arguments of `tensile bench`.
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
-    /// Which benchmark: lang, plant, sim (controller + plant), study (sweep throughput) or all.
-    #[arg(default_value = "all", value_parser = ["lang", "plant", "sim", "study", "all"])]
+    /// Which benchmark: lang, plant, sim (controller + plant), study (sweep throughput),
+    /// trace (recording and writing the trace) or all.
+    #[arg(default_value = "all", value_parser = ["lang", "plant", "sim", "study", "trace", "all"])]
     pub which: String,
     /// Fewer steps (a smoke run, numbers less stable).
     #[arg(long)]
@@ -33,6 +34,9 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
     }
     if a.which == "study" || a.which == "all" {
         print!("{}", super::bench_study::study_bench(a.quick)?);
+    }
+    if a.which == "trace" || a.which == "all" {
+        print!("{}", super::bench_trace::trace_bench(a.quick)?);
     }
     Ok(0)
 }

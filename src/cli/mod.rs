@@ -10,6 +10,7 @@ mod bench;
 mod bench_lang;
 mod bench_plant;
 mod bench_study;
+mod bench_trace;
 mod check;
 mod completions;
 mod experiments;

@@ -64,6 +64,14 @@ pub struct SimArgs {
     /// Also write the 3D replay page (view.html) into the output folder.
     #[arg(long)]
     pub view: bool,
+    /// Columns of trace.csv, comma-separated sets: default (what the plots and the replay page
+    /// need), summary (time, com.pos), com, payload, strings, nodes, commands, all, or none
+    /// (no trace). `time`, `com.pos` and the `-m` variables are always in it.
+    #[arg(long, value_name = "SETS")]
+    pub record: Option<String>,
+    /// Record a row every N controller steps (the first and the last step always).
+    #[arg(long, value_name = "N")]
+    pub record_every: Option<u32>,
 }
 
 /// `tensile ports`.
@@ -89,6 +97,17 @@ impl SimArgs {
             out: self.out.clone(),
             plot: self.plot,
             view: self.view,
+            record: match &self.record {
+                Some(text) => Some(
+                    crate::session::Record::parse_sets(text)
+                        .map_err(|m| super::UsageError(format!("--record: {m}")))?,
+                ),
+                None => None,
+            },
+            record_every: match self.record_every {
+                Some(0) => return Err(super::UsageError("--record-every must be at least 1".into()).into()),
+                n => n,
+            },
         })
     }
 
@@ -115,8 +134,18 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     let spec = args.spec(r)?;
     let out =
         OutputDir::new(spec.outputs.dir.clone().unwrap_or_else(|| PathBuf::from("out"))).map_err(|f| r.failed(f))?;
+    check_record(&spec)?;
     let mut session = Session::new(&spec).map_err(|f| r.failed(f))?;
     report_warnings(&session, r);
+    // The trace goes to disk while the run goes (bounded memory whatever the duration).
+    let streamed = match spec.record.any() {
+        true => {
+            let (file, tmp) = out.trace_stream()?;
+            session.stream_to(Box::new(file));
+            Some(tmp)
+        }
+        false => None,
+    };
     let label = session.controller().map_or_else(|| "passive".to_string(), |c| c.file_name());
     let (_, steps) = session.progress();
     let mut progress = r.progress(label, steps, session.dt());
@@ -128,8 +157,8 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     let controller = session.controller().map(|c| crate::session::manifest::display_path(&c.path));
     report_failure(&session, r);
     let outcome = session.finish();
-    let scene = crate::sim::scene::scene(&model, &title, scene_bounds(&outcome.trace));
-    let trace_path = out.write_run(&outcome, &manifest, &scene)?;
+    let scene = crate::sim::scene::scene(&model, &title, outcome.com_extent);
+    let trace_path = out.write_run(&outcome, &manifest, &scene, streamed.as_deref())?;
     if let Some(f) = &outcome.failure {
         eprintln!("note: the rows up to the failure are in {}", trace_path.display());
         return Err(anyhow::anyhow!("{}", f.error).context(format!("the simulation stopped at t = {:.3} s", f.time)));
@@ -178,9 +207,22 @@ pub fn report_warnings(session: &Session, r: &Reporter) {
     r.diagnostics(session.sources().unwrap_or(&empty), session.warnings());
 }
 
-/// The horizontal extent of a trace's centre of mass, for the scene's terrain grid.
-pub fn scene_bounds(trace: &crate::trace::Trace) -> [f64; 4] {
-    crate::trace::view::scene::bounds(crate::trace::view::com_path(trace))
+/// `--plot` and `--view` read the trace: refuse a recording they cannot draw before the run.
+fn check_record(spec: &SimSpec) -> anyhow::Result<()> {
+    use crate::session::ColumnSet as C;
+    let has = |want: &[C]| spec.record.sets.iter().any(|s| want.contains(s));
+    if (spec.outputs.plot || spec.outputs.view) && !spec.record.any() {
+        return Err(super::UsageError("--plot and --view need a trace: drop --record none".into()).into());
+    }
+    if spec.outputs.plot && !has(&[C::Default, C::All, C::Commands, C::Strings]) {
+        let msg = "--plot needs the commands or the rest lengths: --record default, all, commands or strings";
+        return Err(super::UsageError(msg.into()).into());
+    }
+    if spec.outputs.view && !has(&[C::Default, C::All]) && !(has(&[C::Nodes]) && has(&[C::Payload])) {
+        let msg = "--view needs the node and payload positions: --record default, all, or nodes,payload";
+        return Err(super::UsageError(msg.into()).into());
+    }
+    Ok(())
 }
 
 /// The optional outputs of a complete run, made from the files in the output folder.

@@ -97,18 +97,60 @@ impl OutputDir {
         Ok(path)
     }
 
+    /// A new temporary file in the folder for a trace to stream into while the run goes
+    /// (`Session::stream_to`); [`OutputDir::write_run`] moves it into place.
+    pub fn trace_stream(&self) -> Result<(std::fs::File, PathBuf), OutputError> {
+        let path = self.path.join(format!(".trace.{}.stream.tmp", std::process::id()));
+        let file =
+            std::fs::File::create(&path).map_err(|error| OutputError { what: "write", path: path.clone(), error })?;
+        Ok((file, path))
+    }
+
     /// Clears the folder, then writes a run's trace and summary (as `.partial` when it
-    /// stopped early), its manifest and its scene; returns the trace's path.
-    pub fn write_run(&self, outcome: &Outcome, manifest: &Manifest, scene: &Scene) -> Result<PathBuf, OutputError> {
+    /// stopped early), its manifest and its scene; returns the trace's path. A trace that
+    /// streamed into `streamed` (from [`OutputDir::trace_stream`]) is moved into place; one
+    /// the run records as no columns (`--record none`) writes no trace file.
+    pub fn write_run(
+        &self,
+        outcome: &Outcome,
+        manifest: &Manifest,
+        scene: &Scene,
+        streamed: Option<&Path>,
+    ) -> Result<PathBuf, OutputError> {
         let partial = outcome.failure.is_some();
         let (t, s) =
             if partial { ("trace.partial.csv", "summary.partial.json") } else { ("trace.csv", "summary.json") };
-        self.clear()?;
-        let trace = self.write(t, &outcome.trace.to_csv())?;
+        let trace = self.path.join(t);
+        if let (Some(tmp), Some(e)) = (streamed, &outcome.trace_error) {
+            let _ = std::fs::remove_file(tmp);
+            let error = std::io::Error::other(e.clone());
+            return Err(OutputError { what: "write", path: trace, error });
+        }
+        let placed = match streamed {
+            Some(tmp) => self.place(tmp, &trace),
+            None => self.clear().and_then(|_| match outcome.trace.columns.is_empty() {
+                true => Ok(()),
+                false => self.write(t, &outcome.trace.to_csv()).map(drop),
+            }),
+        };
+        if let (Err(_), Some(tmp)) = (&placed, streamed) {
+            let _ = std::fs::remove_file(tmp);
+        }
+        placed?;
         self.write(s, summary_json(&outcome.summary).as_bytes())?;
         self.write("manifest.json", manifest.to_json().as_bytes())?;
         self.write("scene.json", (serde_json::to_string(scene).unwrap_or_default() + "\n").as_bytes())?;
         Ok(trace)
+    }
+}
+
+impl OutputDir {
+    /// Syncs a streamed trace, clears the folder and moves the trace to `to`.
+    fn place(&self, tmp: &Path, to: &Path) -> Result<(), OutputError> {
+        let failed = |error| OutputError { what: "write", path: to.to_path_buf(), error };
+        std::fs::File::open(tmp).and_then(|f| f.sync_all()).map_err(failed)?;
+        self.clear()?;
+        std::fs::rename(tmp, to).map_err(failed)
     }
 }
 

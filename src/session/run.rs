@@ -12,6 +12,7 @@
 //! port that is not a view of another. Rows: one at t = 0 and one after every step.
 
 use super::manifest::{Params, RunInfo};
+use super::record::{Record, Rows, Stream};
 use super::{Controller, Failed, SimSpec};
 use crate::diagnostic::Diagnostic;
 use crate::model::network::VarId;
@@ -22,9 +23,6 @@ use crate::sim::RunSummary;
 use crate::source::SourceMap;
 use crate::trace::Trace;
 use std::sync::Arc;
-
-/// The plant ports a controller run records, in column order.
-const RECORDED_PORTS: [&str; 5] = ["com.pos", "payload.pos", "strings.rest", "strings.tension", "nodes.pos"];
 
 /// Why a run stopped early, and when.
 #[derive(Clone, Debug)]
@@ -53,6 +51,11 @@ pub struct Outcome {
     pub failure: Option<Failure>,
     /// Steps, time, start and end of the centre of mass, last body speed.
     pub end: RunSummary,
+    /// The horizontal extent of the centre of mass over every step: [x min, x max, z min,
+    /// z max] (zeros when it was never finite).
+    pub com_extent: [f64; 4],
+    /// Why a streamed trace could not be written whole (see [`Session::stream_to`]).
+    pub trace_error: Option<String>,
 }
 
 enum Engine {
@@ -76,6 +79,8 @@ struct Recorder {
     /// Passive runs: the first `n` plant outputs.
     passive: Option<usize>,
     row: Vec<f64>,
+    /// A row every this many steps.
+    every: usize,
 }
 
 /// One robot run.
@@ -87,6 +92,10 @@ pub struct Session {
     recorder: Recorder,
     trace: Trace,
     record: bool,
+    rows: Rows,
+    /// The step of the last row recorded.
+    recorded: Option<usize>,
+    com_extent: [f64; 4],
     tracker: Tracker,
     steps: usize,
     taken: usize,
@@ -164,8 +173,8 @@ impl Session {
         let model = load_model(spec, &model_params)?;
         let plant = Plant::new(&model).map_err(|e| Failed::new(SourceMap::new(), vec![e.diagnostic()]))?;
         let mut warnings = Vec::new();
-        let (engine, recorder) = match &controller {
-            None => passive(plant),
+        let (engine, mut recorder) = match &controller {
+            None => passive(plant, &spec.record),
             Some(c) => {
                 warnings.extend(c.warnings.iter().cloned());
                 coupled(c, plant, spec, &mut warnings)?
@@ -174,7 +183,11 @@ impl Session {
         let tracker = Tracker::new(engine.plant()).map_err(|e| Failed::message("E521", e.to_string()))?;
         let com_start = com(engine.plant());
         let steps = (spec.duration / engine.plant().dt()).round().max(0.0) as usize;
-        let columns = columns(engine.plant(), &recorder, controller.as_deref());
+        recorder.every = spec.record.every.max(1) as usize;
+        let columns = match spec.record.any() {
+            true => columns(engine.plant(), &recorder, controller.as_deref()),
+            false => Vec::new(),
+        };
         let mut s = Session {
             spec: spec.clone(),
             model,
@@ -182,7 +195,10 @@ impl Session {
             engine,
             recorder,
             trace: Trace::new(columns),
-            record: spec.record_trace,
+            record: spec.record.any(),
+            rows: Rows::Keep,
+            recorded: None,
+            com_extent: [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY],
             tracker,
             steps,
             taken: 0,
@@ -354,13 +370,34 @@ impl Session {
         }
     }
 
-    /// The rows recorded so far.
+    /// The rows recorded so far (none once they stream, see [`Session::stream_to`]).
     pub fn trace(&self) -> &Trace {
         &self.trace
     }
 
+    /// From now on writes the recorded rows as CSV to `out` while the run goes (the header
+    /// and the rows recorded so far first) instead of keeping them: the trace then costs one
+    /// buffer of memory whatever the duration, and [`Outcome::trace`] has the columns but no
+    /// rows. A write error stops the writing, not the run ([`Outcome::trace_error`]).
+    pub fn stream_to(&mut self, out: Box<dyn std::io::Write + Send>) {
+        if self.record {
+            self.rows = Rows::Stream(Stream::start(out, &self.trace));
+            self.trace = Trace::new(self.trace.columns.clone());
+        }
+    }
+
     /// Ends the run: the trace, the figures and the failure, if any.
-    pub fn finish(self) -> Outcome {
+    pub fn finish(mut self) -> Outcome {
+        if self.record && self.recorded != Some(self.taken) {
+            self.record_row();
+        }
+        let trace_error = match &mut self.rows {
+            Rows::Stream(s) => {
+                s.finish();
+                s.error.take()
+            }
+            Rows::Keep => None,
+        };
         let plant = self.engine.plant();
         let speed = plant.bind("bodies.max_speed", Direction::Output).map(|id| plant.output(id)[0]);
         let end = RunSummary {
@@ -370,29 +407,45 @@ impl Session {
             com_end: com(plant),
             max_speed_end: speed.unwrap_or(f64::NAN),
         };
-        Outcome { summary: self.tracker.summary(plant), trace: self.trace, failure: self.failure, end }
+        let e = self.com_extent;
+        let com_extent = if e[0] > e[1] { [0.0; 4] } else { e };
+        let summary = self.tracker.summary(plant);
+        Outcome { summary, trace: self.trace, failure: self.failure, end, com_extent, trace_error }
     }
 
     fn observe(&mut self) {
-        if self.record {
-            let r = &mut self.recorder;
-            r.row.clear();
-            let plant = self.engine.plant();
-            match r.passive {
-                Some(n) => r.row.extend_from_slice(&plant.outputs()[..n]),
-                None => {
-                    r.row.push(plant.time());
-                    for id in &r.ports {
-                        r.row.extend_from_slice(plant.output(*id));
-                    }
-                }
-            }
-            if let Engine::Coupled(c) = &self.engine {
-                r.row.extend(r.vars.iter().map(|v| c.runner.value(*v)));
-            }
-            self.trace.push(&r.row);
+        let [x, _, z] = com(self.engine.plant());
+        if x.is_finite() && z.is_finite() {
+            let e = &mut self.com_extent;
+            *e = [e[0].min(x), e[1].max(x), e[2].min(z), e[3].max(z)];
+        }
+        if self.record && self.taken % self.recorder.every == 0 {
+            self.record_row();
         }
         self.tracker.observe(self.engine.plant());
+    }
+
+    fn record_row(&mut self) {
+        let r = &mut self.recorder;
+        r.row.clear();
+        let plant = self.engine.plant();
+        match r.passive {
+            Some(n) => r.row.extend_from_slice(&plant.outputs()[..n]),
+            None => {
+                r.row.push(plant.time());
+                for id in &r.ports {
+                    r.row.extend_from_slice(plant.output(*id));
+                }
+            }
+        }
+        if let Engine::Coupled(c) = &self.engine {
+            r.row.extend(r.vars.iter().map(|v| c.runner.value(*v)));
+        }
+        match &mut self.rows {
+            Rows::Keep => self.trace.push(&r.row),
+            Rows::Stream(s) => s.push(&r.row),
+        }
+        self.recorded = Some(self.taken);
     }
 }
 
@@ -403,9 +456,22 @@ fn com(plant: &Plant) -> [f64; 3] {
     })
 }
 
-fn passive(plant: Plant) -> (Engine, Recorder) {
+fn passive(plant: Plant, record: &Record) -> (Engine, Recorder) {
     let n = crate::sim::trace_columns(&plant).len();
-    (Engine::Passive(plant), Recorder { ports: Vec::new(), vars: Vec::new(), passive: Some(n), row: Vec::new() })
+    let ports = if record.passive_rows() { Vec::new() } else { recorded_ports(&plant, record) };
+    let passive = record.passive_rows().then_some(n);
+    (Engine::Passive(plant), Recorder { ports, vars: Vec::new(), passive, row: Vec::new(), every: 1 })
+}
+
+/// The output ports a recording takes, bound (view ports left out).
+fn recorded_ports(plant: &Plant, record: &Record) -> Vec<PortId> {
+    let names: Vec<&str> = plant
+        .ports()
+        .iter()
+        .filter(|p| p.dir == Direction::Output && p.alias_of.is_none())
+        .map(|p| p.name.as_str())
+        .collect();
+    record.ports(&names).into_iter().filter_map(|n| plant.bind(n, Direction::Output).ok()).collect()
 }
 
 fn coupled(
@@ -415,7 +481,12 @@ fn coupled(
     warnings: &mut Vec<Diagnostic>,
 ) -> Result<(Engine, Recorder), Failed> {
     let fail = |ds: Vec<Diagnostic>| Failed::new(c.sources.clone(), ds);
-    let monitored = super::select::columns(&c.network, &spec.monitor)
+    // With no `-m`, the default columns are the commands: recorded only when asked for.
+    let monitored = match spec.monitor.is_empty() && !spec.record.commands() {
+        true => Ok(Vec::new()),
+        false => super::select::columns(&c.network, &spec.monitor),
+    };
+    let monitored = monitored
         .map_err(|m| Failed::usage(Diagnostic::error("E712", format!("-m: {m}"), crate::source::Span::DUMMY)))?;
     let compiled = compiled_for(c, &plant).map_err(|e| fail(e.diagnostics()))?;
     let run = Coupled::start(&compiled, plant, spec.controller_seed()).map_err(|e| fail(e.diagnostics()))?;
@@ -428,15 +499,14 @@ fn coupled(
             ),
         ));
     }
-    let mut ports = Vec::new();
-    for name in RECORDED_PORTS {
-        let id = run.plant.bind(name, Direction::Output).map_err(|e| Failed::message("E521", e.to_string()))?;
-        ports.push(id);
+    let ports = recorded_ports(&run.plant, &spec.record);
+    let mut commands: Vec<VarId> = run.bindings.writes.iter().flat_map(|b| b.vars.iter().copied()).collect();
+    if !spec.record.commands() {
+        commands.clear();
     }
-    let commands: Vec<VarId> = run.bindings.writes.iter().flat_map(|b| b.vars.iter().copied()).collect();
     let extra = monitored.into_iter().filter(|v| !commands.contains(v));
     let vars = commands.iter().copied().chain(extra).collect();
-    Ok((Engine::Coupled(Box::new(run)), Recorder { ports, vars, passive: None, row: Vec::new() }))
+    Ok((Engine::Coupled(Box::new(run)), Recorder { ports, vars, passive: None, row: Vec::new(), every: 1 }))
 }
 
 /// The controller compiled for the plant's ports: the cached program when the ports match.

@@ -408,7 +408,7 @@ impl Scenario {
             scenario: Some(self.path.clone()),
             outputs: Outputs { dir: self.out.clone(), plot: self.plot, view: self.view },
             title: self.title.clone(),
-            record_trace: true,
+            record: super::record::Record::default(),
         }
     }
 }

@@ -47,8 +47,8 @@ pub struct SimSpec {
     pub outputs: Outputs,
     /// A one-line title.
     pub title: Option<String>,
-    /// Whether the session keeps the trace (the figures are measured either way).
-    pub record_trace: bool,
+    /// What the session records, and how often (the figures are measured either way).
+    pub record: super::record::Record,
 }
 
 /// The files a run asks for beyond the trace, summary and manifest.
@@ -77,7 +77,7 @@ impl Default for SimSpec {
             scenario: None,
             outputs: Outputs::default(),
             title: None,
-            record_trace: true,
+            record: super::record::Record::default(),
         }
     }
 }
@@ -107,6 +107,10 @@ pub struct Overlay {
     pub plot: bool,
     /// Also write the replay page.
     pub view: bool,
+    /// Replaces the recorded column sets (empty list: no trace).
+    pub record: Option<Vec<super::record::ColumnSet>>,
+    /// Replaces the sampling: a row every this many steps.
+    pub record_every: Option<u32>,
 }
 
 impl SimSpec {
@@ -143,6 +147,12 @@ impl SimSpec {
         self.outputs.dir = o.out.clone().or(self.outputs.dir);
         self.outputs.plot |= o.plot;
         self.outputs.view |= o.view;
+        if let Some(sets) = &o.record {
+            self.record.sets = sets.clone();
+        }
+        if let Some(every) = o.record_every {
+            self.record.every = every.max(1);
+        }
         self
     }
 

@@ -92,7 +92,7 @@ impl<'a> Evaluator<'a> {
     pub fn new(study: &'a Study) -> Evaluator<'a> {
         let mut base = study.base.spec();
         base.outputs = Default::default();
-        base.record_trace = false;
+        base.record = crate::session::Record::none();
         Evaluator { study, base, controllers: Mutex::new(BTreeMap::new()), traces: None }
     }
 
@@ -149,7 +149,8 @@ impl<'a> Evaluator<'a> {
         values: &[String],
     ) -> Record {
         let mut spec = self.spec(values, cond);
-        spec.record_trace = self.traces.is_some();
+        spec.record =
+            if self.traces.is_some() { crate::session::Record::default() } else { crate::session::Record::none() };
         let seed = spec.seed.unwrap_or(crate::session::spec::DEFAULT_SEED);
         let run = candidate * per + condition;
         let mut rec = Record {

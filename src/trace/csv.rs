@@ -12,18 +12,32 @@ use std::path::Path;
 /// The CSV text of a trace.
 pub fn write(t: &Trace) -> Vec<u8> {
     let mut buf = Vec::with_capacity(t.rows() * t.columns.len() * 12 + 64);
-    let header: Vec<String> = t.columns.iter().map(|c| field(c)).collect();
-    let _ = writeln!(buf, "{}", header.join(","));
+    write_header(&mut buf, &t.columns);
+    let mut row = Vec::with_capacity(t.columns.len());
     for r in 0..t.rows() {
-        for (i, col) in t.data.iter().enumerate() {
-            if i > 0 {
-                buf.push(b',');
-            }
-            write_float(&mut buf, col[r]);
-        }
-        buf.push(b'\n');
+        row.clear();
+        row.extend(t.data.iter().map(|col| col[r]));
+        write_row(&mut buf, &row);
     }
     buf
+}
+
+/// Appends the header row of `columns`.
+pub fn write_header(buf: &mut Vec<u8>, columns: &[String]) {
+    let header: Vec<String> = columns.iter().map(|c| field(c)).collect();
+    buf.extend_from_slice(header.join(",").as_bytes());
+    buf.push(b'\n');
+}
+
+/// Appends one row of numbers.
+pub fn write_row(buf: &mut Vec<u8>, row: &[f64]) {
+    for (i, &v) in row.iter().enumerate() {
+        if i > 0 {
+            buf.push(b',');
+        }
+        write_float(buf, v);
+    }
+    buf.push(b'\n');
 }
 
 /// Writes the CSV of a trace to `path` atomically (`-` means stdout; a closed pipe is not an error).
