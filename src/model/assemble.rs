@@ -383,9 +383,11 @@ impl Resolver<'_> {
     }
 
     fn variables(&self, net: &mut Network, pending: &[Pending], constraints: &[Option<Mat>], base: &[u32]) {
+        let mut derived = vec![false; self.slots.len()];
+        pending.iter().filter(|p| p.kind == ActionKind::Derivative).for_each(|p| derived[p.slot] = true);
         for (s, slot) in self.slots.iter().enumerate() {
             let value = slot.value.clone().unwrap_or_else(|| Mat::scalar(Expr::Const(0.0)));
-            let has_deriv = pending.iter().any(|p| p.slot == s && p.kind == ActionKind::Derivative);
+            let has_deriv = derived[s];
             for (k, expr) in value.e.iter().enumerate() {
                 let (r, c) = (k % value.rows, k / value.rows);
                 let single = value.is_scalar();

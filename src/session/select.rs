@@ -10,12 +10,9 @@ use crate::model::network::{ActionKind, Network, VarId};
 
 /// The states of a network (integrated variables and targets of derivative actions), in order.
 pub fn states(net: &Network) -> Vec<VarId> {
-    (0..net.variables.len() as u32)
-        .map(VarId)
-        .filter(|&v| {
-            net.var(v).flags.integrated || net.actions.iter().any(|a| a.target == v && a.kind == ActionKind::Derivative)
-        })
-        .collect()
+    let mut state: Vec<bool> = net.variables.iter().map(|v| v.flags.integrated).collect();
+    net.actions.iter().filter(|a| a.kind == ActionKind::Derivative).for_each(|a| state[a.target.0 as usize] = true);
+    (0..net.variables.len() as u32).map(VarId).filter(|v| state[v.0 as usize]).collect()
 }
 
 /// The variables recorded when no `-m` is given: every `| out` variable, or every state when
