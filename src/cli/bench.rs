@@ -13,8 +13,8 @@ use std::time::Instant;
 #[derive(clap::Args, Debug)]
 pub struct BenchArgs {
     /// Which benchmark: lang, plant, sim (controller + plant), study (sweep throughput),
-    /// trace (recording and writing the trace) or all.
-    #[arg(default_value = "all", value_parser = ["lang", "plant", "sim", "study", "trace", "all"])]
+    /// trace (recording and writing the trace), load (loading time against network size) or all.
+    #[arg(default_value = "all", value_parser = ["lang", "plant", "sim", "study", "trace", "load", "all"])]
     pub which: String,
     /// Fewer steps (a smoke run, numbers less stable).
     #[arg(long)]
@@ -34,6 +34,9 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
     }
     if a.which == "study" || a.which == "all" {
         print!("{}", super::bench_study::study_bench(a.quick)?);
+    }
+    if a.which == "load" || a.which == "all" {
+        print!("{}", super::bench_load::load_bench(a.quick)?);
     }
     if a.which == "trace" || a.which == "all" {
         print!("{}", super::bench_trace::trace_bench(a.quick)?);

@@ -8,6 +8,7 @@
 
 mod bench;
 mod bench_lang;
+mod bench_load;
 mod bench_plant;
 mod bench_study;
 mod bench_trace;

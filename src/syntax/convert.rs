@@ -19,6 +19,8 @@ pub(super) struct Cx<'a> {
     file: FileId,
     text: &'a str,
     errors: Vec<Diagnostic>,
+    /// Byte offsets of the text's newlines (line lookups by binary search: linear loading).
+    newlines: Vec<usize>,
 }
 
 impl Cx<'_> {
@@ -29,13 +31,14 @@ impl Cx<'_> {
     }
 
     fn line_of(&self, byte: usize) -> usize {
-        self.text[..byte.min(self.text.len())].matches('\n').count()
+        self.newlines.partition_point(|&nl| nl < byte.min(self.text.len()))
     }
 }
 
 /// Converts the pairs of rule `file`.
 pub(super) fn file(mut pairs: Pairs<Rule>, file: FileId, text: &str) -> Res<File> {
-    let mut cx = Cx { file, text, errors: Vec::new() };
+    let newlines = text.bytes().enumerate().filter(|&(_, b)| b == b'\n').map(|(i, _)| i).collect();
+    let mut cx = Cx { file, text, errors: Vec::new(), newlines };
     let file_pair = pairs.next().expect("file rule");
     let body = file_pair.into_inner().next().expect("body");
     let (items, doc) = body_items(&mut cx, body);
