@@ -145,54 +145,92 @@ pub(super) enum Rows {
     Stream(Stream),
 }
 
-/// A CSV stream of rows: a buffer flushed to the writer when it grows past a limit. The
-/// first write error is kept and ends the writing (the run goes on; `Outcome` reports it).
+/// A CSV stream of rows, formatted and written on a thread of its own so the run does not
+/// wait for the number writer: rows are handed over in batches through a bounded channel (in
+/// order, one writer: the file is the same bytes as the kept trace's CSV). The first write
+/// error is kept and ends the writing (the run goes on; `Outcome` reports it).
 pub(super) struct Stream {
-    out: Box<dyn Write + Send>,
-    buf: Vec<u8>,
+    batch: Vec<f64>,
+    width: usize,
+    tx: Option<std::sync::mpsc::SyncSender<Vec<f64>>>,
+    writer: Option<std::thread::JoinHandle<Result<(), String>>>,
     pub(super) error: Option<String>,
 }
 
-const FLUSH_AT: usize = 1 << 16;
+/// Rows per batch handed to the writer thread.
+const BATCH_ROWS: usize = 64;
 
 impl Stream {
     /// A stream that starts with the header of `trace` and the rows it holds.
     pub(super) fn start(out: Box<dyn Write + Send>, trace: &Trace) -> Stream {
-        let mut s = Stream { out, buf: Vec::with_capacity(2 * FLUSH_AT), error: None };
-        csv::write_header(&mut s.buf, &trace.columns);
+        let mut head = Vec::new();
+        csv::write_header(&mut head, &trace.columns);
         for r in 0..trace.rows() {
-            csv::write_row(&mut s.buf, &trace.row(r));
+            csv::write_row(&mut head, &trace.row(r));
         }
-        s.flush_if(0);
-        s
+        let width = trace.columns.len();
+        let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<f64>>(16);
+        let writer = std::thread::Builder::new()
+            .name("tensile-trace".into())
+            .spawn(move || write_rows(out, head, width, rx))
+            .ok();
+        let error = writer.is_none().then(|| "cannot start the trace writer thread".to_string());
+        Stream { batch: Vec::with_capacity(width * BATCH_ROWS), width, tx: writer.as_ref().map(|_| tx), writer, error }
     }
 
     /// Appends a row.
     pub(super) fn push(&mut self, row: &[f64]) {
-        csv::write_row(&mut self.buf, row);
-        self.flush_if(FLUSH_AT);
+        debug_assert_eq!(row.len(), self.width);
+        self.batch.extend_from_slice(row);
+        if self.batch.len() >= self.width * BATCH_ROWS {
+            self.send();
+        }
     }
 
-    /// Writes the buffer out when it holds at least `limit` bytes.
-    fn flush_if(&mut self, limit: usize) {
-        if self.buf.len() < limit {
+    fn send(&mut self) {
+        if self.batch.is_empty() {
             return;
         }
-        if self.error.is_none() {
-            if let Err(e) = self.out.write_all(&self.buf) {
-                self.error = Some(e.to_string());
-            }
+        let full = std::mem::replace(&mut self.batch, Vec::with_capacity(self.width * BATCH_ROWS));
+        // A closed channel means the writer stopped at an error, reported by `finish`.
+        if let Some(tx) = &self.tx {
+            let _ = tx.send(full);
         }
-        self.buf.clear();
     }
 
-    /// Writes everything out and flushes the writer.
+    /// Hands over the last rows and waits until everything is written and flushed.
     pub(super) fn finish(&mut self) {
-        self.flush_if(0);
-        if self.error.is_none() {
-            if let Err(e) = self.out.flush() {
-                self.error = Some(e.to_string());
-            }
+        self.send();
+        self.tx = None;
+        if let Some(w) = self.writer.take() {
+            let result = w.join().unwrap_or_else(|_| Err("the trace writer thread panicked".into()));
+            self.error = self.error.take().or(result.err());
         }
     }
+}
+
+impl Drop for Stream {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+/// The writer thread: formats each batch of rows and writes it.
+fn write_rows(
+    mut out: Box<dyn Write + Send>,
+    head: Vec<u8>,
+    width: usize,
+    rx: std::sync::mpsc::Receiver<Vec<f64>>,
+) -> Result<(), String> {
+    let text = |e: std::io::Error| e.to_string();
+    out.write_all(&head).map_err(text)?;
+    let mut buf = Vec::with_capacity(1 << 17);
+    for batch in rx {
+        buf.clear();
+        for row in batch.chunks(width.max(1)) {
+            csv::write_row(&mut buf, row);
+        }
+        out.write_all(&buf).map_err(text)?;
+    }
+    out.flush().map_err(text)
 }
