@@ -35,7 +35,9 @@ use crate::diagnostic::Diagnostic;
 use crate::ir::program::{Program, DT_SLOT, T_SLOT};
 use crate::ir::{BlockOp, Method, VarId};
 use crate::vm::linalg::{MatError, MatScratch};
-use crate::vm::{self, Prepared};
+use crate::vm;
+
+pub use crate::vm::{Engine, Executable};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::Arc;
@@ -66,10 +68,8 @@ pub struct Runner {
     begun: bool,
     /// Whether the program passed `vm::check` against `slots` (blocks run only then).
     valid: bool,
-    /// The init, stage, post and probe blocks, prepared.
-    code: [Prepared; 4],
-    /// Each event's fire block, prepared.
-    fire_code: Vec<Prepared>,
+    /// Every block, prepared for the engine (shared by the runs of one compiled program).
+    exec: Arc<Executable>,
     mat_scratch: Vec<MatScratch>,
     failed: Option<Diagnostic>,
     terminated: bool,
@@ -100,8 +100,23 @@ fn machines_ok(p: &Program) -> bool {
 impl Runner {
     /// A runner for `program` with an explicit method (pass `program.method` for the
     /// network's own choice, or use [`Runner::with_network_method`]) and the seed of its
-    /// random draws. A program whose slots do not fit (a compiler bug) makes `begin` fail.
+    /// random draws, on the default engine. A program whose slots do not fit (a compiler
+    /// bug) makes `begin` fail.
     pub fn new(program: Arc<Program>, method: Method, seed: u64) -> Runner {
+        Runner::with_engine(program, method, seed, Engine::default())
+    }
+
+    /// [`Runner::new`] on `engine` (the interpreter when the JIT is not available, see
+    /// [`Runner::executable`]).
+    pub fn with_engine(program: Arc<Program>, method: Method, seed: u64, engine: Engine) -> Runner {
+        let exec = Arc::new(Executable::new(&program, engine));
+        Runner::with_executable(program, method, seed, exec)
+    }
+
+    /// [`Runner::new`] with blocks already prepared (for any constant table of the same
+    /// program, so runs share one compilation); prepared anew with the same engine when
+    /// they are not `program`'s.
+    pub fn with_executable(program: Arc<Program>, method: Method, seed: u64, exec: Arc<Executable>) -> Runner {
         let l = &program.layout;
         let n = l.n_slots as usize;
         let failed = vm::check(&program)
@@ -109,15 +124,8 @@ impl Runner {
             .map(|e| malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
         let nd = l.n_discrete.min(l.n_states) as usize;
         let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
-        // Allocation order as before blocks had segments: slots, then the code (the memory
-        // layout measurably affects the interpreter's speed).
         let slots = vec![0.0; n];
-        let code = [
-            Prepared::new(&program.init),
-            Prepared::new(&program.stage),
-            Prepared::new(&program.post),
-            Prepared::new(&program.probe),
-        ];
+        let exec = if exec.fits(&program) { exec } else { Arc::new(Executable::new(&program, exec.engine())) };
         let ne = program.events.len();
         Runner {
             method,
@@ -133,8 +141,7 @@ impl Runner {
             cache: None,
             begun: false,
             valid: failed.is_none() && l.n_discrete <= l.n_states && machines_ok(&program),
-            code,
-            fire_code: program.events.iter().map(|e| Prepared::new(&e.fire)).collect(),
+            exec,
             mat_scratch: program.mats.iter().map(MatScratch::new).collect(),
             failed,
             terminated: false,
@@ -285,6 +292,11 @@ impl Runner {
         &self.program
     }
 
+    /// The blocks as prepared (their engine, and why the JIT fell back if it did).
+    pub fn executable(&self) -> &Arc<Executable> {
+        &self.exec
+    }
+
     /// The integration method in use.
     pub fn method(&self) -> Method {
         self.method
@@ -328,12 +340,7 @@ impl Runner {
     /// Runs one block. The program was checked against its slot count in `new` (a failed
     /// check stops `begin`), and `slots` has exactly `n_slots` entries.
     fn exec(&mut self, b: Block) {
-        let code = match b {
-            Block::Init => &self.code[0],
-            Block::Stage => &self.code[1],
-            Block::Post => &self.code[2],
-            Block::Probe => &self.code[3],
-        };
+        let code = &self.exec.blocks[b as usize];
         if self.valid {
             if let Err((m, e)) = code.run(&mut self.slots, &self.program.mats, &mut self.mat_scratch) {
                 self.mat_failed(m, e);
@@ -343,7 +350,7 @@ impl Runner {
 
     /// Runs event `i`'s fire block.
     fn run_fire(&mut self, i: usize) {
-        if let Err((m, e)) = self.fire_code[i].run(&mut self.slots, &self.program.mats, &mut self.mat_scratch) {
+        if let Err((m, e)) = self.exec.fire[i].run(&mut self.slots, &self.program.mats, &mut self.mat_scratch) {
             self.mat_failed(m, e);
         }
     }

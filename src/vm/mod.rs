@@ -1,18 +1,25 @@
 //! vm: executes compiled instruction lists over a flat `f64` slot array.
 //!
-//! Owns: the interpreter loop ([`run`], [`Prepared`]) and the whole-matrix kernels
-//! ([`linalg`]), over blocks prepared once into [`Code`]; the scalar semantics of operators
-//! and built-ins it executes are `ir::scalar` and `ir::builtins`. A block with matrix operations is split into segments at its calls. It
+//! Owns: the interpreter loop ([`Prepared`], [`Code`]), the JIT ([`jit`], the `jit` feature:
+//! the same lists as native code, bit-identical), the choice between them ([`Engine`],
+//! [`Executable`]: every block of a program prepared for one engine) and the whole-matrix
+//! kernels ([`linalg`]); the scalar semantics of operators and built-ins it executes are
+//! `ir::scalar` and `ir::builtins`. A block with matrix operations is split into segments
+//! at its calls ([`segments`]). It
 //! knows nothing about states, stages or time; `integrate` decides which block runs when.
 //! [`check`] verifies that every slot index of a program is in range; no allocation, hashing
 //! or name lookup happens per run (nalgebra's `pinv`/`qr` decompositions excepted).
 
 pub mod code;
+pub mod exec;
+#[cfg(feature = "jit")]
+pub mod jit;
 pub mod linalg;
 
 pub use code::Code;
+pub use exec::{Engine, Executable};
 
-use crate::ir::program::{Block, MatCode, Program};
+use crate::ir::program::{Block, Instr, MatCode, Program};
 use linalg::{MatError, MatScratch};
 
 /// A slot index out of range: the program does not fit its slot array.
@@ -84,25 +91,59 @@ fn check_block(b: &Block, n_slots: u32, n_mats: usize) -> Result<(), BadSlot> {
     Ok(())
 }
 
+/// A block's code segments, split at its matrix calls: each segment with the matrix
+/// operation that runs after it (the last one has none).
+pub fn segments(b: &Block) -> Vec<(&[Instr], Option<u32>)> {
+    let mut parts = Vec::with_capacity(b.calls.len() + 1);
+    let mut from = 0usize;
+    for &(at, m) in &b.calls {
+        let at = (at as usize).clamp(from, b.code.len());
+        parts.push((&b.code[from..at], Some(m)));
+        from = at;
+    }
+    parts.push((&b.code[from..], None));
+    parts
+}
+
+/// A prepared code segment: interpreted, or native.
+#[derive(Clone, Debug)]
+enum Segment {
+    Vm(Code),
+    #[cfg(feature = "jit")]
+    Native(Option<jit::NativeFn>),
+}
+
+impl Segment {
+    #[inline]
+    fn run(&self, s: &mut [f64]) {
+        match self {
+            Segment::Vm(code) => code.run(s),
+            #[cfg(feature = "jit")]
+            Segment::Native(Some(f)) => f.run(s),
+            #[cfg(feature = "jit")]
+            Segment::Native(None) => {}
+        }
+    }
+}
+
 /// A block prepared for running: code segments, each followed by an optional matrix
 /// operation.
 #[derive(Clone, Debug, Default)]
 pub struct Prepared {
-    parts: Vec<(Code, Option<u32>)>,
+    parts: Vec<(Segment, Option<u32>)>,
 }
 
 impl Prepared {
-    /// Splits `b` at its calls and prepares each segment.
+    /// Splits `b` at its calls and prepares each segment for the interpreter.
     pub fn new(b: &Block) -> Prepared {
-        let mut parts = Vec::with_capacity(b.calls.len() + 1);
-        let mut from = 0usize;
-        for &(at, m) in &b.calls {
-            let at = (at as usize).clamp(from, b.code.len());
-            parts.push((Code::new(&b.code[from..at]), Some(m)));
-            from = at;
-        }
-        parts.push((Code::new(&b.code[from..]), None));
-        Prepared { parts }
+        Prepared { parts: segments(b).into_iter().map(|(code, m)| (Segment::Vm(Code::new(code)), m)).collect() }
+    }
+
+    /// The block's segments as native functions (in the order of [`segments`]), each
+    /// followed by its matrix call.
+    #[cfg(feature = "jit")]
+    fn native(b: &Block, fns: impl Iterator<Item = Option<jit::NativeFn>>) -> Prepared {
+        Prepared { parts: fns.zip(segments(b)).map(|(f, (_, m))| (Segment::Native(f), m)).collect() }
     }
 
     /// Runs the block; on a failed matrix operation, stops and returns its index.
