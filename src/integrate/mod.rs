@@ -34,8 +34,8 @@ use crate::compile::error::malformed;
 use crate::diagnostic::Diagnostic;
 use crate::ir::program::{Program, DT_SLOT, T_SLOT};
 use crate::ir::{BlockOp, Method, VarId};
-use crate::vm::linalg::{MatError, MatScratch};
 use crate::vm;
+use crate::vm::linalg::{MatError, MatScratch};
 
 pub use crate::vm::{Engine, Executable};
 use rand_chacha::ChaCha8Rng;

@@ -22,7 +22,13 @@ use cranelift_frontend::{FunctionBuilder, FunctionBuilderContext};
 
 /// Builds the body of `func` (whose signature takes the slot pointer) for `code`, whose
 /// slots are all below `need`.
-pub fn build(func: &mut Function, fctx: &mut FunctionBuilderContext, code: &[Instr], need: usize, target: TargetFrontendConfig) {
+pub fn build(
+    func: &mut Function,
+    fctx: &mut FunctionBuilderContext,
+    code: &[Instr],
+    need: usize,
+    target: TargetFrontendConfig,
+) {
     let cc = target.default_call_conv;
     let ptr_ty = func.signature.params[0].value_type;
     let mut b = FunctionBuilder::new(func, fctx);
