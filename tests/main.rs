@@ -4,6 +4,7 @@ mod codyn;
 mod common;
 mod controllers;
 mod docs;
+mod engines;
 mod examples;
 mod house;
 mod lang_builtins;

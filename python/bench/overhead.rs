@@ -10,7 +10,7 @@
 
 use std::sync::Arc;
 use std::time::Instant;
-use tensile::session::simulate::{method_for, simulate, Range};
+use tensile::session::simulate::{method_for, simulate, Range, RunWith};
 use tensile::session::{Controller, Session, SimSpec};
 use tensile::source::SourceMap;
 
@@ -45,7 +45,7 @@ fn main() {
     let method = method_for(&net, None);
     for (case, range) in [("network hopf 10 steps", "0:0.01:0.1"), ("network hopf 1000 steps", "0:0.01:10")] {
         let range = Range::parse(range, 0.001).unwrap();
-        report(case, best_us(reps * 10, || drop(simulate(&net, program.clone(), method, 1, range, &cols))));
+        report(case, best_us(reps * 10, || drop(simulate(&net, program.clone(), RunWith { method, seed: 1, engine: Default::default() }, range, &cols))));
     }
 
     // Robot runs: `tensile.Simulation()` then `.run(duration, record=...)`, one compiled controller.

@@ -18,7 +18,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex};
 use tensile::diagnostic::{render, Diagnostic, Severity};
 use tensile::model::network::Network as Net;
-use tensile::session::simulate::{method_for, simulate, Range};
+use tensile::session::simulate::{method_for, simulate, Range, RunWith};
 use tensile::session::{Controller, Failed, Manifest, Outcome, Overlay, Scenario, Session, SimSpec};
 use tensile::source::SourceMap;
 use tensile::trace::Trace;
@@ -141,7 +141,8 @@ impl Network {
         let cols = tensile::session::select::columns(&self.net, &monitor)
             .map_err(|m| PyValueError::new_err(format!("monitor: {m}")))?;
         let method = method_for(&self.net, integrator.as_deref());
-        let result = py.detach(|| simulate(&self.net, self.program.clone(), method, seed, range, &cols));
+        let how = RunWith { method, seed, engine: Default::default() };
+        let result = py.detach(|| simulate(&self.net, self.program.clone(), how, range, &cols));
         match result {
             Ok(trace) => {
                 let (c, a) = trace_out(py, &trace)?;

@@ -6,6 +6,8 @@
 //! physics work without the controller). It reports the times, the controller's share of the
 //! coupled run and the real-time factors.
 
+use crate::integrate::Engine;
+use crate::sim::couple::Coupled;
 use std::path::Path;
 use std::time::Instant;
 
@@ -18,10 +20,14 @@ pub struct BenchArgs {
     /// Fewer steps (a smoke run, numbers less stable).
     #[arg(long)]
     pub quick: bool,
+    /// The engine of the sim and study benchmarks (lang measures both).
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 /// Runs the selected benchmarks and prints their reports on stdout.
-pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
+pub fn bench(a: &BenchArgs, r: &super::Reporter) -> anyhow::Result<i32> {
+    let engine = a.engine.engine(r);
     if a.which == "lang" || a.which == "all" {
         print!("{}", super::bench_lang::lang_bench(a.quick));
     }
@@ -29,10 +35,10 @@ pub fn bench(a: &BenchArgs) -> anyhow::Result<i32> {
         print!("{}", super::bench_plant::plant_bench(a.quick));
     }
     if a.which == "sim" || a.which == "all" {
-        print!("{}", coupled_bench(a.quick)?);
+        print!("{}", coupled_bench(a.quick, engine)?);
     }
     if a.which == "study" || a.which == "all" {
-        print!("{}", super::bench_study::study_bench(a.quick)?);
+        print!("{}", super::bench_study::study_bench(a.quick, engine)?);
     }
     Ok(0)
 }
@@ -46,13 +52,13 @@ const CONTROLLERS: [(&str, &str, bool); 2] =
 /// Each controller on the plant against the plant alone: at rest (no inputs) and replaying
 /// the commands the controller sent (the same trajectory, bit for bit, without the
 /// controller). The goal is stated against the replay, which does the same physics work.
-pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
+pub fn coupled_bench(quick: bool, engine: Engine) -> anyhow::Result<String> {
     let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 7) };
     let mut out = format!(
-        "coupled benchmark: controllers on the robot, flat, {secs} simulated s, no trace, fastest of {reps} interleaved run(s)\n"
+        "coupled benchmark: controllers on the robot, flat, {secs} simulated s, no trace, engine {engine}, fastest of {reps} interleaved run(s)\n"
     );
     for (name, path, goal) in CONTROLLERS {
-        let (t, same) = bench_one(path, secs, reps)?;
+        let (t, same) = bench_one(path, secs, reps, engine)?;
         out += &report(name, goal, secs, &t, same);
     }
     Ok(out)
@@ -60,10 +66,10 @@ pub fn coupled_bench(quick: bool) -> anyhow::Result<String> {
 
 /// The three runs of one controller, interleaved `reps` times; the fastest of each, and
 /// whether the replay ended in the coupled run's state.
-fn bench_one(path: &str, secs: f64, reps: usize) -> anyhow::Result<(Times, bool)> {
+fn bench_one(path: &str, secs: f64, reps: usize, engine: Engine) -> anyhow::Result<(Times, bool)> {
     let (model, net) = bench_inputs(path)?;
     let steps = (secs / crate::physics::Plant::new(&model)?.dt()).round() as usize;
-    let (commands, coupled_end) = record_commands(&net, &model, steps)?;
+    let (commands, coupled_end) = record_commands(&net, &model, steps, engine)?;
     let mut t = Times { rest: f64::INFINITY, replay: f64::INFINITY, coupled: f64::INFINITY, in_plant: 0.0 };
     let mut replay_end = Vec::new();
     for _ in 0..reps {
@@ -71,7 +77,7 @@ fn bench_one(path: &str, secs: f64, reps: usize) -> anyhow::Result<(Times, bool)
         let (secs, end) = time_replay(&model, &commands)?;
         t.replay = t.replay.min(secs);
         replay_end = end;
-        let (total, plant) = time_coupled(&net, &model, steps)?;
+        let (total, plant) = time_coupled(&net, &model, steps, engine)?;
         if total < t.coupled {
             (t.coupled, t.in_plant) = (total, plant);
         }
@@ -108,9 +114,10 @@ fn record_commands(
     net: &crate::model::network::Network,
     model: &crate::physics::ModelFile,
     steps: usize,
+    engine: Engine,
 ) -> anyhow::Result<(Vec<Commands>, Vec<f64>)> {
-    let mut c = crate::sim::couple::Coupled::new(net.clone(), crate::physics::Plant::new(model)?, 1)?;
-    let snapshot = |c: &crate::sim::couple::Coupled| -> Commands {
+    let mut c = Coupled::with_engine(net.clone(), crate::physics::Plant::new(model)?, 1, engine)?;
+    let snapshot = |c: &Coupled| -> Commands {
         let w = &c.bindings.writes;
         w.iter().map(|b| (b.id, b.vars.iter().map(|v| c.runner.value(*v)).collect())).collect()
     };
@@ -156,8 +163,9 @@ fn time_coupled(
     net: &crate::model::network::Network,
     model: &crate::physics::ModelFile,
     steps: usize,
+    engine: Engine,
 ) -> anyhow::Result<(f64, f64)> {
-    let mut c = crate::sim::couple::Coupled::new(net.clone(), crate::physics::Plant::new(model)?, 1)?;
+    let mut c = Coupled::with_engine(net.clone(), crate::physics::Plant::new(model)?, 1, engine)?;
     let mut plant_time = std::time::Duration::ZERO;
     let t0 = Instant::now();
     for _ in 0..steps {

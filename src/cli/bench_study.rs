@@ -10,6 +10,7 @@
 //! per-evaluation overhead of the sweep against the bare runs (goal: under 5 %), fastest of
 //! the repetitions, interleaved.
 
+use crate::integrate::Engine;
 use crate::session::{Controller, Session};
 use crate::study::{self, Study};
 use std::collections::BTreeMap;
@@ -20,7 +21,7 @@ use std::time::Instant;
 const STUDY: &str = "cdn/studies/reactive-gain.toml";
 
 /// The benchmark's report.
-pub fn study_bench(quick: bool) -> anyhow::Result<String> {
+pub fn study_bench(quick: bool, engine: Engine) -> anyhow::Result<String> {
     let (secs, reps) = if quick { (2.0, 1) } else { (60.0, 3) };
     let mut s = Study::load(std::path::Path::new(STUDY)).map_err(|f| anyhow::anyhow!("{f}"))?;
     s.base.duration = Some(secs);
@@ -28,10 +29,10 @@ pub fn study_bench(quick: bool) -> anyhow::Result<String> {
     let (mut one, mut two, mut bare, mut fresh) = (f64::INFINITY, f64::INFINITY, f64::INFINITY, f64::INFINITY);
     let mut runs = 0;
     for _ in 0..reps {
-        bare = bare.min(time_bare(&s, true)?);
-        fresh = fresh.min(time_bare(&s, false)?);
+        bare = bare.min(time_bare(&s, true, engine)?);
+        fresh = fresh.min(time_bare(&s, false, engine)?);
         for (jobs, best) in [(1, &mut one), (2, &mut two)] {
-            let opts = study::SweepOptions { jobs, out: dir.join(format!("j{jobs}")), ..Default::default() };
+            let opts = study::SweepOptions { jobs, out: dir.join(format!("j{jobs}")), engine, ..Default::default() };
             let t = Instant::now();
             let rep = study::sweep(&s, &opts, |_| {}).map_err(|f| anyhow::anyhow!("{f}"))?;
             *best = best.min(t.elapsed().as_secs_f64());
@@ -59,8 +60,8 @@ pub fn study_bench(quick: bool) -> anyhow::Result<String> {
 
 /// The study's runs as bare sessions, one after the other: over controllers loaded once per
 /// set of overrides (`shared`) or each a fresh `Session::new`.
-fn time_bare(s: &Study, shared: bool) -> anyhow::Result<f64> {
-    let ev = study::eval::Evaluator::new(s);
+fn time_bare(s: &Study, shared: bool, engine: Engine) -> anyhow::Result<f64> {
+    let ev = study::eval::Evaluator::new(s).with_engine(engine);
     let points = study::sweep::design(s).map_err(|f| anyhow::anyhow!("{f}"))?;
     let mut loaded: BTreeMap<(Vec<(String, String)>, Vec<String>), Arc<Controller>> = BTreeMap::new();
     let t = Instant::now();

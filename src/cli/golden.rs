@@ -29,6 +29,9 @@ pub struct TestArgs {
     /// The robot model coupled controllers run on.
     #[arg(long, default_value = crate::session::data::DEFAULT_MODEL)]
     pub model: PathBuf,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 /// Runs `tensile test`.
@@ -43,7 +46,8 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
     for p in &paths {
         collect(p, &mut files)?;
     }
-    let opts = golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone() };
+    let engine = a.engine.engine(r);
+    let opts = golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone(), engine };
     let (mut passed, mut failed, mut skipped) = (0, 0, 0);
     for f in &files {
         // `--bless` creates new goldens only for files named on the command line; inside

@@ -141,6 +141,28 @@ pub enum Command {
     Completions(completions::CompletionsArgs),
 }
 
+/// The engine option of the commands that run networks.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct EngineOpt {
+    /// Engine: jit (native code; the default where tensile was built with it) or vm (the
+    /// interpreter, the reference). Both give the same bits.
+    #[arg(long, value_name = "ENGINE", value_parser = crate::integrate::Engine::NAMES)]
+    pub engine: Option<String>,
+}
+
+impl EngineOpt {
+    /// The engine given, else the default; a warning when the JIT is asked for but this
+    /// machine or build cannot run it (the interpreter runs instead).
+    pub fn engine(&self, r: &Reporter) -> crate::integrate::Engine {
+        use crate::integrate::Engine;
+        let e = self.engine.as_deref().and_then(Engine::parse).unwrap_or_default();
+        if let (Engine::Jit, Err(why)) = (e, Engine::jit_available()) {
+            r.info(format!("warning: {why}; the interpreter (--engine vm) runs instead"));
+        }
+        e
+    }
+}
+
 /// Shared model options: defines and parameter overrides.
 #[derive(clap::Args, Debug, Clone, Default)]
 pub struct ModelOpts {
@@ -252,7 +274,7 @@ pub fn main() -> i32 {
         Command::Test(a) => golden::test(a, &r),
         Command::Ports(a) => robot::ports(a, &r).map(|_| 0),
         Command::Sim(a) => robot::sim(a, &r).map(|_| 0),
-        Command::Bench(a) => bench::bench(a),
+        Command::Bench(a) => bench::bench(a, &r),
         Command::Sweep(a) => study::sweep(a, &r),
         Command::Optimize(a) => study::optimize(a, &r),
         Command::Experiments(a) => experiments::experiments(a, &r),

@@ -64,6 +64,9 @@ pub struct SimArgs {
     /// Also write the 3D replay page (view.html) into the output folder.
     #[arg(long)]
     pub view: bool,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 /// `tensile ports`.
@@ -89,6 +92,7 @@ impl SimArgs {
             out: self.out.clone(),
             plot: self.plot,
             view: self.view,
+            engine: self.engine.engine.as_deref().and_then(crate::integrate::Engine::parse),
         })
     }
 
@@ -106,7 +110,8 @@ impl SimArgs {
             Some(p) => SimSpec::controller(p),
             None => SimSpec::default(),
         };
-        Ok(base.overlay(&self.overlay()?))
+        let o = Overlay { engine: Some(self.engine.engine(r)), ..self.overlay()? };
+        Ok(base.overlay(&o))
     }
 }
 

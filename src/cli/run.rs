@@ -2,10 +2,10 @@
 //! a header row, `time` first, one row at `from` and one after each step.
 
 use super::check::load_and_compile;
-use super::{ModelOpts, Reported, Reporter, UsageError};
+use super::{EngineOpt, ModelOpts, Reported, Reporter, UsageError};
 use crate::model::network::Method;
 use crate::session::select::columns;
-use crate::session::simulate::{method_for, simulate, Range};
+use crate::session::simulate::{method_for, simulate, Range, RunWith};
 use crate::session::spec::DEFAULT_SEED;
 use crate::source::SourceMap;
 use crate::trace::csv::write_to;
@@ -35,6 +35,9 @@ pub struct RunArgs {
     /// Defines and parameters.
     #[command(flatten)]
     pub model: ModelOpts,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: EngineOpt,
 }
 
 /// Runs `tensile run`.
@@ -46,7 +49,8 @@ pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
     };
     let cols = columns(&net, &a.monitor).map_err(|m| UsageError(format!("-m: {m}")))?;
     let method = method_for(&net, a.integrator.as_deref());
-    match simulate(&net, program, method, a.seed, range, &cols) {
+    let how = RunWith { method, seed: a.seed, engine: a.engine.engine(r) };
+    match simulate(&net, program, how, range, &cols) {
         Ok(trace) => {
             write_to(&trace, &a.output)?;
             if a.output.as_os_str() != "-" {

@@ -32,6 +32,9 @@ pub struct SweepArgs {
     /// Merge the folders of a sharded sweep into -o instead of running.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     pub merge: Vec<PathBuf>,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 /// `tensile optimize`.
@@ -54,6 +57,9 @@ pub struct OptimizeArgs {
     /// Continue from DIR/checkpoint.json.
     #[arg(long)]
     pub resume: bool,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -117,6 +123,7 @@ pub fn sweep(a: &SweepArgs, r: &Reporter) -> anyhow::Result<i32> {
         resume: a.resume,
         shard: a.shard,
         command_line: command_line(),
+        engine: a.engine.engine(r),
     };
     let mut pb: Option<Option<ProgressBar>> = None;
     let mut best: Option<f64> = None;
@@ -164,6 +171,7 @@ pub fn optimize(a: &OptimizeArgs, r: &Reporter) -> anyhow::Result<i32> {
         budget: a.budget,
         seed: a.seed,
         command_line: command_line(),
+        engine: a.engine.engine(r),
     };
     let mut pb: Option<Option<ProgressBar>> = None;
     let rep = study::optimize(&study, &opts, |p| {

@@ -14,7 +14,7 @@
 //!
 //! [`check`] judges one file into a [`Verdict`]; `tensile test` walks folders and prints.
 
-use super::simulate::{simulate, Range};
+use super::simulate::{simulate, Range, RunWith};
 use super::{Failed, SimSpec};
 use crate::ir::Program;
 use crate::model::network::{Method, Network, VarId};
@@ -35,6 +35,8 @@ pub struct Options {
     pub seed: u64,
     /// The robot model coupled controllers run on.
     pub model: PathBuf,
+    /// The engine every network runs on.
+    pub engine: crate::integrate::Engine,
 }
 
 impl Default for Options {
@@ -45,6 +47,7 @@ impl Default for Options {
             atol: 1e-9,
             seed: super::spec::DEFAULT_SEED,
             model: PathBuf::from(super::data::DEFAULT_MODEL),
+            engine: crate::integrate::Engine::default(),
         }
     }
 }
@@ -92,7 +95,8 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
     }
     let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
     // The seed drives the controller's `rand()`; the model's terrain keeps its own.
-    let spec = SimSpec { duration, model: a.model.clone(), rand_seed: Some(a.seed), ..SimSpec::controller(f) };
+    let spec =
+        SimSpec { duration, model: a.model.clone(), rand_seed: Some(a.seed), engine: a.engine, ..SimSpec::controller(f) };
     let mut session = match super::Session::new(&spec) {
         Ok(s) => s,
         Err(e) => {
@@ -247,7 +251,7 @@ fn check_annotations(
     fails: &mut Vec<String>,
 ) -> Result<(), GoldenError> {
     let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
-    let trace = match simulate(net, program.clone(), method, a.seed, range, &cols) {
+    let trace = match simulate(net, program.clone(), RunWith { method, seed: a.seed, engine: a.engine }, range, &cols) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));
@@ -312,7 +316,7 @@ fn golden_csv(
         ),
     };
     let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("{}: {m}", path.display())))?;
-    let trace = match simulate(net, program.clone(), net.method, a.seed, range, &cols) {
+    let trace = match simulate(net, program.clone(), RunWith { method: net.method, seed: a.seed, engine: a.engine }, range, &cols) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));

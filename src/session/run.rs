@@ -417,7 +417,7 @@ fn coupled(
     let fail = |ds: Vec<Diagnostic>| Failed::new(c.sources.clone(), ds);
     let monitored = super::select::columns(&c.network, &spec.monitor)
         .map_err(|m| Failed::usage(Diagnostic::error("E712", format!("-m: {m}"), crate::source::Span::DUMMY)))?;
-    let compiled = compiled_for(c, &plant).map_err(|e| fail(e.diagnostics()))?;
+    let compiled = compiled_for(c, &plant, spec.engine).map_err(|e| fail(e.diagnostics()))?;
     let run = Coupled::start(&compiled, plant, spec.controller_seed()).map_err(|e| fail(e.diagnostics()))?;
     if run.bindings.writes.is_empty() {
         warnings.push(super::warning(
@@ -439,13 +439,14 @@ fn coupled(
     Ok((Engine::Coupled(Box::new(run)), Recorder { ports, vars, passive: None, row: Vec::new() }))
 }
 
-/// The controller compiled for the plant's ports: the cached program when the ports match.
-fn compiled_for(c: &Controller, plant: &Plant) -> Result<Compiled, SimError> {
+/// The controller compiled for the plant's ports and the engine: the cached program when
+/// both match.
+fn compiled_for(c: &Controller, plant: &Plant, engine: crate::integrate::Engine) -> Result<Compiled, SimError> {
     let mut cache = c.compiled.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some(hit) = cache.as_ref().filter(|k| k.fits(plant)) {
+    if let Some(hit) = cache.as_ref().filter(|k| k.fits(plant) && k.executable().requested() == engine) {
         return Ok(hit.clone());
     }
-    let fresh = Compiled::new(&c.network, plant.ports())?;
+    let fresh = Compiled::new(&c.network, plant.ports(), engine)?;
     *cache = Some(fresh.clone());
     Ok(fresh)
 }

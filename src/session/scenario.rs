@@ -403,6 +403,7 @@ impl Scenario {
             terrain: self.terrain.clone(),
             seed: self.seed,
             rand_seed: None,
+            engine: crate::integrate::Engine::default(),
             duration: self.duration.unwrap_or(DEFAULT_DURATION),
             monitor: self.monitor.clone(),
             scenario: Some(self.path.clone()),

@@ -6,7 +6,7 @@
 //! event `to terminate` ends it after the step it fired in) and the choice of integrator.
 
 use crate::diagnostic::Diagnostic;
-use crate::integrate::Runner;
+use crate::integrate::{Engine, Runner};
 use crate::ir::Program;
 use crate::model::network::{Method, Network, VarId};
 use crate::trace::Trace;
@@ -48,20 +48,31 @@ impl Range {
     }
 }
 
+/// How a network runs: integrator, seed of its draws, engine.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RunWith {
+    /// The integration method.
+    pub method: Method,
+    /// The seed of `rand()` draws.
+    pub seed: u64,
+    /// The engine.
+    pub engine: Engine,
+}
+
 /// Runs a compiled network over a range, recording `cols`; on a runtime error returns it with
 /// the rows recorded so far.
 pub fn simulate(
     net: &Network,
     program: Program,
-    method: Method,
-    seed: u64,
+    how: RunWith,
     range: Range,
     cols: &[VarId],
 ) -> Result<Trace, (Diagnostic, Trace)> {
+    let RunWith { method, seed, engine } = how;
     let mut header = vec!["time".to_string()];
     header.extend(cols.iter().map(|&v| net.var(v).path.clone()));
     let mut trace = Trace::new(header);
-    let mut runner = Runner::new(Arc::new(program), method, seed);
+    let mut runner = Runner::with_engine(Arc::new(program), method, seed, engine);
     let mut row = vec![0.0; cols.len() + 1];
     let record = |r: &Runner, row: &mut Vec<f64>, trace: &mut Trace| {
         row[0] = r.time();

@@ -1,8 +1,8 @@
 //! session/spec: [`SimSpec`], everything one robot run needs, as plain data.
 //!
 //! Owns: the run's inputs (controller file and defines, model file, `-p` overrides, terrain,
-//! seed, duration, extra recorded variables, the scenario it came from and the outputs it
-//! asks for), their defaults, the overlay of explicit values on a scenario's (the CLI only
+//! seed, duration, extra recorded variables, the scenario it came from, the outputs it
+//! asks for and the engine), their defaults, the overlay of explicit values on a scenario's (the CLI only
 //! overlays the flags the user gave), and splitting the `-p` overrides between the model file
 //! (keys under one of the model's own top-level tables, such as `strings.k`) and the
 //! controller (`node.var`).
@@ -49,6 +49,8 @@ pub struct SimSpec {
     pub title: Option<String>,
     /// Whether the session keeps the trace (the figures are measured either way).
     pub record_trace: bool,
+    /// Which engine runs the controller (the same bits either way).
+    pub engine: crate::integrate::Engine,
 }
 
 /// The files a run asks for beyond the trace, summary and manifest.
@@ -78,6 +80,7 @@ impl Default for SimSpec {
             outputs: Outputs::default(),
             title: None,
             record_trace: true,
+            engine: crate::integrate::Engine::default(),
         }
     }
 }
@@ -107,6 +110,8 @@ pub struct Overlay {
     pub plot: bool,
     /// Also write the replay page.
     pub view: bool,
+    /// Replaces the engine.
+    pub engine: Option<crate::integrate::Engine>,
 }
 
 impl SimSpec {
@@ -143,6 +148,7 @@ impl SimSpec {
         self.outputs.dir = o.out.clone().or(self.outputs.dir);
         self.outputs.plot |= o.plot;
         self.outputs.view |= o.view;
+        self.engine = o.engine.unwrap_or(self.engine);
         self
     }
 

@@ -14,7 +14,7 @@
 
 use super::bind::{bind, Bindings};
 use crate::diagnostic::Diagnostic;
-use crate::integrate::Runner;
+use crate::integrate::{Engine, Executable, Runner};
 use crate::ir::Expr;
 use crate::model::network::Network;
 use crate::physics::{Plant, PlantError};
@@ -67,6 +67,9 @@ impl SimError {
 #[derive(Clone, Debug)]
 pub struct Compiled {
     program: Arc<crate::ir::Program>,
+    /// Its blocks prepared for the engine, shared by every run (they read constants from
+    /// the slots, so they serve any patched constant table).
+    exec: Arc<Executable>,
     /// The bindings to the plant's ports.
     pub bindings: Bindings,
     /// Per read binding, per variable: the index of its placeholder in the constant table.
@@ -85,8 +88,8 @@ fn port_shapes(ports: &[crate::physics::PortInfo]) -> Vec<(String, bool, usize, 
 }
 
 impl Compiled {
-    /// Binds `net` to `ports` and compiles it once.
-    pub fn new(net: &Network, ports: &[crate::physics::PortInfo]) -> Result<Compiled, SimError> {
+    /// Binds `net` to `ports` and compiles it once, for `engine`.
+    pub fn new(net: &Network, ports: &[crate::physics::PortInfo], engine: Engine) -> Result<Compiled, SimError> {
         let bindings = bind(net, ports).map_err(SimError::Bind)?;
         let mut net = net.clone();
         let mut k = 0;
@@ -110,7 +113,13 @@ impl Compiled {
             }
             placeholders.push(idx);
         }
-        Ok(Compiled { program: Arc::new(program), bindings, placeholders, ports: port_shapes(ports) })
+        let exec = Arc::new(Executable::new(&program, engine));
+        Ok(Compiled { program: Arc::new(program), exec, bindings, placeholders, ports: port_shapes(ports) })
+    }
+
+    /// The blocks as prepared: the engine that runs them, and why the JIT fell back if it did.
+    pub fn executable(&self) -> &Arc<Executable> {
+        &self.exec
     }
 
     /// Whether a plant has the ports this controller was compiled for.
@@ -148,7 +157,12 @@ impl Coupled {
     /// variables start from the plant's outputs at t = 0 (so initial values may use them,
     /// e.g. `l = "robot.strings.rest"` for a state).
     pub fn new(net: Network, plant: Plant, seed: u64) -> Result<Coupled, SimError> {
-        let compiled = Compiled::new(&net, plant.ports())?;
+        Coupled::with_engine(net, plant, seed, Engine::default())
+    }
+
+    /// [`Coupled::new`] on `engine`.
+    pub fn with_engine(net: Network, plant: Plant, seed: u64, engine: Engine) -> Result<Coupled, SimError> {
+        let compiled = Compiled::new(&net, plant.ports(), engine)?;
         Coupled::start(&compiled, plant, seed)
     }
 
@@ -157,7 +171,7 @@ impl Coupled {
     pub fn start(compiled: &Compiled, plant: Plant, seed: u64) -> Result<Coupled, SimError> {
         let program = compiled.program_for(&plant);
         let method = program.method;
-        let mut runner = Runner::new(program, method, seed);
+        let mut runner = Runner::with_executable(program, method, seed, Arc::clone(&compiled.exec));
         runner.begin(0.0).map_err(SimError::Controller)?;
         let mut c = Coupled { runner, plant, bindings: compiled.bindings.clone(), buf: Vec::new() };
         c.write()?;

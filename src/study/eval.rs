@@ -96,6 +96,12 @@ impl<'a> Evaluator<'a> {
         Evaluator { study, base, controllers: Mutex::new(BTreeMap::new()), traces: None }
     }
 
+    /// The evaluator with every run on `engine`.
+    pub fn with_engine(mut self, engine: crate::integrate::Engine) -> Evaluator<'a> {
+        self.base.engine = engine;
+        self
+    }
+
     /// The texts of a candidate's values at unit coordinates `unit`.
     pub fn values(&self, unit: &[f64]) -> Vec<String> {
         self.study.dims.iter().zip(unit).map(|(d, &u)| d.text(u)).collect()

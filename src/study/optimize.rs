@@ -37,6 +37,8 @@ pub struct OptimizeOptions {
     pub seed: Option<u64>,
     /// The command line, for the manifest.
     pub command_line: Vec<String>,
+    /// The engine of every run.
+    pub engine: crate::integrate::Engine,
 }
 
 /// One candidate of the history.
@@ -129,7 +131,7 @@ pub fn optimize(
 ) -> Result<OptimizeReport, Failed> {
     let seed = opts.seed.unwrap_or(study.optimize.seed);
     let budget = opts.budget.unwrap_or(study.optimize.budget);
-    let ev = Evaluator::new(study);
+    let ev = Evaluator::new(study).with_engine(opts.engine);
     let x0 = start(study, seed);
     ev.preflight(&ev.values(&x0), &study.conditions[0])?;
     std::fs::create_dir_all(&opts.out).map_err(|e| bad_folder(&opts.out, e))?;

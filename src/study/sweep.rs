@@ -31,6 +31,8 @@ pub struct SweepOptions {
     pub shard: Option<(usize, usize)>,
     /// The command line, for the manifest.
     pub command_line: Vec<String>,
+    /// The engine of every run.
+    pub engine: crate::integrate::Engine,
 }
 
 /// What a sweep did.
@@ -82,7 +84,7 @@ pub fn sweep(study: &Study, opts: &SweepOptions, mut progress: impl FnMut(&Progr
     let mine: Vec<usize> = (0..points.len()).filter(|i| i % n == k - 1).collect();
     let names: Vec<String> = study.conditions.iter().map(|c| c.name.clone()).collect();
     let per = names.len();
-    let mut ev = Evaluator::new(study);
+    let mut ev = Evaluator::new(study).with_engine(opts.engine);
     let values: Vec<Vec<String>> = points.iter().map(|p| ev.values(p)).collect();
     if let Some(&first) = mine.first() {
         ev.preflight(&values[first], &study.conditions[0])?;

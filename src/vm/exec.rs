@@ -45,6 +45,14 @@ impl Engine {
         }
     }
 
+    /// Whether the JIT can run here: this build has it and Cranelift supports the machine.
+    pub fn jit_available() -> Result<(), String> {
+        #[cfg(feature = "jit")]
+        return super::jit::host_supported().map_err(|e| e.to_string());
+        #[cfg(not(feature = "jit"))]
+        Err("this tensile was built without the `jit` feature".to_string())
+    }
+
     /// The engine of a name (`vm`, `jit`).
     pub fn parse(s: &str) -> Option<Engine> {
         match s {
@@ -69,6 +77,7 @@ pub struct Executable {
     /// Each event's fire block.
     pub(crate) fire: Vec<Prepared>,
     engine: Engine,
+    requested: Engine,
     fallback: Option<String>,
     /// Instruction counts of the blocks (init, stage, post, probe, fires), to check that a
     /// program is the one this was prepared from.
@@ -86,11 +95,11 @@ impl Executable {
         let sizes = blocks(p).iter().map(|b| b.code.len()).collect();
         if engine == Engine::Jit {
             match native(p) {
-                Ok(mut e) => {
-                    e.sizes = sizes;
-                    return e;
+                Ok(e) => return Executable { sizes, ..e },
+                Err(why) => {
+                    let vm = Executable::interpreted(p, sizes);
+                    return Executable { fallback: Some(why), requested: Engine::Jit, ..vm };
                 }
-                Err(why) => return Executable { fallback: Some(why), ..Executable::interpreted(p, sizes) },
             }
         }
         Executable::interpreted(p, sizes)
@@ -99,12 +108,17 @@ impl Executable {
     fn interpreted(p: &Program, sizes: Vec<usize>) -> Executable {
         let mut all = blocks(p).into_iter().map(Prepared::new);
         let blocks = std::array::from_fn(|_| all.next().unwrap_or_default());
-        Executable { blocks, fire: all.collect(), engine: Engine::Vm, fallback: None, sizes }
+        Executable { blocks, fire: all.collect(), engine: Engine::Vm, requested: Engine::Vm, fallback: None, sizes }
     }
 
     /// The engine that runs the blocks.
     pub fn engine(&self) -> Engine {
         self.engine
+    }
+
+    /// The engine asked for.
+    pub fn requested(&self) -> Engine {
+        self.requested
     }
 
     /// Why the JIT was asked for but the interpreter runs.
@@ -128,7 +142,8 @@ fn native(p: &Program) -> Result<Executable, String> {
     let mut fns = super::jit::compile(&flat).map_err(|e| e.to_string())?.into_iter();
     let mut all = all.iter().zip(&segs).map(|(b, s)| Prepared::native(b, fns.by_ref().take(s.len())));
     let blocks = std::array::from_fn(|_| all.next().unwrap_or_default());
-    Ok(Executable { blocks, fire: all.collect(), engine: Engine::Jit, fallback: None, sizes: Vec::new() })
+    let (engine, requested) = (Engine::Jit, Engine::Jit);
+    Ok(Executable { blocks, fire: all.collect(), engine, requested, fallback: None, sizes: Vec::new() })
 }
 
 #[cfg(not(feature = "jit"))]

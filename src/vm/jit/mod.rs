@@ -131,6 +131,11 @@ fn codegen(e: impl std::fmt::Display) -> JitError {
     JitError::Codegen(e.to_string())
 }
 
+/// Whether Cranelift can generate code for this machine.
+pub fn host_supported() -> Result<(), JitError> {
+    isa().map(|_| ())
+}
+
 /// The host's code generator, optimizing for speed.
 fn isa() -> Result<cranelift_codegen::isa::OwnedTargetIsa, JitError> {
     let mut flags = settings::builder();
