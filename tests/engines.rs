@@ -43,7 +43,8 @@ fn the_jit_runs_on_this_machine() {
 
 #[test]
 fn every_example_gives_the_same_bits_on_both_engines() {
-    let opts = tensile::model::LoadOptions { library: tensile::session::controller::library_dirs(), ..Default::default() };
+    let opts =
+        tensile::model::LoadOptions { library: tensile::session::controller::library_dirs(), ..Default::default() };
     let files: Vec<PathBuf> = ["cdn/examples", "cdn/conformance"].iter().flat_map(|d| cdn_files(d)).collect();
     assert!(files.len() >= 10, "{} networks", files.len());
     let mut ran = 0;

@@ -45,7 +45,18 @@ fn main() {
     let method = method_for(&net, None);
     for (case, range) in [("network hopf 10 steps", "0:0.01:0.1"), ("network hopf 1000 steps", "0:0.01:10")] {
         let range = Range::parse(range, 0.001).unwrap();
-        report(case, best_us(reps * 10, || drop(simulate(&net, program.clone(), RunWith { method, seed: 1, engine: Default::default() }, range, &cols))));
+        report(
+            case,
+            best_us(reps * 10, || {
+                drop(simulate(
+                    &net,
+                    program.clone(),
+                    RunWith { method, seed: 1, engine: Default::default() },
+                    range,
+                    &cols,
+                ))
+            }),
+        );
     }
 
     // Robot runs: `tensile.Simulation()` then `.run(duration, record=...)`, one compiled controller.

@@ -60,6 +60,7 @@ pub fn coupled_bench(quick: bool, engine: Engine) -> anyhow::Result<String> {
     for (name, path, goal) in CONTROLLERS {
         let (t, same) = bench_one(path, secs, reps, engine)?;
         out += &report(name, goal, secs, &t, same);
+        out += &prepare_line(path, engine, t.coupled)?;
     }
     Ok(out)
 }
@@ -172,6 +173,23 @@ fn time_coupled(
         plant_time += c.step_timed()?;
     }
     Ok((t0.elapsed().as_secs_f64(), plant_time.as_secs_f64()))
+}
+
+/// The time the engine takes to prepare the controller's blocks (the JIT's compile time),
+/// against the coupled run.
+fn prepare_line(path: &str, engine: Engine, coupled: f64) -> anyhow::Result<String> {
+    let (_, net) = bench_inputs(path)?;
+    let program = crate::compile::compile(&net).map_err(|_| anyhow::anyhow!("{path} does not compile"))?;
+    let n: usize = [&program.init, &program.stage, &program.post, &program.probe].iter().map(|b| b.code.len()).sum();
+    let t0 = Instant::now();
+    let exec = crate::integrate::Executable::new(&program, engine);
+    let secs = t0.elapsed().as_secs_f64();
+    Ok(format!(
+        "  {} preparation:        {:8.1} ms for {n} instructions ({:.1}% of the coupled run)\n",
+        exec.engine(),
+        secs * 1e3,
+        100.0 * secs / coupled
+    ))
 }
 
 fn report(name: &str, goal: bool, secs: f64, t: &Times, same: bool) -> String {

@@ -153,7 +153,6 @@ fn hand_run(osc: usize, steps: u64) -> Vec<f64> {
     y
 }
 
-
 /// One engine's run of a compiled ring.
 struct EngineRun {
     /// Final (x, y) of every oscillator.

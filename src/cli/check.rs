@@ -87,7 +87,8 @@ pub fn summary(net: &Network) -> String {
 }
 
 fn display(net: &Network, program: crate::ir::Program, sels: &[String]) -> anyhow::Result<()> {
-    let mut runner = Runner::new(Arc::new(program), net.method, 0);
+    // Only the initial values are shown: the interpreter computes them without compiling.
+    let mut runner = Runner::with_engine(Arc::new(program), net.method, 0, crate::integrate::Engine::Vm);
     let values_ok = runner.begin(0.0).is_ok();
     let name = |v: VarId| net.var(v).path.clone();
     let state_set = crate::session::select::states(net);

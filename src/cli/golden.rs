@@ -47,7 +47,8 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
         collect(p, &mut files)?;
     }
     let engine = a.engine.engine(r);
-    let opts = golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone(), engine };
+    let opts =
+        golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone(), engine };
     let (mut passed, mut failed, mut skipped) = (0, 0, 0);
     for f in &files {
         // `--bless` creates new goldens only for files named on the command line; inside

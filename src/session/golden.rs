@@ -95,8 +95,13 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
     }
     let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
     // The seed drives the controller's `rand()`; the model's terrain keeps its own.
-    let spec =
-        SimSpec { duration, model: a.model.clone(), rand_seed: Some(a.seed), engine: a.engine, ..SimSpec::controller(f) };
+    let spec = SimSpec {
+        duration,
+        model: a.model.clone(),
+        rand_seed: Some(a.seed),
+        engine: a.engine,
+        ..SimSpec::controller(f)
+    };
     let mut session = match super::Session::new(&spec) {
         Ok(s) => s,
         Err(e) => {
@@ -316,7 +321,13 @@ fn golden_csv(
         ),
     };
     let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("{}: {m}", path.display())))?;
-    let trace = match simulate(net, program.clone(), RunWith { method: net.method, seed: a.seed, engine: a.engine }, range, &cols) {
+    let trace = match simulate(
+        net,
+        program.clone(),
+        RunWith { method: net.method, seed: a.seed, engine: a.engine },
+        range,
+        &cols,
+    ) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));

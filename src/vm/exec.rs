@@ -133,17 +133,21 @@ impl Executable {
     }
 }
 
-/// Every block compiled by the JIT, in one module.
+/// The blocks run at every step (stage, post, probe) compiled by the JIT, in one module; the
+/// ones run once or rarely (init, the events' fire blocks) stay interpreted, where they cost
+/// less than their compilation.
 #[cfg(feature = "jit")]
 fn native(p: &Program) -> Result<Executable, String> {
-    let all = blocks(p);
-    let segs: Vec<Vec<_>> = all.iter().map(|b| super::segments(b).into_iter().map(|(c, _)| c).collect()).collect();
+    let hot = [&p.stage, &p.post, &p.probe];
+    let segs: Vec<Vec<_>> = hot.iter().map(|b| super::segments(b).into_iter().map(|(c, _)| c).collect()).collect();
     let flat: Vec<_> = segs.iter().flatten().copied().collect();
     let mut fns = super::jit::compile(&flat).map_err(|e| e.to_string())?.into_iter();
-    let mut all = all.iter().zip(&segs).map(|(b, s)| Prepared::native(b, fns.by_ref().take(s.len())));
-    let blocks = std::array::from_fn(|_| all.next().unwrap_or_default());
+    let mut hot = hot.iter().zip(&segs).map(|(b, s)| Prepared::native(b, fns.by_ref().take(s.len())));
+    let mut next = || hot.next().unwrap_or_default();
+    let blocks = [Prepared::new(&p.init), next(), next(), next()];
+    let fire = p.events.iter().map(|e| Prepared::new(&e.fire)).collect();
     let (engine, requested) = (Engine::Jit, Engine::Jit);
-    Ok(Executable { blocks, fire: all.collect(), engine, requested, fallback: None, sizes: Vec::new() })
+    Ok(Executable { blocks, fire, engine, requested, fallback: None, sizes: Vec::new() })
 }
 
 #[cfg(not(feature = "jit"))]

@@ -6,10 +6,12 @@
 //! multiply-add), comparisons, truth tests and selects as compares and selects, and calls to
 //! [`super::calls`] for `Mod`, `Pow` and the built-ins that are not one instruction.
 //!
-//! A slot is loaded once, at its first read, and then kept in an SSA value, as is every value
-//! written; a write is stored unless the segment writes the slot again later (no call made
-//! from native code can see the slot array, so such a store is never observed). The slot
-//! array after the function returns is the interpreter's, bit for bit.
+//! A value read or written is kept in an SSA value for the next [`WINDOW`] instructions and
+//! read from the slot array after that, so values live briefly (few registers, no spills, a
+//! register allocation linear in the code's length). A write is stored unless the segment
+//! writes the slot again later and every read of it in between is within the window (no call
+//! made from native code can see the slot array, so such a store is never observed). The
+//! slot array after the function returns is the interpreter's, bit for bit.
 
 use super::calls;
 use crate::ir::builtins::Func;
@@ -38,12 +40,13 @@ pub fn build(
     let base = b.block_params(entry)[0];
     let sigs = [1, 2, 3].map(|n| b.import_signature(f64_sig(n, cc)));
     let consts = Consts { one: b.ins().f64const(1.0), zero: b.ins().f64const(0.0), tol: b.ins().f64const(EQ_TOL) };
-    let mut l = Lower { b, base, ptr_ty, vals: vec![None; need], sigs, consts };
+    let mut l = Lower { b, base, ptr_ty, vals: vec![None; need], at: 0, sigs, consts };
     let keep = live_stores(code, need);
-    for (ins, &store) in code.iter().zip(&keep) {
+    for (k, (ins, &store)) in code.iter().zip(&keep).enumerate() {
+        l.at = k;
         let v = l.instr(ins);
         let dst = ins.dst();
-        l.vals[dst as usize] = Some(v);
+        l.vals[dst as usize] = Some((v, k));
         if store {
             l.b.ins().store(MemFlagsData::trusted(), v, base, offset(dst));
         }
@@ -53,14 +56,32 @@ pub fn build(
     l.b.finalize(target);
 }
 
-/// Per instruction: whether its result must be stored (its slot is not written again later).
+/// How many instructions after its definition (or load) a value is read from its register.
+pub const WINDOW: usize = 24;
+
+/// Whether a value defined or loaded by instruction `def` is read from its register by
+/// instruction `k`.
+fn near(def: usize, k: usize) -> bool {
+    k - def <= WINDOW
+}
+
+/// Per instruction: whether its result must be stored: its slot is not written again in the
+/// segment, or a read before that is beyond the window (and so reads the slot array).
 fn live_stores(code: &[Instr], need: usize) -> Vec<bool> {
-    let mut later = vec![false; need];
-    let mut keep = vec![false; code.len()];
-    for (i, ins) in code.iter().enumerate().rev() {
+    let mut last_def: Vec<Option<usize>> = vec![None; need];
+    let mut keep = vec![true; code.len()];
+    let mut far = vec![false; code.len()];
+    for (k, ins) in code.iter().enumerate() {
+        ins.for_each_operand(&mut |s| {
+            if let Some(i) = last_def[s as usize].filter(|&i| !near(i, k)) {
+                far[i] = true;
+            }
+        });
         let d = ins.dst() as usize;
-        keep[i] = !later[d];
-        later[d] = true;
+        if let Some(i) = last_def[d] {
+            keep[i] = far[i];
+        }
+        last_def[d] = Some(k);
     }
     keep
 }
@@ -88,21 +109,26 @@ struct Lower<'a> {
     b: FunctionBuilder<'a>,
     base: Value,
     ptr_ty: types::Type,
-    /// The current value of each slot, once read or written.
-    vals: Vec<Option<Value>>,
+    /// The register of each slot and the instruction that defined or loaded it.
+    vals: Vec<Option<(Value, usize)>>,
+    /// The instruction being lowered.
+    at: usize,
     /// Signatures of the calls with 1, 2 and 3 arguments.
     sigs: [SigRef; 3],
     consts: Consts,
 }
 
 impl Lower<'_> {
-    /// The value of a slot: its SSA value, else loaded (once).
+    /// The value of a slot: its register when defined or loaded within the window, else
+    /// loaded (and kept for the window).
     fn get(&mut self, s: u32) -> Value {
-        if let Some(v) = self.vals[s as usize] {
-            return v;
+        if let Some((v, def)) = self.vals[s as usize] {
+            if near(def, self.at) {
+                return v;
+            }
         }
         let v = self.b.ins().load(types::F64, MemFlagsData::trusted(), self.base, offset(s));
-        self.vals[s as usize] = Some(v);
+        self.vals[s as usize] = Some((v, self.at));
         v
     }
 

@@ -56,13 +56,18 @@ impl std::fmt::Debug for Memory {
     }
 }
 
-/// A compiled segment: native code over slots `0..need`.
+/// A compiled segment: native functions over slots `0..need`, run in order (a long segment
+/// is compiled in chunks of at most [`CHUNK`] instructions, so compile time stays linear).
 #[derive(Clone, Debug)]
 pub struct NativeFn {
-    f: unsafe extern "C" fn(*mut f64),
+    fns: Vec<unsafe extern "C" fn(*mut f64)>,
     need: usize,
     _memory: Arc<Memory>,
 }
+
+/// Most instructions compiled into one function (register allocation grows faster than
+/// linearly with a function's size).
+pub const CHUNK: usize = 1000;
 
 impl NativeFn {
     /// Runs the code over `s`.
@@ -72,10 +77,13 @@ impl NativeFn {
     #[inline]
     pub fn run(&self, s: &mut [f64]) {
         assert!(s.len() >= self.need, "slot array too short for the code");
-        // SAFETY: the function reads and writes only slots below `need` (offsets fixed at
-        // compile time from the instructions themselves), `need <= s.len()`, and its memory
-        // lives as long as `self`.
-        unsafe { (self.f)(s.as_mut_ptr()) }
+        let p = s.as_mut_ptr();
+        for f in &self.fns {
+            // SAFETY: the functions read and write only slots below `need` (offsets fixed at
+            // compile time from the instructions themselves), `need <= s.len()`, and their
+            // memory lives as long as `self`.
+            unsafe { f(p) }
+        }
     }
 }
 
@@ -96,7 +104,7 @@ pub fn compile(segments: &[&[Instr]]) -> Result<Vec<Option<NativeFn>>, JitError>
     let mut ctx = module.make_context();
     let mut fctx = FunctionBuilderContext::new();
     let ptr = module.target_config().pointer_type();
-    let mut ids: Vec<Option<(FuncId, usize)>> = Vec::with_capacity(segments.len());
+    let mut ids: Vec<Option<(Vec<FuncId>, usize)>> = Vec::with_capacity(segments.len());
     for code in segments {
         if code.is_empty() {
             ids.push(None);
@@ -106,25 +114,30 @@ pub fn compile(segments: &[&[Instr]]) -> Result<Vec<Option<NativeFn>>, JitError>
         if need > 1 << 28 {
             return Err(JitError::TooLarge(need));
         }
-        ctx.func.signature = module.make_signature();
-        ctx.func.signature.params.push(AbiParam::new(ptr));
-        let id = module.declare_anonymous_function(&ctx.func.signature).map_err(codegen)?;
-        ctx.func.name = UserFuncName::user(0, id.as_u32());
-        lower::build(&mut ctx.func, &mut fctx, code, need, module.target_config());
-        module.define_function(id, &mut ctx).map_err(codegen)?;
-        module.clear_context(&mut ctx);
-        ids.push(Some((id, need)));
+        let mut chunks = Vec::new();
+        for chunk in code.chunks(CHUNK) {
+            ctx.func.signature = module.make_signature();
+            ctx.func.signature.params.push(AbiParam::new(ptr));
+            let id = module.declare_anonymous_function(&ctx.func.signature).map_err(codegen)?;
+            ctx.func.name = UserFuncName::user(0, id.as_u32());
+            lower::build(&mut ctx.func, &mut fctx, chunk, need, module.target_config());
+            module.define_function(id, &mut ctx).map_err(codegen)?;
+            module.clear_context(&mut ctx);
+            chunks.push(id);
+        }
+        ids.push(Some((chunks, need)));
     }
     module.finalize_definitions().map_err(codegen)?;
-    let addrs: Vec<_> = ids.iter().map(|x| x.map(|(id, need)| (module.get_finalized_function(id), need))).collect();
-    let memory = Arc::new(Memory(Mutex::new(Some(module))));
-    let native = |(p, need): (*const u8, usize)| {
+    let entry = |id: &FuncId| {
+        let p = module.get_finalized_function(*id);
         // SAFETY: `p` is a finalized function of the module, built with the signature
         // `fn(ptr)` in the target's default (C) calling convention.
-        let f = unsafe { std::mem::transmute::<*const u8, unsafe extern "C" fn(*mut f64)>(p) };
-        NativeFn { f, need, _memory: Arc::clone(&memory) }
+        unsafe { std::mem::transmute::<*const u8, unsafe extern "C" fn(*mut f64)>(p) }
     };
-    Ok(addrs.into_iter().map(|a| a.map(native)).collect())
+    let fns: Vec<_> = ids.iter().map(|x| x.as_ref().map(|(c, need)| (c.iter().map(entry).collect(), *need))).collect();
+    let memory = Arc::new(Memory(Mutex::new(Some(module))));
+    let native = |(fns, need)| NativeFn { fns, need, _memory: Arc::clone(&memory) };
+    Ok(fns.into_iter().map(|a| a.map(native)).collect())
 }
 
 fn codegen(e: impl std::fmt::Display) -> JitError {
