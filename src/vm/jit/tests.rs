@@ -126,6 +126,33 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+
+    /// Long lists: compiled in several chunks, values read far beyond the register window.
+    #[test]
+    fn long_lists_across_chunks_equal_the_interpreter(
+        code in prop::collection::vec(instr(), super::CHUNK..3 * super::CHUNK),
+        init in prop::collection::vec(value(), SLOTS as usize),
+    ) {
+        let (vm, jit) = both(&code, &init);
+        let at = first_difference(&vm, &jit);
+        prop_assert!(at.is_none(), "slot {:?}: vm {:?} jit {:?}", at, at.map(|i| vm[i]), at.map(|i| jit[i]));
+    }
+}
+
+#[test]
+fn a_value_read_beyond_the_window_is_stored_even_if_rewritten() {
+    use Instr::*;
+    // Slot 2 is written, read 40 instructions later (beyond the window), then rewritten.
+    let mut code = vec![Add { dst: 2, a: 0, b: 1 }];
+    code.extend((0..40).map(|_| Mul { dst: 3, a: 3, b: 1 }));
+    code.extend([Copy { dst: 4, a: 2 }, Neg { dst: 2, a: 0 }]);
+    let (vm, jit) = both(&code, &[1.5, 2.0, 0.0, 1.0, 0.0]);
+    assert_eq!(jit[4], 3.5);
+    assert_eq!(vm, jit);
+}
+
 #[test]
 fn every_builtin_at_every_arity_matches_on_special_values() {
     let xs = [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, 0.0, -0.0, 1e-11, -3.5, 0.25, 1e308, 5e-324];
