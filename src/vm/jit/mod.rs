@@ -149,11 +149,15 @@ pub fn host_supported() -> Result<(), JitError> {
     isa().map(|_| ())
 }
 
-/// The host's code generator, optimizing for speed.
+/// The host's code generator. Without Cranelift's mid-end optimizer (`opt_level = none`):
+/// the lowering already reads each slot once per window and computes nothing twice, and the
+/// optimizer's value numbering merged the constants and call addresses into values that live
+/// through a whole function, which made register allocation 3.5x slower on the Hopf CPG for
+/// no faster code (BENCHMARKS.md).
 fn isa() -> Result<cranelift_codegen::isa::OwnedTargetIsa, JitError> {
     let mut flags = settings::builder();
     let set = |f: &mut settings::Builder, k: &str, v: &str| f.set(k, v).map_err(|e| JitError::Target(e.to_string()));
-    set(&mut flags, "opt_level", "speed")?;
+    set(&mut flags, "opt_level", "none")?;
     set(&mut flags, "use_colocated_libcalls", "false")?;
     set(&mut flags, "is_pic", "false")?;
     set(&mut flags, "enable_verifier", "false")?;
