@@ -109,14 +109,18 @@ impl Runner {
     /// [`Runner::new`] on `engine` (the interpreter when the JIT is not available, see
     /// [`Runner::executable`]).
     pub fn with_engine(program: Arc<Program>, method: Method, seed: u64, engine: Engine) -> Runner {
-        let exec = Arc::new(Executable::new(&program, engine));
-        Runner::with_executable(program, method, seed, exec)
+        Runner::build(program, method, seed, Err(engine))
     }
 
     /// [`Runner::new`] with blocks already prepared (for any constant table of the same
     /// program, so runs share one compilation); prepared anew with the same engine when
     /// they are not `program`'s.
     pub fn with_executable(program: Arc<Program>, method: Method, seed: u64, exec: Arc<Executable>) -> Runner {
+        Runner::build(program, method, seed, Ok(exec))
+    }
+
+    /// A runner on prepared blocks, or on blocks prepared here for an engine.
+    fn build(program: Arc<Program>, method: Method, seed: u64, exec: Result<Arc<Executable>, Engine>) -> Runner {
         let l = &program.layout;
         let n = l.n_slots as usize;
         let failed = vm::check(&program)
@@ -124,8 +128,14 @@ impl Runner {
             .map(|e| malformed(format!("compiled program is inconsistent: {e}"), crate::source::Span::DUMMY));
         let nd = l.n_discrete.min(l.n_states) as usize;
         let scratch = rk::Scratch::new(l.n_states as usize - nd, nd);
+        // Allocation order: slots, then the code (the memory layout measurably affects the
+        // interpreter's speed).
         let slots = vec![0.0; n];
-        let exec = if exec.fits(&program) { exec } else { Arc::new(Executable::new(&program, exec.engine())) };
+        let exec = match exec {
+            Ok(e) if e.fits(&program) => e,
+            Ok(e) => Arc::new(Executable::new(&program, e.requested())),
+            Err(engine) => Arc::new(Executable::new(&program, engine)),
+        };
         let ne = program.events.len();
         Runner {
             method,
