@@ -72,6 +72,9 @@ pub struct SimArgs {
     /// Record a row every N controller steps (the first and the last step always).
     #[arg(long, value_name = "N")]
     pub record_every: Option<u32>,
+    /// The engine.
+    #[command(flatten)]
+    pub engine: super::EngineOpt,
 }
 
 /// `tensile ports`.
@@ -108,6 +111,7 @@ impl SimArgs {
                 Some(0) => return Err(super::UsageError("--record-every must be at least 1".into()).into()),
                 n => n,
             },
+            engine: self.engine.engine.as_deref().and_then(crate::integrate::Engine::parse),
         })
     }
 
@@ -125,7 +129,8 @@ impl SimArgs {
             Some(p) => SimSpec::controller(p),
             None => SimSpec::default(),
         };
-        Ok(base.overlay(&self.overlay()?))
+        let o = Overlay { engine: Some(self.engine.engine(r)), ..self.overlay()? };
+        Ok(base.overlay(&o))
     }
 }
 
