@@ -14,7 +14,7 @@ use super::resolve::{Resolver, Scope};
 use super::tree::{TAction, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::stack::deep;
-use crate::ir::{Expr, Func};
+use crate::ir::{BinOp, Expr, Func};
 use crate::model::network::*;
 use crate::syntax::ast::ConstraintKind;
 
@@ -339,7 +339,8 @@ impl Resolver<'_> {
             Some(None) => EventTarget::Terminate,
             Some(Some(s)) => EventTarget::State(state_id(machine, s)),
         };
-        Some(Event { machine: m as u32, from, to, condition: cond.e[0].clone(), within, sets, span: ev.span })
+        let condition = codyn_eq(&cond.e[0], within);
+        Some(Event { machine: m as u32, from, to, condition, within, sets, span: ev.span })
     }
 
     /// Final id of each slot's first element.
@@ -438,5 +439,26 @@ fn join(a: &str, b: &str) -> String {
         b.to_string()
     } else {
         format!("{a}.{b}")
+    }
+}
+
+/// An event's `a == b` as Codyn reads it (codyn-selectors.md 7): it holds when
+/// `|a - b| <= within`, and the default tolerance is the largest double, so without `within`
+/// it always holds and never turns from false to true (such an event never fires). Rewritten
+/// through `&&` and `||` only, where Codyn's condition grammar has it.
+fn codyn_eq(e: &Expr, within: Option<f64>) -> Expr {
+    match e {
+        Expr::Binary(op @ (BinOp::And | BinOp::Or), a, b) => {
+            Expr::Binary(*op, Box::new(codyn_eq(a, within)), Box::new(codyn_eq(b, within)))
+        }
+        Expr::Binary(BinOp::Eq, a, b) => match within {
+            None => Expr::Const(1.0),
+            Some(eps) => Expr::Binary(
+                BinOp::Le,
+                Box::new(Expr::Call(Func::Abs, vec![Expr::Binary(BinOp::Sub, a.clone(), b.clone())])),
+                Box::new(Expr::Const(eps)),
+            ),
+        },
+        other => other.clone(),
     }
 }

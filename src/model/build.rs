@@ -62,6 +62,9 @@ pub struct Builder<'m> {
     pub(super) used: std::cell::RefCell<std::collections::BTreeSet<String>>,
     /// Library folders searched last for includes (see `LoadOptions::library`).
     pub(super) library: Vec<PathBuf>,
+    /// Where a `templates {}` block registers: `lib` while the file of a top-level
+    /// `import ... as "lib"` is replayed (Codyn 5: its templates go to `lib` in the group).
+    pub(super) template_prefix: Vec<String>,
 }
 
 impl Scope for Builder<'_> {
@@ -127,6 +130,7 @@ impl<'m> Builder<'m> {
             declared: Default::default(),
             used: Default::default(),
             library: Vec::new(),
+            template_prefix: Vec::new(),
         }
     }
 
@@ -185,7 +189,10 @@ impl<'m> Builder<'m> {
             (ItemKind::LayoutAt(l), _) => self.layout_at(l, t),
             (ItemKind::Apply { templates, to }, _) => self.apply(templates, to.as_ref(), t),
             (ItemKind::Edge(d), Target::Node(n)) => self.edge(d, n, item.span),
-            (ItemKind::Templates(items), _) => self.register_templates(items, ""),
+            (ItemKind::Templates(items), _) => {
+                let prefix = self.template_prefix.last().cloned().unwrap_or_default();
+                self.register_templates(items, &prefix)
+            }
             (ItemKind::Defines(defs), _) => defs.iter().for_each(|d| self.define_item(d, t)),
             (ItemKind::Include { path, once }, _) => self.include(path, *once, t),
             (ItemKind::Integrator(settings), _) => self.integrator(settings),
@@ -260,7 +267,7 @@ impl<'m> Builder<'m> {
                 Some((_, v)) => self.value_text(v.pick(idx)).map(Some),
                 None => Some(None),
             };
-            let extra = self.extra(s);
+            let extra = self.extra(s, &e, value.as_ref().and_then(|v| v.as_ref()));
             if pushed {
                 self.groups.pop();
             }
@@ -273,8 +280,11 @@ impl<'m> Builder<'m> {
         }
     }
 
-    /// Index, state tags and constraint of a statement, macro-expanded.
-    fn extra(&mut self, s: &VarStmt) -> Option<Extra> {
+    /// Index, state tags and constraints of a statement, macro-expanded. A constraint is
+    /// expanded once per variable it constrains (`x` for `x = ...` and `x' = ...`, `x` and
+    /// `dx` for `x'' = ...`), with `@0` the statement's value and `@@0` that variable's name
+    /// (Codyn 6).
+    fn extra(&mut self, s: &VarStmt, name: &Expansion, value: Option<&ValueText>) -> Option<Extra> {
         let index = match &s.index {
             Some(i) => Some(self.value_text(i)?),
             None => None,
@@ -283,18 +293,32 @@ impl<'m> Builder<'m> {
             Some(st) => self.expand(st)?.into_iter().map(|e| e.text).collect(),
             None => Vec::new(),
         };
-        let constraint = match &s.constraint {
-            Some(c) => {
-                let a = self.value_text(&c.a)?;
-                let b = match &c.b {
-                    Some(b) => Some(self.value_text(b)?),
+        let mut constraints = Vec::new();
+        if let Some(c) = &s.constraint {
+            let value = value.map_or(String::new(), |v| v.text.clone());
+            for k in 0..s.order.max(1) {
+                let var = format!("{}{}", "d".repeat(k as usize), name.text);
+                let mut own = name.clone();
+                own.groups[0] = var.clone();
+                own.text = var.clone();
+                self.groups.push(own);
+                self.groups.push(Expansion {
+                    text: value.clone(),
+                    groups: vec![value.clone()],
+                    verbatim: false,
+                    index: vec![0],
+                });
+                let a = self.value_text(&c.a);
+                let b = c.b.as_ref().map(|b| self.value_text(b));
+                self.groups.truncate(self.groups.len() - 2);
+                let b = match b {
+                    Some(b) => Some(b?),
                     None => None,
                 };
-                Some((c.kind, a, b))
+                constraints.push((var, (c.kind, a?, b)));
             }
-            None => None,
-        };
-        Some(Extra { index, states, constraint })
+        }
+        Some(Extra { index, states, constraints })
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -317,6 +341,16 @@ impl<'m> Builder<'m> {
             return;
         }
         let op = s.assign.as_ref().map(|(op, _)| *op);
+        let constrains = s.params.is_empty() && matches!(op, Some(AssignOp::Set | AssignOp::Default))
+            || s.order > 0 && op == Some(AssignOp::AddAssign);
+        if let (Some(c), false) = (&s.constraint, constrains) {
+            // Never dropped silently: only a variable definition or a derivative carries one.
+            self.errors.push(
+                Diagnostic::error("E209", format!("a constraint cannot be given on `{name}` here"), c.a.span)
+                    .label("constraint of an action or a flag change")
+                    .hint("give the constraint where the variable is defined: `x = 0 (\"0\", \"1\")` or `x' = ... (\"0\", \"1\")`"),
+            );
+        }
         match (s.order, op, value) {
             (0, None, _) => self.flags_only(name, s, t),
             (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) if x.index.is_none() => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc, x),
@@ -353,6 +387,11 @@ impl<'m> Builder<'m> {
             states = self.edge_states.last().cloned().unwrap_or_default();
         }
         let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states };
+        // A template applied again after one that inherits it replays the same statements:
+        // each copy replaces the earlier one (Codyn 5).
+        if !self.template_stack.is_empty() && self.tree.replace_copy(t, &a) {
+            return;
+        }
         self.tree.put_action(t, a);
     }
 
@@ -439,7 +478,13 @@ impl<'m> Builder<'m> {
                 v.doc = doc.to_vec();
             }
         }
-        let plain = Extra { index: None, states: x.states.clone(), constraint: None };
+        for (var, c) in &x.constraints {
+            let (node, var) = self.through_interface(out, var).unwrap_or((out, var.clone()));
+            if let Some(v) = find_var(&mut self.tree.nodes[node].vars, &var) {
+                v.constraint = Some(c.clone());
+            }
+        }
+        let plain = Extra { index: None, states: x.states.clone(), constraints: Vec::new() };
         for i in 0..names.len() - 1 {
             let chain = ValueText { text: names[i + 1].clone(), base: None, span };
             self.action(Target::Node(out), &names[i], ActionKind::Derivative, chain, span, true, &plain);
@@ -487,7 +532,7 @@ impl<'m> Builder<'m> {
                 fixed: None,
             }),
         }
-        if let Some(c) = &x.constraint {
+        if let Some((_, c)) = x.constraints.first() {
             if let Some(var) = find_var(self.tree.vars_mut(t), name) {
                 var.constraint = Some(c.clone());
             }
@@ -534,7 +579,8 @@ impl<'m> Builder<'m> {
 pub(super) struct Extra {
     index: Option<ValueText>,
     states: Vec<String>,
-    constraint: Option<(ConstraintKind, ValueText, Option<ValueText>)>,
+    /// Per constrained variable (`x`, then `dx`, ... for a derivative line).
+    constraints: Vec<(String, (ConstraintKind, ValueText, Option<ValueText>))>,
 }
 
 /// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).

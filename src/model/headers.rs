@@ -271,6 +271,7 @@ impl Builder<'_> {
             vars: vec![],
             actions: vec![],
             templates: vec![],
+            direct: vec![],
             span,
         });
         self.tree.nodes[scope].objs.push(Obj::Edge(id));

@@ -5,7 +5,8 @@
 //! resolution. Errors are E2xx:
 //! E201 unknown define/group, E202 bad `$(...)`, E203 unbalanced braces, E204 runaway or bad
 //! generator, E205 several values where one is expected, E207 a pseudo-selector tensile leaves out, E208 an
-//! unsupported edge attribute, E210 unknown node in a selector,
+//! unsupported edge attribute, E209 a constraint on an action or a flag change (never dropped),
+//! E210 unknown node in a selector,
 //! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad
 //! equation operator, E215 node inside an edge, E216 invalid name, E220 unknown name,
 //! E221 wrong arity, E222 unknown function, E223 derivative of an expression, E224 unknown
@@ -75,6 +76,16 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
     let unused_defines = unused_defines(&b);
     apply_params(map, &mut tree, &opts.params, &mut errors);
+    // A template or a generated statement replayed per instance repeats the same diagnostic
+    // at the same place: each is reported once.
+    let mut seen: Vec<Diagnostic> = Vec::new();
+    errors.retain(|d| {
+        let new = !seen.contains(d);
+        if new {
+            seen.push(d.clone());
+        }
+        new
+    });
     if !errors.is_empty() {
         return Err(errors);
     }

@@ -147,34 +147,8 @@ impl Builder<'_> {
         span: Span,
     ) {
         let Target::Node(n) = t else { return };
-        let mut targets = Vec::new();
-        for sel in &selector.items {
-            // A plain name or a lone regex is matched against dotted variable paths (so
-            // `set "a.x"` and `set /leg_.*\.k/` reach into child nodes).
-            let single = match sel.steps.as_slice() {
-                [SelStep { capture: None, kind: StepKind::Regex(t), .. }] => Some(t),
-                _ => sel.plain_name(),
-            };
-            match single {
-                Some(name) => targets.extend(self.set_targets(name, n)),
-                None => {
-                    for e in self.run_selector(sel, super::tree::Obj::Node(n)) {
-                        if let super::tree::Obj::Var(Target::Node(node), k) = e.obj {
-                            targets.push((node, self.tree.nodes[node].vars[k].name.clone()));
-                        }
-                    }
-                }
-            }
-        }
-        if targets.is_empty() {
-            self.errors.push(
-                Diagnostic::error("E212", "`set` matches no variable", selector.span)
-                    .label("matches nothing")
-                    .hint("`set` needs at least one variable: check the names, or select with `| variables`"),
-            );
-            return;
-        }
-        for (node, var) in targets {
+        // No match is never an error in Codyn (1.2): the statement does nothing.
+        for (node, var) in self.select_vars(selector, n) {
             if let Some(v) = value {
                 let Some(vt) = self.value_text(v.pick(0)) else { return };
                 if let Some(x) = self.tree.nodes[node].vars.iter_mut().find(|x| x.name == var) {
@@ -195,6 +169,30 @@ impl Builder<'_> {
                 self.flags_only(&var, &stmt, Target::Node(node));
             }
         }
+    }
+
+    /// The variables a `set` selects from node `n`, as (node, variable name).
+    fn select_vars(&mut self, selector: &MultiSel, n: usize) -> Vec<(usize, String)> {
+        let mut targets = Vec::new();
+        for sel in &selector.items {
+            // A plain name or a lone regex is matched against dotted variable paths (so
+            // `set "a.x"` and `set /leg_.*\.k/` reach into child nodes).
+            let single = match sel.steps.as_slice() {
+                [SelStep { capture: None, kind: StepKind::Regex(t), .. }] => Some(t),
+                _ => sel.plain_name(),
+            };
+            match single {
+                Some(name) => targets.extend(self.set_targets(name, n)),
+                None => {
+                    for e in self.run_selector(sel, super::tree::Obj::Node(n)) {
+                        if let super::tree::Obj::Var(Target::Node(node), k) = e.obj {
+                            targets.push((node, self.tree.nodes[node].vars[k].name.clone()));
+                        }
+                    }
+                }
+            }
+        }
+        targets
     }
 
     fn set_targets(&mut self, selector: &Text, n: usize) -> Vec<(usize, String)> {
@@ -248,16 +246,56 @@ impl Builder<'_> {
         let Some(when) = self.value_text(&ev.when) else { return };
         let within = ev.within.as_ref().and_then(|w| self.value_text(w));
         let mut sets = Vec::new();
-        for (name, value) in &ev.sets {
-            let Some(target) = self.expand(name).and_then(|mut v| v.pop()) else { continue };
-            let Some(v) = self.value_text(value.pick(0)) else { continue };
-            sets.push((target.text, v, name.span));
+        for (sel, value) in &ev.sets {
+            // A plain name (generated or not) is looked up when the network is assembled, so
+            // it may name a variable defined after the event; other selectors run here, from
+            // the event's node (Codyn 1.5).
+            let names: Vec<String> = match (sel.list, sel.items.as_slice()) {
+                (false, [one]) if one.plain_name().is_some_and(|t| !t.raw.contains(['*', '?'])) => {
+                    let t = one.plain_name().expect("checked");
+                    let Some(v) = self.expand(t) else { continue };
+                    v.into_iter().map(|e| e.text).collect()
+                }
+                _ => self.select_vars(sel, n).into_iter().map(|(node, var)| self.relative(n, node, &var)).collect(),
+            };
+            // Values pair with targets when the counts match, else the first is used (Codyn 7).
+            let items: Vec<&Text> = match value {
+                Value::Single(t) => vec![t],
+                Value::Multi(v) => v.iter().collect(),
+            };
+            let mut values = Vec::new();
+            for item in items {
+                for e in self.expand(item).unwrap_or_default() {
+                    let base = e.verbatim.then_some(item.span.start as usize);
+                    values.push(ValueText { text: e.text, base, span: item.span });
+                }
+            }
+            let paired = values.len() == names.len();
+            for (k, name) in names.into_iter().enumerate() {
+                let Some(v) = values.get(if paired { k } else { 0 }) else { continue };
+                sets.push((name, v.clone(), sel.span));
+            }
         }
         let node = &mut self.tree.nodes[n];
         for s in from.iter().flatten().chain(to.iter().flatten()) {
             node.state_id(s);
         }
         node.events.push(super::tree::TEvent { from, to, when, within, sets, span });
+    }
+
+    /// The dotted path of variable `var` of `node` seen from its ancestor `from`.
+    fn relative(&self, from: usize, node: usize, var: &str) -> String {
+        let mut parts = vec![var.to_string()];
+        let mut cur = node;
+        while cur != from {
+            parts.push(self.tree.nodes[cur].name.clone());
+            match self.tree.nodes[cur].parent {
+                Some(p) => cur = p,
+                None => break,
+            }
+        }
+        parts.reverse();
+        parts.join(".")
     }
 
     pub(super) fn integrator(&mut self, settings: &[(Text, Value)]) {

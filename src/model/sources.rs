@@ -166,9 +166,15 @@ impl Builder<'_> {
         let (canon, shown) = file.1;
         self.includes.push(canon);
         self.include_names.push(shown);
+        let prefix = match self.template_prefix.last() {
+            Some(p) => format!("{p}.{}", ns.text),
+            None => ns.text.clone(),
+        };
+        self.template_prefix.push(prefix);
         for item in &file.0.items {
             self.item(item, Target::Node(child));
         }
+        self.template_prefix.pop();
         self.includes.pop();
         self.include_names.pop();
     }

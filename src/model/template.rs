@@ -94,8 +94,16 @@ impl Builder<'_> {
     }
 
     fn lookup(&mut self, parts: &[Text], want_edge: bool) -> Option<(String, TemplateDef)> {
-        let name = self.template_name(parts)?;
+        let written = self.template_name(parts)?;
         let span = parts[0].span.to(parts[parts.len() - 1].span);
+        // Codyn 5: looked up in the container being filled first, then outwards to the
+        // template group, so `node "b" : "a"` inside an imported `lib` finds `lib.a`.
+        let name = self
+            .lookup_prefixes()
+            .into_iter()
+            .map(|p| format!("{p}.{written}"))
+            .find(|n| self.templates.contains_key(n))
+            .unwrap_or(written);
         match self.templates.get(&name) {
             Some((def @ TemplateDef::Node(..), _)) if !want_edge => return Some((name, def.clone())),
             Some((def @ TemplateDef::Edge(_), _)) if want_edge => return Some((name, def.clone())),
@@ -119,6 +127,22 @@ impl Builder<'_> {
             .or(Some("templates are declared in a `templates { ... }` block before use".into()));
         self.errors.push(d);
         None
+    }
+
+    /// The containers a template name is looked up in before the template group, innermost
+    /// first: those of the template being applied, else of the import being replayed.
+    fn lookup_prefixes(&self) -> Vec<String> {
+        let within = match self.template_stack.last() {
+            Some(t) => t.rsplit_once('.').map(|(p, _)| p.to_string()),
+            None => self.template_prefix.last().cloned(),
+        };
+        let mut out = Vec::new();
+        let mut p = within;
+        while let Some(q) = p {
+            p = q.rsplit_once('.').map(|(a, _)| a.to_string());
+            out.push(q);
+        }
+        out
     }
 
     fn enter(&mut self, name: &str, parts: &[Text]) -> bool {
@@ -145,22 +169,37 @@ impl Builder<'_> {
 
     /// Applies node templates, left to right, to a node.
     pub(super) fn apply_templates(&mut self, list: &[Vec<Text>], t: Target) {
+        self.apply_node_list(list, t, true);
+    }
+
+    /// A template already applied is skipped: one of the node's own (`direct`), or one of the
+    /// same inheritance list (`"t2" : "t1", "t1"` applies t1 once). A template inherited by
+    /// an earlier one is applied again, so `"d" : "t2", "t1"` with `"t2" : "t1"` ends with
+    /// t1's values, as in Codyn (5), where a template is an object already holding its own
+    /// templates' values.
+    fn apply_node_list(&mut self, list: &[Vec<Text>], t: Target, direct: bool) {
+        let mut here: Vec<String> = Vec::new();
         for parts in list {
             let Some((name, TemplateDef::Node(decl, doc))) = self.lookup(parts, false) else { continue };
             if !self.enter(&name, parts) {
                 continue;
             }
             if let Target::Node(n) = t {
-                // A template already applied is skipped (Codyn: `"t2" : "t1", "t1"` applies t1 once).
-                if self.tree.nodes[n].templates.contains(&name) {
+                let node = &mut self.tree.nodes[n];
+                let seen = if direct { &mut node.direct } else { &mut here };
+                if seen.contains(&name) {
                     self.template_stack.pop();
                     continue;
                 }
+                seen.push(name.clone());
             }
             let mut scoped = false;
             if let Target::Node(n) = t {
-                self.tree.nodes[n].doc.extend(doc);
-                self.tree.nodes[n].templates.push(name.clone());
+                let node = &mut self.tree.nodes[n];
+                if !node.templates.contains(&name) {
+                    node.doc.extend(doc);
+                    node.templates.push(name.clone());
+                }
                 // Codyn runs a template's selectors in the template node itself: what the
                 // instance held before does not count as the template's children.
                 if self.template_stack.len() == 1 {
@@ -169,7 +208,7 @@ impl Builder<'_> {
                     scoped = true;
                 }
             }
-            self.apply_templates(&decl.templates, t);
+            self.apply_node_list(&decl.templates, t, false);
             self.items(&decl.body, t);
             if scoped {
                 self.template_scope.pop();
@@ -178,19 +217,29 @@ impl Builder<'_> {
         }
     }
 
-    /// Applies edge templates, left to right, to an edge.
+    /// Applies edge templates, left to right, to an edge (the same rule as for nodes).
     pub(super) fn apply_edge_templates(&mut self, list: &[Vec<Text>], edge: usize) {
+        self.apply_edge_list(list, edge, true);
+    }
+
+    fn apply_edge_list(&mut self, list: &[Vec<Text>], edge: usize, direct: bool) {
+        let mut here: Vec<String> = Vec::new();
         for parts in list {
             let Some((name, TemplateDef::Edge(decl))) = self.lookup(parts, true) else { continue };
             if !self.enter(&name, parts) {
                 continue;
             }
-            if self.tree.edges[edge].templates.contains(&name) {
+            let e = &mut self.tree.edges[edge];
+            let seen = if direct { &mut e.direct } else { &mut here };
+            if seen.contains(&name) {
                 self.template_stack.pop();
                 continue;
             }
-            self.tree.edges[edge].templates.push(name.clone());
-            self.apply_edge_templates(&decl.templates, edge);
+            seen.push(name.clone());
+            if !e.templates.contains(&name) {
+                e.templates.push(name.clone());
+            }
+            self.apply_edge_list(&decl.templates, edge, false);
             self.items(&decl.body, Target::Edge(edge));
             self.template_stack.pop();
         }

@@ -118,6 +118,8 @@ pub struct TNode {
     pub objs: Vec<Obj>,
     /// Templates applied to it, in application order (inherited ones included).
     pub templates: Vec<String>,
+    /// The templates applied to it directly (its own `: T` lists), each applied once.
+    pub direct: Vec<String>,
     /// `layout` position.
     pub layout: Option<(i64, i64)>,
     /// Variables in definition order.
@@ -177,6 +179,8 @@ pub struct TEdge {
     pub actions: Vec<TAction>,
     /// Templates applied to it.
     pub templates: Vec<String>,
+    /// The templates applied to it directly, each applied once.
+    pub direct: Vec<String>,
     /// Where (no diagnostic reads it yet).
     #[allow(dead_code)]
     pub span: Span,
@@ -191,6 +195,7 @@ impl TNode {
             children: vec![],
             objs: vec![],
             templates: vec![],
+            direct: vec![],
             layout: None,
             vars: vec![],
             actions: vec![],
@@ -313,6 +318,21 @@ impl Tree {
             }
         }
         list.push(a);
+    }
+
+    /// Replaces an earlier copy of the same statement (same place, target, index and states);
+    /// false when there is none.
+    pub fn replace_copy(&mut self, t: Target, a: &TAction) -> bool {
+        let list = self.actions_mut(t);
+        match list.iter_mut().find(|o| {
+            o.span == a.span && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states
+        }) {
+            Some(old) => {
+                *old = a.clone();
+                true
+            }
+            None => false,
+        }
     }
 
     /// The node that owns the variables an action of `t` targets.

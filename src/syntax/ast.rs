@@ -284,8 +284,8 @@ pub struct EventDecl {
     pub when: Text,
     /// The crossing tolerance.
     pub within: Option<Text>,
-    /// `set` assignments.
-    pub sets: Vec<(Text, Value)>,
+    /// `set` assignments: the variables selected from the event's node (Codyn 1.5), the value.
+    pub sets: Vec<(MultiSel, Value)>,
 }
 
 /// `alias = var in child` (or `?=`: only if the child has the variable).

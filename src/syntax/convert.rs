@@ -475,7 +475,7 @@ fn event_decl(cx: &mut Cx, p: Pair<Rule>) -> EventDecl {
             Rule::single_value => ev.within = Some(single(cx, q)),
             Rule::event_set => {
                 let mut it = q.into_inner();
-                let n = name(cx, it.next().expect("set target"));
+                let n = super::select::multi(cx, it.next().expect("set target"));
                 ev.sets.push((n, value(cx, it.next().expect("set value"))));
             }
             _ => {}
