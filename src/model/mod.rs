@@ -10,7 +10,7 @@
 //! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad
 //! equation operator, E215 node inside an edge, E216 invalid name, E220 unknown name,
 //! E221 wrong arity, E222 unknown function, E223 derivative of an expression, E224 unknown
-//! action target, E230 duplicate template, E231 unknown template, E232 template cycle,
+//! action target, E230 a template reopened as another kind, E231 unknown template, E232 template cycle,
 //! E233 unnamed template edge, E234 bad item in templates, E240 include not found,
 //! E241 include cycle, E242 includes too deep, E250/E251 integrator settings,
 //! E260 unknown parameter, E261 bad define or parameter syntax.

@@ -70,18 +70,42 @@ impl Builder<'_> {
         }
     }
 
+    /// Registers a template; a second `node "t"` (or `edge "t"`) reopens it, as a header
+    /// reopens an existing object in Codyn (2): its templates and body are added after the
+    /// first ones. A node and an edge of the same name are E230 (Codyn: "Cannot extend type").
     fn register(&mut self, name: String, def: TemplateDef, item: &Item) {
-        if let Some((_, first)) = self.templates.get(&name) {
-            let first = *first;
-            self.errors.push(
-                Diagnostic::error("E230", format!("template `{name}` is defined twice"), item.span)
-                    .label("second definition")
-                    .with_label(first, "first definition")
-                    .hint("rename one of them; to extend a template, inherit from it: `node \"b\" : \"a\" { ... }`"),
-            );
+        let Some((old, first)) = self.templates.get_mut(&name) else {
+            self.templates.insert(name, (def, item.span));
             return;
+        };
+        match (old, def) {
+            (TemplateDef::Node(a, doc), TemplateDef::Node(b, more)) => {
+                a.templates.extend(b.templates);
+                a.body.extend(b.body);
+                doc.extend(more);
+            }
+            (TemplateDef::Edge(a), TemplateDef::Edge(b)) => {
+                a.templates.extend(b.templates);
+                a.body.extend(b.body);
+            }
+            (old, _) => {
+                let (is, new) = match old {
+                    TemplateDef::Node(..) => ("a node", "an edge"),
+                    TemplateDef::Edge(_) => ("an edge", "a node"),
+                };
+                let first = *first;
+                self.errors.push(
+                    Diagnostic::error(
+                        "E230",
+                        format!("template `{name}` is {is} template and cannot be reopened as {new}"),
+                        item.span,
+                    )
+                    .label("reopened as another kind")
+                    .with_label(first, "first defined here")
+                    .hint("give one of them another name"),
+                );
+            }
         }
-        self.templates.insert(name, (def, item.span));
     }
 
     fn template_name(&mut self, parts: &[Text]) -> Option<String> {
