@@ -152,7 +152,7 @@ fn discrete_difference_equations_reference_3_7() {
 fn delay_net(delay: f64, initial: f64) -> (B, VarId, VarId) {
     let mut b = B::new();
     b.var("x", v(T));
-    b.net.delays.push(Delay { expr: v(VarId(2)), delay, initial: c(initial), span: Span::DUMMY });
+    b.net.delays.push(Delay { expr: v(VarId(2)), delay, per_step: false, initial: c(initial), span: Span::DUMMY });
     let last = b.var("last_x", Expr::Delayed(0));
     let y = b.state("y", c(0.0));
     b.deriv(y, Expr::Delayed(0));

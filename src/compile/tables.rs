@@ -44,7 +44,13 @@ pub fn layout(net: &Network, var_slot: &[Slot], next: &mut Slot) -> Tables {
     let delays = net
         .delays
         .iter()
-        .map(|d| DelayCode { delay: d.delay, value: take(next, 1), record: take(next, 1), span: d.span })
+        .map(|d| DelayCode {
+            delay: d.delay,
+            per_step: d.per_step,
+            value: take(next, 1),
+            record: take(next, 1),
+            span: d.span,
+        })
         .collect();
     let inputs = net
         .inputs

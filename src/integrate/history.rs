@@ -39,7 +39,13 @@ impl Ring {
 
     /// Sizes the ring for steps of `h` (allocates only when it must grow).
     pub fn size_for(&mut self, d: &DelayCode, h: f64) {
-        let n = if h > 0.0 && h.is_finite() { libm::ceil(d.delay / h).min(1e7) as usize } else { 1 };
+        let n = if d.per_step {
+            libm::ceil(d.delay).min(1e7) as usize
+        } else if h > 0.0 && h.is_finite() {
+            libm::ceil(d.delay / h).min(1e7) as usize
+        } else {
+            1
+        };
         self.keep = n + 2;
         if self.samples.capacity() < self.keep + 1 {
             self.samples.reserve(self.keep + 1 - self.samples.len());

@@ -372,7 +372,8 @@ impl Runner {
             return;
         }
         for (r, d) in self.rings.iter().zip(&self.program.delays) {
-            self.slots[d.value as usize] = r.at(t_end - d.delay, 1e-9 * h.abs());
+            let delay = if d.per_step { d.delay * h } else { d.delay };
+            self.slots[d.value as usize] = r.at(t_end - delay, 1e-9 * h.abs());
         }
         self.cache = None;
     }

@@ -467,8 +467,10 @@ pub struct EventCode {
 /// A compiled `delayed[...]` buffer.
 #[derive(Clone, Debug, PartialEq)]
 pub struct DelayCode {
-    /// The delay in seconds.
+    /// The delay in seconds, or in steps when `per_step`.
     pub delay: f64,
+    /// `delay` counts steps of the run's step size (`delayed[x](dt)`).
+    pub per_step: bool,
     /// Slot read by `Expr::Delayed` (the `initial` value after `init`).
     pub value: Slot,
     /// Slot of the recorded expression, computed by `probe`.

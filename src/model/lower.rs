@@ -325,6 +325,12 @@ impl Resolver<'_> {
         };
         let d = self.lower(delay, scope)?;
         let value = if d.is_scalar() { self.constant_of(&d.e[0]) } else { None };
+        // `delayed[x](dt)`, `(2 * dt)`: a whole multiple of the step, known once the run starts.
+        let (value, per_step) = match value {
+            Some(v) => (Some(v), false),
+            None if d.is_scalar() => (self.dt_multiple(&d.e[0]), true),
+            None => (None, false),
+        };
         let Some(dv) = value.filter(|v| *v > 0.0 && v.is_finite()) else {
             self.errors.push(
                 Diagnostic::error(
@@ -333,7 +339,7 @@ impl Resolver<'_> {
                     delay.span,
                 )
                 .label("not a positive constant")
-                .hint("write the delay in seconds, e.g. `delayed[x](0.1)`"),
+                .hint("write the delay in seconds, e.g. `delayed[x](0.1)`, or in steps, e.g. `delayed[x](dt)`"),
             );
             return None;
         };
@@ -342,8 +348,28 @@ impl Resolver<'_> {
             let initial =
                 if init.is_scalar() { init.e[0].clone() } else { init.e.get(k).cloned().unwrap_or(Expr::Const(0.0)) };
             out.push(Expr::Delayed(self.delays.len() as u32));
-            self.delays.push(Delay { expr: x.clone(), delay: dv, initial, span });
+            self.delays.push(Delay { expr: x.clone(), delay: dv, per_step, initial, span });
         }
         Some(Mat { rows: m.rows, cols: m.cols, e: out })
     }
+
+    /// k when `e` is `k * dt` for a constant k (dt only, linearly): tried with dt = 1 and 2.
+    fn dt_multiple(&mut self, e: &Expr) -> Option<f64> {
+        let dt: Vec<bool> = self.refs.iter().map(|&(s, k)| s == 1 && k == 0).collect();
+        let at = |x: f64| const_value(&with_dt(e, &dt, x)?);
+        let (one, two) = (at(1.0)?, at(2.0)?);
+        ((two - 2.0 * one).abs() <= 1e-12 * one.abs()).then_some(one)
+    }
+}
+
+/// `e` with `dt` replaced by `x`; None when it reads any other variable.
+fn with_dt(e: &Expr, dt: &[bool], x: f64) -> Option<Expr> {
+    Some(match e {
+        Expr::Const(_) => e.clone(),
+        Expr::Var(id) if dt.get(id.0 as usize).copied().unwrap_or(false) => Expr::Const(x),
+        Expr::Unary(op, a) => Expr::Unary(*op, Box::new(with_dt(a, dt, x)?)),
+        Expr::Binary(op, a, b) => Expr::Binary(*op, Box::new(with_dt(a, dt, x)?), Box::new(with_dt(b, dt, x)?)),
+        Expr::Call(f, args) => Expr::Call(*f, args.iter().map(|a| with_dt(a, dt, x)).collect::<Option<_>>()?),
+        _ => return None,
+    })
 }

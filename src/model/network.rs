@@ -154,8 +154,10 @@ pub struct Event {
 pub struct Delay {
     /// The delayed expression (recorded after begin and after every step).
     pub expr: Expr,
-    /// The delay in seconds (a build-time constant, > 0).
+    /// The delay in seconds (a build-time constant, > 0), or in steps when `per_step`.
     pub delay: f64,
+    /// `delayed[x](dt)`: `delay` counts steps (`k * dt`), the step size known once the run starts.
+    pub per_step: bool,
     /// The value used before `delay` seconds of history exist.
     pub initial: Expr,
     /// Where it was written.
