@@ -333,6 +333,10 @@ fn conditional(inner: &str, span: Span) -> Result<String, Diagnostic> {
 
 /// Evaluates `$(...)` arithmetic and formats the result (integers without a decimal point).
 fn calc(text: &str, span: Span) -> Result<String, Diagnostic> {
+    // Codyn 4.2: `$()` (nothing to compute) gives 0.
+    if text.trim().is_empty() {
+        return Ok("0".into());
+    }
     let ast = crate::syntax::parse_expr(text, None, span)?;
     let v = const_eval(&ast).ok_or_else(|| {
         Diagnostic::error("E202", format!("`$({text})` is not build-time arithmetic"), span)
