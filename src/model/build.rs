@@ -6,7 +6,7 @@
 //! block. Templates are registered and replayed by `template.rs`.
 
 use super::expand::{self, Expansion, Scope};
-use super::tree::{find_var, TAction, TFunc, TVar, Target, Tree, ValueText};
+use super::tree::{find_var, TAction, TVar, Target, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::Method;
 use crate::model::network::{ActionKind, Flags};
@@ -395,48 +395,6 @@ impl<'m> Builder<'m> {
         self.tree.put_action(t, a);
     }
 
-    /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
-    fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
-        let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
-            self.errors.push(
-                Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
-                    .label("not a function definition")
-                    .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"),
-            );
-            return;
-        };
-        let mut params = Vec::new();
-        for p in split_params(&s.params[0].raw) {
-            match p.split_once('=') {
-                Some((a, b)) => {
-                    let v = b.trim().trim_matches('"').to_string();
-                    params
-                        .push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
-                }
-                None => params.push((p.trim().to_string(), None)),
-            }
-        }
-        let implicit: Vec<String> = s
-            .params
-            .get(1)
-            .map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect())
-            .unwrap_or_default();
-        let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
-        if let Some(p) = bad {
-            self.errors.push(
-                Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span)
-                    .label("not a valid name"),
-            );
-            return;
-        }
-        let f = TFunc { name: name.to_string(), params, implicit, body, span };
-        let fs = &mut self.tree.nodes[n].functions;
-        match fs.iter_mut().find(|g| g.name == f.name) {
-            Some(old) => *old = f,
-            None => fs.push(f),
-        }
-    }
-
     /// `x' = f` (order 1), `x'' = f` (order 2, with `dx`), ... on the output node of `t`.
     #[allow(clippy::too_many_arguments)]
     fn equation(
@@ -581,26 +539,6 @@ pub(super) struct Extra {
     states: Vec<String>,
     /// Per constrained variable (`x`, then `dx`, ... for a derivative line).
     constraints: Vec<(String, (ConstraintKind, ValueText, Option<ValueText>))>,
-}
-
-/// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).
-fn split_params(s: &str) -> Vec<String> {
-    let mut out = vec![String::new()];
-    let (mut depth, mut quoted) = (0i32, false);
-    for c in s.chars() {
-        match c {
-            '"' => quoted = !quoted,
-            '(' | '[' if !quoted => depth += 1,
-            ')' | ']' if !quoted => depth -= 1,
-            ',' if !quoted && depth == 0 => {
-                out.push(String::new());
-                continue;
-            }
-            _ => {}
-        }
-        out.last_mut().expect("non-empty").push(c);
-    }
-    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
 }
 
 pub(super) fn canonical(p: &Path) -> PathBuf {

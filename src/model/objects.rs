@@ -1,5 +1,5 @@
-//! Object statements of the full language: interfaces, polynomials, `set`, and regular
-//! expression selectors.
+//! Object statements of the full language: interfaces, user functions, polynomials, `set`,
+//! and regular expression selectors.
 //!
 //! Owns: `interface { alias = var in child }` (the parent reads and acts on the child's
 //! variable through the alias; `?=` skips a missing one), `polynomial` (a piecewise
@@ -8,10 +8,11 @@
 //! the last, and where pieces overlap the first listed wins, where Codyn averages),
 //! `set SELECTOR = value | flags`, and `/regex/` selectors (anchored, over names; capture
 //! groups become @1, @2 ...), `initial-state` and `event` declarations (kept on their node),
-//! and the integrator block. Errors: E218 interface, E219 polynomial, E229 bad regex,
+//! user functions `f(x, k = 2) = "body"` (E217 outside a node), and the integrator block.
+//! Errors: E218 interface, E219 polynomial, E229 bad regex,
 //! E250/E251 integrator settings.
 
-use super::build::Builder;
+use super::build::{valid_name, Builder};
 use super::tree::{TFunc, TInterface, Target, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::Method;
@@ -298,6 +299,48 @@ impl Builder<'_> {
         parts.join(".")
     }
 
+    /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
+    pub(super) fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
+        let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
+            self.errors.push(
+                Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
+                    .label("not a function definition")
+                    .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"),
+            );
+            return;
+        };
+        let mut params = Vec::new();
+        for p in split_params(&s.params[0].raw) {
+            match p.split_once('=') {
+                Some((a, b)) => {
+                    let v = b.trim().trim_matches('"').to_string();
+                    params
+                        .push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
+                }
+                None => params.push((p.trim().to_string(), None)),
+            }
+        }
+        let implicit: Vec<String> = s
+            .params
+            .get(1)
+            .map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect())
+            .unwrap_or_default();
+        let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
+        if let Some(p) = bad {
+            self.errors.push(
+                Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span)
+                    .label("not a valid name"),
+            );
+            return;
+        }
+        let f = TFunc { name: name.to_string(), params, implicit, body, span };
+        let fs = &mut self.tree.nodes[n].functions;
+        match fs.iter_mut().find(|g| g.name == f.name) {
+            Some(old) => *old = f,
+            None => fs.push(f),
+        }
+    }
+
     pub(super) fn integrator(&mut self, settings: &[(Text, Value)]) {
         for (key, value) in settings {
             let v = value.pick(0);
@@ -355,4 +398,24 @@ fn codyn_regex(body: &str) -> String {
         }
     }
     out
+}
+
+/// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).
+fn split_params(s: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let (mut depth, mut quoted) = (0i32, false);
+    for c in s.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '(' | '[' if !quoted => depth += 1,
+            ')' | ']' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(String::new());
+                continue;
+            }
+            _ => {}
+        }
+        out.last_mut().expect("non-empty").push(c);
+    }
+    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
 }
