@@ -1,5 +1,5 @@
-//! Object statements of the full language: interfaces, polynomials, `set`, and regular
-//! expression selectors.
+//! Object statements of the full language: interfaces, user functions, polynomials, `set`,
+//! and regular expression selectors.
 //!
 //! Owns: `interface { alias = var in child }` (the parent reads and acts on the child's
 //! variable through the alias; `?=` skips a missing one), `polynomial` (a piecewise
@@ -8,10 +8,11 @@
 //! the last, and where pieces overlap the first listed wins, where Codyn averages),
 //! `set SELECTOR = value | flags`, and `/regex/` selectors (anchored, over names; capture
 //! groups become @1, @2 ...), `initial-state` and `event` declarations (kept on their node),
-//! and the integrator block. Errors: E218 interface, E219 polynomial, E229 bad regex,
+//! user functions `f(x, k = 2) = "body"` (E217 outside a node), and the integrator block.
+//! Errors: E218 interface, E219 polynomial, E229 bad regex,
 //! E250/E251 integrator settings.
 
-use super::build::Builder;
+use super::build::{valid_name, Builder};
 use super::tree::{TFunc, TInterface, Target, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::ir::Method;
@@ -147,34 +148,8 @@ impl Builder<'_> {
         span: Span,
     ) {
         let Target::Node(n) = t else { return };
-        let mut targets = Vec::new();
-        for sel in &selector.items {
-            // A plain name or a lone regex is matched against dotted variable paths (so
-            // `set "a.x"` and `set /leg_.*\.k/` reach into child nodes).
-            let single = match sel.steps.as_slice() {
-                [SelStep { capture: None, kind: StepKind::Regex(t), .. }] => Some(t),
-                _ => sel.plain_name(),
-            };
-            match single {
-                Some(name) => targets.extend(self.set_targets(name, n)),
-                None => {
-                    for e in self.run_selector(sel, super::tree::Obj::Node(n)) {
-                        if let super::tree::Obj::Var(Target::Node(node), k) = e.obj {
-                            targets.push((node, self.tree.nodes[node].vars[k].name.clone()));
-                        }
-                    }
-                }
-            }
-        }
-        if targets.is_empty() {
-            self.errors.push(
-                Diagnostic::error("E212", "`set` matches no variable", selector.span)
-                    .label("matches nothing")
-                    .hint("`set` needs at least one variable: check the names, or select with `| variables`"),
-            );
-            return;
-        }
-        for (node, var) in targets {
+        // No match is never an error in Codyn (1.2): the statement does nothing.
+        for (node, var) in self.select_vars(selector, n) {
             if let Some(v) = value {
                 let Some(vt) = self.value_text(v.pick(0)) else { return };
                 if let Some(x) = self.tree.nodes[node].vars.iter_mut().find(|x| x.name == var) {
@@ -195,6 +170,30 @@ impl Builder<'_> {
                 self.flags_only(&var, &stmt, Target::Node(node));
             }
         }
+    }
+
+    /// The variables a `set` selects from node `n`, as (node, variable name).
+    fn select_vars(&mut self, selector: &MultiSel, n: usize) -> Vec<(usize, String)> {
+        let mut targets = Vec::new();
+        for sel in &selector.items {
+            // A plain name or a lone regex is matched against dotted variable paths (so
+            // `set "a.x"` and `set /leg_.*\.k/` reach into child nodes).
+            let single = match sel.steps.as_slice() {
+                [SelStep { capture: None, kind: StepKind::Regex(t), .. }] => Some(t),
+                _ => sel.plain_name(),
+            };
+            match single {
+                Some(name) => targets.extend(self.set_targets(name, n)),
+                None => {
+                    for e in self.run_selector(sel, super::tree::Obj::Node(n)) {
+                        if let super::tree::Obj::Var(Target::Node(node), k) = e.obj {
+                            targets.push((node, self.tree.nodes[node].vars[k].name.clone()));
+                        }
+                    }
+                }
+            }
+        }
+        targets
     }
 
     fn set_targets(&mut self, selector: &Text, n: usize) -> Vec<(usize, String)> {
@@ -248,16 +247,98 @@ impl Builder<'_> {
         let Some(when) = self.value_text(&ev.when) else { return };
         let within = ev.within.as_ref().and_then(|w| self.value_text(w));
         let mut sets = Vec::new();
-        for (name, value) in &ev.sets {
-            let Some(target) = self.expand(name).and_then(|mut v| v.pop()) else { continue };
-            let Some(v) = self.value_text(value.pick(0)) else { continue };
-            sets.push((target.text, v, name.span));
+        for (sel, value) in &ev.sets {
+            // A plain name (generated or not) is looked up when the network is assembled, so
+            // it may name a variable defined after the event; other selectors run here, from
+            // the event's node (Codyn 1.5).
+            let names: Vec<String> = match (sel.list, sel.items.as_slice()) {
+                (false, [one]) if one.plain_name().is_some_and(|t| !t.raw.contains(['*', '?'])) => {
+                    let t = one.plain_name().expect("checked");
+                    let Some(v) = self.expand(t) else { continue };
+                    v.into_iter().map(|e| e.text).collect()
+                }
+                _ => self.select_vars(sel, n).into_iter().map(|(node, var)| self.relative(n, node, &var)).collect(),
+            };
+            // Values pair with targets when the counts match, else the first is used (Codyn 7).
+            let items: Vec<&Text> = match value {
+                Value::Single(t) => vec![t],
+                Value::Multi(v) => v.iter().collect(),
+            };
+            let mut values = Vec::new();
+            for item in items {
+                for e in self.expand(item).unwrap_or_default() {
+                    let base = e.verbatim.then_some(item.span.start as usize);
+                    values.push(ValueText { text: e.text, base, span: item.span });
+                }
+            }
+            let paired = values.len() == names.len();
+            for (k, name) in names.into_iter().enumerate() {
+                let Some(v) = values.get(if paired { k } else { 0 }) else { continue };
+                sets.push((name, v.clone(), sel.span));
+            }
         }
         let node = &mut self.tree.nodes[n];
         for s in from.iter().flatten().chain(to.iter().flatten()) {
             node.state_id(s);
         }
         node.events.push(super::tree::TEvent { from, to, when, within, sets, span });
+    }
+
+    /// The dotted path of variable `var` of `node` seen from its ancestor `from`.
+    fn relative(&self, from: usize, node: usize, var: &str) -> String {
+        let mut parts = vec![var.to_string()];
+        let mut cur = node;
+        while cur != from {
+            parts.push(self.tree.nodes[cur].name.clone());
+            match self.tree.nodes[cur].parent {
+                Some(p) => cur = p,
+                None => break,
+            }
+        }
+        parts.reverse();
+        parts.join(".")
+    }
+
+    /// `f(x, k = 2)(implicit) = "body"`: a user function of the node (a redefinition replaces).
+    pub(super) fn function(&mut self, s: &VarStmt, name: &str, body: Option<ValueText>, t: Target, span: Span) {
+        let (Target::Node(n), Some(body), 0) = (t, body, s.order) else {
+            self.errors.push(
+                Diagnostic::error("E217", format!("`{name}(...)` must be defined with `=` in a node"), span)
+                    .label("not a function definition")
+                    .hint("write `f(x, k = 2) = \"k * x\"` inside a node or at the top level"),
+            );
+            return;
+        };
+        let mut params = Vec::new();
+        for p in split_params(&s.params[0].raw) {
+            match p.split_once('=') {
+                Some((a, b)) => {
+                    let v = b.trim().trim_matches('"').to_string();
+                    params
+                        .push((a.trim().to_string(), Some(ValueText { text: v, base: None, span: s.params[0].span })));
+                }
+                None => params.push((p.trim().to_string(), None)),
+            }
+        }
+        let implicit: Vec<String> = s
+            .params
+            .get(1)
+            .map(|p| split_params(&p.raw).into_iter().map(|x| x.trim().to_string()).collect())
+            .unwrap_or_default();
+        let bad = params.iter().map(|(p, _)| p).chain(implicit.iter()).find(|p| !valid_name(p)).cloned();
+        if let Some(p) = bad {
+            self.errors.push(
+                Diagnostic::error("E216", format!("invalid parameter name `{p}`"), s.params[0].span)
+                    .label("not a valid name"),
+            );
+            return;
+        }
+        let f = TFunc { name: name.to_string(), params, implicit, body, span };
+        let fs = &mut self.tree.nodes[n].functions;
+        match fs.iter_mut().find(|g| g.name == f.name) {
+            Some(old) => *old = f,
+            None => fs.push(f),
+        }
     }
 
     pub(super) fn integrator(&mut self, settings: &[(Text, Value)]) {
@@ -317,4 +398,24 @@ fn codyn_regex(body: &str) -> String {
         }
     }
     out
+}
+
+/// Splits `a, b = "x, y", c` at top-level commas (not inside quotes or brackets).
+fn split_params(s: &str) -> Vec<String> {
+    let mut out = vec![String::new()];
+    let (mut depth, mut quoted) = (0i32, false);
+    for c in s.chars() {
+        match c {
+            '"' => quoted = !quoted,
+            '(' | '[' if !quoted => depth += 1,
+            ')' | ']' if !quoted => depth -= 1,
+            ',' if !quoted && depth == 0 => {
+                out.push(String::new());
+                continue;
+            }
+            _ => {}
+        }
+        out.last_mut().expect("non-empty").push(c);
+    }
+    out.into_iter().filter(|p| !p.trim().is_empty()).collect()
 }
