@@ -19,7 +19,7 @@ pub fn write_float(buf: &mut Vec<u8>, v: f64) {
         buf.extend_from_slice(if v.is_sign_negative() { b"-0" } else { b"0" });
     } else if v.fract() == 0.0 && v.abs() < 1e15 {
         // A whole number: its digits, as std prints it.
-        let mut digits = itoa_buffer();
+        let mut digits = itoa::Buffer::new();
         buf.extend_from_slice(digits.format(v as i64).as_bytes());
     } else if may_tie(v) {
         // Two shortest forms may be equally near (an exact decimal one digit longer, ending
@@ -35,10 +35,6 @@ pub fn write_float(buf: &mut Vec<u8>, v: f64) {
             None => buf.extend_from_slice(text),
         }
     }
-}
-
-fn itoa_buffer() -> itoa::Buffer {
-    itoa::Buffer::new()
 }
 
 /// Whether `v`'s exact decimal expansion is short enough (at most 18 significant digits)

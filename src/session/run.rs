@@ -95,7 +95,6 @@ pub struct Session {
     rows: Rows,
     /// The step of the last row recorded.
     recorded: Option<usize>,
-    com_extent: [f64; 4],
     tracker: Tracker,
     steps: usize,
     taken: usize,
@@ -198,7 +197,6 @@ impl Session {
             record: spec.record.any(),
             rows: Rows::Keep,
             recorded: None,
-            com_extent: [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY],
             tracker,
             steps,
             taken: 0,
@@ -407,18 +405,12 @@ impl Session {
             com_end: com(plant),
             max_speed_end: speed.unwrap_or(f64::NAN),
         };
-        let e = self.com_extent;
-        let com_extent = if e[0] > e[1] { [0.0; 4] } else { e };
+        let com_extent = self.tracker.com_extent();
         let summary = self.tracker.summary(plant);
         Outcome { summary, trace: self.trace, failure: self.failure, end, com_extent, trace_error }
     }
 
     fn observe(&mut self) {
-        let [x, _, z] = com(self.engine.plant());
-        if x.is_finite() && z.is_finite() {
-            let e = &mut self.com_extent;
-            *e = [e[0].min(x), e[1].max(x), e[2].min(z), e[3].max(z)];
-        }
         if self.record && self.taken % self.recorder.every == 0 {
             self.record_row();
         }

@@ -26,6 +26,8 @@ pub struct Tracker {
     contacts: Vec<(u32, bool)>,
     t0: f64,
     t: f64,
+    /// [x min, x max, z min, z max] of the centre of mass over the finite rows.
+    extent: [f64; 4],
 }
 
 /// The figures of a run.
@@ -83,12 +85,28 @@ impl Tracker {
             contacts: Vec::new(),
             t0: plant.time(),
             t: plant.time(),
+            extent: [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY],
         })
+    }
+
+    /// The horizontal extent of the centre of mass over the rows taken: [x min, x max, z min,
+    /// z max] (zeros when it was never finite).
+    pub fn com_extent(&self) -> [f64; 4] {
+        let e = self.extent;
+        if e[0] > e[1] {
+            [0.0; 4]
+        } else {
+            e
+        }
     }
 
     /// Takes one row (call after every step, and once at the start).
     pub fn observe(&mut self, plant: &Plant) {
         let p = v3(plant.output(self.com));
+        if p[0].is_finite() && p[2].is_finite() {
+            let e = &mut self.extent;
+            *e = [e[0].min(p[0]), e[1].max(p[0]), e[2].min(p[2]), e[3].max(p[2])];
+        }
         self.path += ((p[0] - self.last[0]).powi(2) + (p[2] - self.last[2]).powi(2)).sqrt();
         self.last = p;
         let dt = plant.time() - self.t;

@@ -124,14 +124,6 @@ impl Frames {
     }
 }
 
-/// The `[x, z]` path of the centre of mass in a trace (empty when it has no `com.x`/`com.z`).
-pub fn com_path(trace: &Trace) -> Vec<[f64; 2]> {
-    let (Some(x), Some(z)) = (trace.column("com.x"), trace.column("com.z")) else {
-        return Vec::new();
-    };
-    x.iter().zip(z).map(|(x, z)| [*x, *z]).collect()
-}
-
 /// JSON safe to embed in a `<script>` element (no `<`, `>` or `&` in it).
 fn script_json<T: Serialize>(value: &T) -> String {
     let s = serde_json::to_string(value).expect("plain data serializes");

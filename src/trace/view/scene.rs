@@ -85,21 +85,6 @@ pub struct SceneBox {
     pub yaw_deg: f64,
 }
 
-/// Horizontal extent `[xmin, xmax, zmin, zmax]` of a path of `[x, z]` points (the origin when empty).
-pub fn bounds(path: impl IntoIterator<Item = [f64; 2]>) -> [f64; 4] {
-    let mut b = [f64::INFINITY, f64::NEG_INFINITY, f64::INFINITY, f64::NEG_INFINITY];
-    for [x, z] in path {
-        if x.is_finite() && z.is_finite() {
-            b = [b[0].min(x), b[1].max(x), b[2].min(z), b[3].max(z)];
-        }
-    }
-    if b[0] > b[1] {
-        [0.0; 4]
-    } else {
-        b
-    }
-}
-
 impl Scene {
     /// Checks the indices: every strut and string end names a node (or the payload for a string).
     pub fn check(&self) -> Result<(), String> {
