@@ -90,6 +90,21 @@ impl Diagnostic {
     }
 }
 
+impl Diagnostic {
+    /// A file that could not be read, located at `at` (the `include` that names it, say) or,
+    /// for bad UTF-8, at its first invalid byte.
+    pub fn read(err: &crate::source::ReadError, at: Span) -> Diagnostic {
+        use crate::source::ReadError;
+        let d = Diagnostic::error(err.code(), err.to_string(), err.span().unwrap_or(at));
+        match err {
+            ReadError::NotRegular { .. } => d.hint("tensile reads only regular files (no FIFOs, devices or folders)"),
+            ReadError::TooLarge { .. } => d.hint("is this the file you meant?"),
+            ReadError::NotUtf8 { .. } => d.label("invalid UTF-8 here").hint("save the file as UTF-8"),
+            ReadError::Io { .. } => d,
+        }
+    }
+}
+
 /// A list of diagnostics as an error value.
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("{} error(s), first: {}", .0.len(), .0.first().map(|d| d.message.as_str()).unwrap_or(""))]

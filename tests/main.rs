@@ -17,6 +17,7 @@ mod plot;
 mod record;
 mod repro;
 mod robot;
+mod robust;
 mod study;
 mod ui;
 mod view;

@@ -25,7 +25,7 @@ pub fn view(args: &ViewArgs, r: &Reporter) -> anyhow::Result<()> {
 const HINT: &str = "run `tensile sim -o DIR` (or `tensile sim --passive -o DIR`) to make the folder";
 
 fn read(path: &Path) -> anyhow::Result<Vec<u8>> {
-    std::fs::read(path).with_context(|| format!("cannot read {}; {HINT}", path.display()))
+    crate::source::read_bytes(path, crate::source::MAX_TRACE_BYTES).with_context(|| HINT)
 }
 
 /// Writes `DIR/view.html` from the folder's files; returns its path.

@@ -51,9 +51,7 @@ pub struct LoadOptions {
 
 /// Reads, parses and builds a `.cdn` file.
 pub fn load_file(map: &mut SourceMap, path: &Path, opts: &LoadOptions) -> Result<Network, Vec<Diagnostic>> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| vec![Diagnostic::error("E001", format!("cannot read `{}`: {e}", path.display()), Span::DUMMY)])?;
-    let id = map.add(path.display().to_string(), path, text);
+    let id = map.read(path, crate::source::MAX_SOURCE_BYTES).map_err(|e| vec![Diagnostic::read(&e, Span::DUMMY)])?;
     load(map, id, opts)
 }
 

@@ -48,17 +48,13 @@ impl Builder<'_> {
     }
 
     pub(super) fn include_file(&mut self, resolved: &Path, canon: PathBuf, at: Span, t: Target) {
-        let text = match std::fs::read_to_string(resolved) {
-            Ok(s) => s,
+        let id = match self.map.read(resolved, crate::source::MAX_SOURCE_BYTES) {
+            Ok(id) => id,
             Err(err) => {
-                self.errors.push(
-                    Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), at)
-                        .label("included here"),
-                );
+                self.errors.push(read_error(&err, at, "included here"));
                 return;
             }
         };
-        let id = self.map.add(resolved.display().to_string(), resolved, text);
         match crate::syntax::parse_file(self.map, id) {
             Ok(file) => {
                 self.includes.push(canon);
@@ -98,7 +94,7 @@ impl Builder<'_> {
         // Last, the library folders of the load options (tensile's shipped `cdn/lib`), so a
         // controller anywhere can `include "robot.cdn"`.
         dirs.extend(self.library.iter().cloned());
-        let found = dirs.iter().map(|d| d.join(name)).find(|p| p.is_file());
+        let found = dirs.iter().map(|d| d.join(name)).find(|p| p.exists() && !p.is_dir());
         if found.is_none() {
             self.errors.push(
                 Diagnostic::error("E240", format!("cannot find `{name}`"), at)
@@ -235,17 +231,13 @@ impl Builder<'_> {
             );
             return None;
         }
-        let text = match std::fs::read_to_string(&resolved) {
-            Ok(s) => s,
+        let id = match self.map.read(&resolved, crate::source::MAX_SOURCE_BYTES) {
+            Ok(id) => id,
             Err(err) => {
-                self.errors.push(
-                    Diagnostic::error("E240", format!("cannot read `{}`: {err}", resolved.display()), path.span)
-                        .label("imported here"),
-                );
+                self.errors.push(read_error(&err, path.span, "imported here"));
                 return None;
             }
         };
-        let id = self.map.add(resolved.display().to_string(), &resolved, text);
         match crate::syntax::parse_file(self.map, id) {
             Ok(f) => Some((f, (canon, resolved.display().to_string()))),
             Err(mut ds) => {
@@ -289,7 +281,9 @@ impl Builder<'_> {
             return;
         };
         let Some(file) = self.find_include(&path.raw, path.span) else { return };
-        let table = std::fs::read_to_string(&file).map_err(|e| e.to_string()).and_then(|t| parse_table(&t));
+        let table = crate::source::read_text(&file, crate::source::MAX_SOURCE_BYTES)
+            .map_err(|e| e.to_string())
+            .and_then(|t| parse_table(&t));
         let table = match table {
             Ok(t) => t,
             Err(msg) => {
@@ -328,5 +322,16 @@ impl Builder<'_> {
             span,
         });
         let _ = Path::new("");
+    }
+}
+
+/// An include or import that could not be read: E240 when the system refused, else the
+/// reading error's own code (not a regular file, too large, not UTF-8), with the `include`
+/// that named it as a second place.
+fn read_error(err: &crate::source::ReadError, at: Span, what: &str) -> Diagnostic {
+    match err {
+        crate::source::ReadError::Io { .. } => Diagnostic::error("E240", err.to_string(), at).label(what),
+        crate::source::ReadError::NotUtf8 { .. } => Diagnostic::read(err, at).with_label(at, what),
+        _ => Diagnostic::read(err, at).label(what),
     }
 }

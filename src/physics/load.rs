@@ -23,9 +23,12 @@ pub fn load_model(
     terrain: Option<&str>,
 ) -> Result<ModelFile, Diagnostics> {
     let name = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        Diagnostic::error("E511", format!("cannot read model file `{name}`: {e}"), Span::DUMMY)
-            .hint("give an existing file, e.g. --model models/icosahedron.toml")
+    let text = crate::source::read_text(path, crate::source::MAX_SOURCE_BYTES).map_err(|e| match e {
+        crate::source::ReadError::Io { error, .. } => {
+            Diagnostic::error("E511", format!("cannot read model file `{name}`: {error}"), Span::DUMMY)
+                .hint("give an existing file, e.g. --model models/icosahedron.toml")
+        }
+        e => Diagnostic::read(&e, Span::DUMMY),
     })?;
     load_model_str(map, &name, text, overrides, terrain)
 }

@@ -133,7 +133,7 @@ fn row_major(t: &Trace) -> Vec<Vec<f64>> {
 /// A golden CSV read back: (header, rows).
 fn read_golden(path: &Path) -> Result<Table, GoldenError> {
     let text =
-        std::fs::read_to_string(path).map_err(|e| GoldenError(format!("cannot read {}: {e}", path.display())))?;
+        crate::source::read_text(path, crate::source::MAX_TRACE_BYTES).map_err(|e| GoldenError(e.to_string()))?;
     let t = crate::trace::csv::read(&text).map_err(|e| GoldenError(format!("{}: {e}", path.display())))?;
     Ok((t.columns.clone(), row_major(&t)))
 }
@@ -190,7 +190,7 @@ fn carries_expectations(f: &Path) -> bool {
     if golden_path(f).exists() {
         return true;
     }
-    let text = std::fs::read_to_string(f).unwrap_or_default();
+    let text = crate::source::read_text(f, crate::source::MAX_SOURCE_BYTES).unwrap_or_default();
     text.lines().any(|l| {
         let l = l.trim();
         l.strip_prefix("##").is_some_and(|r| {

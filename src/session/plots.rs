@@ -11,13 +11,14 @@ use std::path::{Path, PathBuf};
 
 /// Reads and parses a trace, naming the file in any error.
 pub fn read_trace(path: &Path) -> Result<Trace, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read the trace `{}`: {e}", path.display()))?;
+    let text = crate::source::read_text(path, crate::source::MAX_TRACE_BYTES)
+        .map_err(|e| format!("cannot read the trace: {e}"))?;
     crate::trace::csv::read(&text).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// A JSON file of the output folder, if it is there and parses.
 fn json_in(dir: &Path, name: &str) -> Option<serde_json::Value> {
-    serde_json::from_str(&std::fs::read_to_string(dir.join(name)).ok()?).ok()
+    serde_json::from_str(&crate::source::read_text(&dir.join(name), crate::source::MAX_SOURCE_BYTES).ok()?).ok()
 }
 
 /// The learning-to-CPG switch time of a run: the `t_learn` define in `DIR/manifest.json`.

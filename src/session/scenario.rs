@@ -160,9 +160,12 @@ pub fn load_with(
     path: &Path,
     extra: &[&str],
 ) -> Result<(Scenario, String, FileId), Vec<Diagnostic>> {
-    let text = std::fs::read_to_string(path).map_err(|e| {
-        vec![Diagnostic::error("E704", format!("cannot read scenario `{}`: {e}", path.display()), Span::DUMMY)
-            .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]
+    let text = crate::source::read_text(path, crate::source::MAX_SOURCE_BYTES).map_err(|e| match e {
+        crate::source::ReadError::Io { error, .. } => {
+            vec![Diagnostic::error("E704", format!("cannot read scenario `{}`: {error}", path.display()), Span::DUMMY)
+                .hint("scenarios live in cdn/scenarios/, e.g. `tensile sim cdn/scenarios/reactive-flat.toml`")]
+        }
+        e => vec![Diagnostic::read(&e, Span::DUMMY)],
     })?;
     let file = map.add(path.display().to_string(), path, text.clone());
     let unknown = unknown_keys(file, &text, extra);

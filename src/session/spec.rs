@@ -180,7 +180,7 @@ impl SimSpec {
 
 /// Splits `-p` values into (model, controller) overrides by the model's top-level tables.
 pub fn split_params(model_path: &Path, params: &[String]) -> (Vec<String>, Vec<String>) {
-    let tables: Vec<String> = std::fs::read_to_string(model_path)
+    let tables: Vec<String> = crate::source::read_text(model_path, crate::source::MAX_SOURCE_BYTES)
         .ok()
         .and_then(|t| t.parse::<toml::Table>().ok())
         .map(|t| t.keys().cloned().collect())
