@@ -228,7 +228,9 @@ fn finish<'py>(
                 manifest.duration = d;
             }
             let sources = session.sources().cloned().unwrap_or_default();
-            Ok((session.finish(), manifest, sources))
+            let outcome = session.finish();
+            manifest.finished(&outcome);
+            Ok((outcome, manifest, sources))
         })
         .map_err(PyValueError::new_err)?;
     let (c, a) = trace_out(py, &outcome.trace)?;
@@ -241,7 +243,7 @@ fn finish<'py>(
             Some(e)
         }
     };
-    let summary = tensile::session::output::summary_json(&outcome.summary);
+    let summary = tensile::session::output::summary_json(&outcome.summary, outcome.interrupted);
     Ok((c, a, summary, manifest.to_json(), failure))
 }
 

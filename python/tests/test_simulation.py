@@ -33,8 +33,9 @@ def assert_same_run(py: tensile.Outcome, cli_out):
     assert py.summary == summary
     assert py.trace.columns == columns
     assert same_bits(py.trace.values, rows)
-    # The git revision is the build's (the extension's and the binary's may be built apart).
-    strip = lambda m: {k: v for k, v in m.items() if k not in ("command_line", "git_revision")}
+    # The git revision is the build's (the extension's and the binary's may be built apart);
+    # only the CLI writes a folder, so only its manifest lists the files written.
+    strip = lambda m: {k: v for k, v in m.items() if k not in ("command_line", "git_revision", "outputs")}
     assert strip(py.manifest) == strip(manifest)
     assert py.manifest["git_revision"] == tensile.GIT_REVISION
     # The binary's argv: its path, then the Python run's own line, then `-o DIR -q`.

@@ -66,7 +66,7 @@ fn time_sim(spec: &SimSpec, out: &OutputDir) -> anyhow::Result<f64> {
     let title = s.title();
     let outcome = s.finish();
     let scene = crate::sim::scene::scene(&scene_model, &title, outcome.com_extent);
-    out.write_run(&outcome, &manifest, &scene, Some(&tmp))?;
+    out.write_run(&outcome, &manifest, &scene, Some(&tmp), &[])?;
     Ok(start.elapsed().as_secs_f64())
 }
 

@@ -101,7 +101,8 @@ fn display(net: &Network, program: crate::ir::Program, sels: &[String]) -> anyho
             }
             continue;
         }
-        let ids = crate::session::select::select(net, sel).map_err(|m| super::UsageError(format!("--display: {m}")))?;
+        let ids =
+            crate::session::select::select(net, sel).map_err(|m| super::UsageError::new(format!("--display: {m}")))?;
         for id in ids {
             let v = net.var(id);
             let kind = if state_set.contains(&id) {

@@ -11,7 +11,7 @@
 use super::robot::degrees;
 use super::{Reported, Reporter};
 use crate::session::manifest::describe_terrain;
-use crate::session::output::{summary_json, OutputDir};
+use crate::session::output::OutputDir;
 use crate::session::{data, Manifest, Overlay, Scenario, Session};
 use crate::sim::summary::after_switch;
 use std::fmt::Write as _;
@@ -97,11 +97,11 @@ fn run_one(a: &ExperimentsArgs, s: &Scenario, r: &Reporter) -> anyhow::Result<(S
     super::robot::report_failure(&session, r);
     let manifest = Manifest::of(&session.run_info(), std::env::args().collect())?;
     let model = session.model().clone();
+    let title = session.title();
     let out = session.finish();
     let dir = OutputDir::new(a.out_dir.join(&s.name)).map_err(|f| anyhow::anyhow!("{f}"))?;
-    dir.write("summary.json", summary_json(&out.summary).as_bytes())?;
-    dir.write("trace.csv", &out.trace.to_csv())?;
-    dir.write("manifest.json", manifest.to_json().as_bytes())?;
+    let scene = crate::sim::scene::scene(&model, &title, out.com_extent);
+    dir.write_run(&out, &manifest, &scene, None, &[])?;
     let m = &out.summary;
     let stopped = out.failure.as_ref().map(|f| format!(" (stopped at {:.1} s)", f.time)).unwrap_or_default();
     let switch = s.experiment.as_ref().and_then(|e| e.switch).filter(|t| duration > *t);

@@ -41,7 +41,7 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
     let paths: Vec<PathBuf> = a.paths.iter().map(|p| crate::session::data::locate(p)).collect();
     if let Some(p) = paths.iter().find(|p| a.bless && crate::session::data::is_unpacked(p)) {
         let msg = format!("--bless would write into tensile's unpacked copy of its shipped files ({}); bless in a checkout of the repository", p.display());
-        return Err(super::UsageError(msg).into());
+        return Err(super::UsageError::new(msg).into());
     }
     for p in &paths {
         collect(p, &mut files)?;
@@ -95,7 +95,7 @@ fn collect(p: &Path, out: &mut Vec<PathBuf>) -> anyhow::Result<()> {
     } else if p.exists() {
         out.push(p.to_path_buf());
     } else {
-        return Err(super::UsageError(format!("no such file or folder: {}", p.display())).into());
+        return Err(super::UsageError::new(format!("no such file or folder: {}", p.display())).into());
     }
     Ok(())
 }

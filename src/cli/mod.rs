@@ -20,6 +20,7 @@ mod plot;
 mod progress;
 mod robot;
 mod run;
+mod signal;
 mod study;
 mod view;
 
@@ -181,7 +182,7 @@ impl ModelOpts {
     pub fn load_options(&self) -> anyhow::Result<crate::model::LoadOptions> {
         let defines = pairs(&self.defines, "-D")?;
         let mut opts = crate::session::controller::load_options(&defines, &self.params)
-            .map_err(|d| anyhow::Error::new(UsageError(d.message)))?;
+            .map_err(|d| anyhow::Error::new(UsageError::new(d.message)))?;
         opts.defines = defines;
         Ok(opts)
     }
@@ -193,7 +194,7 @@ pub fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String
         .iter()
         .map(|s| {
             crate::session::spec::key_value(s)
-                .ok_or_else(|| anyhow::Error::new(UsageError(format!("{flag} expects NAME=VALUE, got `{s}`"))))
+                .ok_or_else(|| anyhow::Error::new(UsageError::new(format!("{flag} expects NAME=VALUE, got `{s}`"))))
         })
         .collect()
 }
@@ -201,7 +202,14 @@ pub fn pairs(items: &[String], flag: &str) -> anyhow::Result<Vec<(String, String
 /// A command-line usage problem (exit code 2).
 #[derive(Debug, thiserror::Error)]
 #[error("{0}")]
-pub struct UsageError(pub String);
+pub struct UsageError(pub String, pub Option<&'static str>);
+
+impl UsageError {
+    /// A usage problem without a code of its own (exit code 2).
+    pub fn new(message: impl Into<String>) -> UsageError {
+        UsageError(message.into(), None)
+    }
+}
 
 /// Errors already printed as diagnostics (exit code 1, nothing more to say).
 #[derive(Debug, thiserror::Error)]
@@ -240,7 +248,7 @@ impl Reporter {
     pub fn failed(&self, f: crate::session::Failed) -> anyhow::Error {
         if f.usage {
             let text: Vec<String> = f.diagnostics.iter().map(|d| d.message.clone()).collect();
-            return UsageError(text.join("; ")).into();
+            return UsageError(text.join("; "), f.diagnostics.first().map(|d| d.code)).into();
         }
         self.diagnostics(&f.sources, &f.diagnostics);
         Reported(f.errors().max(1)).into()
@@ -287,13 +295,31 @@ pub fn main() -> i32 {
     match result {
         Ok(code) => code,
         Err(e) if e.is::<Reported>() => 1,
-        Err(e) if e.is::<UsageError>() => {
+        Err(e) if e.is::<signal::Interrupted>() => {
             eprintln!("error: {e:#}");
+            signal::EXIT_INTERRUPTED
+        }
+        Err(e) if e.is::<UsageError>() => {
+            eprintln!("error{}: {e:#}", code_of(&e));
             2
         }
         Err(e) => {
-            eprintln!("error: {e:#}");
+            eprintln!("error{}: {e:#}", code_of(&e));
             1
         }
     }
+}
+
+/// `[E714]` for an error whose cause carries a code (an output file, a manifest), else "".
+fn code_of(e: &anyhow::Error) -> String {
+    let code = e.chain().find_map(|c| {
+        if c.is::<crate::session::output::OutputError>() {
+            Some(crate::session::output::OutputError::CODE)
+        } else if c.is::<crate::session::manifest::ManifestError>() {
+            Some("E715")
+        } else {
+            c.downcast_ref::<UsageError>().and_then(|u| u.1)
+        }
+    });
+    code.map(|c| format!("[{c}]")).unwrap_or_default()
 }

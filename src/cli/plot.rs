@@ -56,12 +56,13 @@ fn format_of(path: &Path) -> anyhow::Result<Format> {
     match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
         Some("svg") => Ok(Format::Svg),
         Some("png") => Ok(Format::Png),
-        _ => Err(UsageError(format!("`{}`: the output must end in .svg or .png", path.display())).into()),
+        _ => Err(UsageError::new(format!("`{}`: the output must end in .svg or .png", path.display())).into()),
     }
 }
 
 fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
-    let bad = || anyhow::Error::new(UsageError(format!("--size expects WIDTHxHEIGHT in px (200-8000), got `{s}`")));
+    let bad =
+        || anyhow::Error::new(UsageError::new(format!("--size expects WIDTHxHEIGHT in px (200-8000), got `{s}`")));
     let (w, h) = s.split_once(['x', 'X']).ok_or_else(bad)?;
     let (w, h): (u32, u32) = (w.trim().parse().map_err(|_| bad())?, h.trim().parse().map_err(|_| bad())?);
     if !(200..=8000).contains(&w) || !(150..=8000).contains(&h) {
@@ -93,9 +94,8 @@ fn trace_and_columns(args: &PlotArgs) -> anyhow::Result<(PathBuf, Vec<String>)> 
     let mut y = args.y.clone();
     match y.pop() {
         Some(last) if last.ends_with(".csv") && Path::new(&last).is_file() => Ok((PathBuf::from(last), y)),
-        _ => Err(UsageError(
-            "no trace given: `tensile plot TRACE.csv --y PATTERN...` (put the trace before --y, or end --y with --)"
-                .into(),
+        _ => Err(UsageError::new(
+            "no trace given: `tensile plot TRACE.csv --y PATTERN...` (put the trace before --y, or end --y with --)",
         )
         .into()),
     }
@@ -109,11 +109,11 @@ pub fn plot(args: &PlotArgs, r: &Reporter) -> anyhow::Result<()> {
     let format = format_of(&out)?;
     let size = parse_size(&args.size)?;
     let table = read_table(&trace)?;
-    let here = |e: crate::trace::table::TableError| UsageError(format!("{}: {e}", trace.display()));
+    let here = |e: crate::trace::table::TableError| UsageError::new(format!("{}: {e}", trace.display()));
     let x = table.select(&args.x).map_err(here)?;
     if x.len() != 1 {
         let names: Vec<&str> = x.iter().map(|&i| table.columns[i].as_str()).collect();
-        return Err(UsageError(format!(
+        return Err(UsageError::new(format!(
             "--x `{}` matches {} columns ({}); give one",
             args.x,
             x.len(),
@@ -137,11 +137,11 @@ pub fn plot(args: &PlotArgs, r: &Reporter) -> anyhow::Result<()> {
 fn default_y(t: &Trace, x: usize) -> anyhow::Result<Vec<usize>> {
     let ys: Vec<usize> = (0..t.columns.len()).filter(|&i| i != x).collect();
     if ys.is_empty() {
-        return Err(UsageError("the trace has one column only: nothing to plot against it".into()).into());
+        return Err(UsageError::new("the trace has one column only: nothing to plot against it").into());
     }
     if ys.len() > DEFAULT_Y_MAX {
         let some: Vec<&str> = ys.iter().take(6).map(|&i| t.columns[i].as_str()).collect();
-        return Err(UsageError(format!(
+        return Err(UsageError::new(format!(
             "the trace has {} columns: choose some with --y (e.g. --y 'com.*' '*tension*'); they start {} …",
             ys.len(),
             some.join(", ")

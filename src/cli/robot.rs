@@ -103,12 +103,12 @@ impl SimArgs {
             record: match &self.record {
                 Some(text) => Some(
                     crate::session::Record::parse_sets(text)
-                        .map_err(|m| super::UsageError(format!("--record: {m}")))?,
+                        .map_err(|m| super::UsageError::new(format!("--record: {m}")))?,
                 ),
                 None => None,
             },
             record_every: match self.record_every {
-                Some(0) => return Err(super::UsageError("--record-every must be at least 1".into()).into()),
+                Some(0) => return Err(super::UsageError::new("--record-every must be at least 1").into()),
                 n => n,
             },
             engine: self.engine.engine.as_deref().and_then(crate::integrate::Engine::parse),
@@ -121,7 +121,7 @@ impl SimArgs {
         if let (true, Some(p)) = (self.passive, &self.controller) {
             if !scenario::is_scenario(p) {
                 let msg = format!("--passive runs no controller: give `{}` or --passive, not both", p.display());
-                return Err(super::UsageError(msg).into());
+                return Err(super::UsageError::new(msg).into());
             }
         }
         let base = match &self.controller {
@@ -141,6 +141,7 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
         OutputDir::new(spec.outputs.dir.clone().unwrap_or_else(|| PathBuf::from("out"))).map_err(|f| r.failed(f))?;
     check_record(&spec)?;
     let mut session = Session::new(&spec).map_err(|f| r.failed(f))?;
+    session.stop_when(super::signal::interrupt_flag());
     report_warnings(&session, r);
     // The trace goes to disk while the run goes (bounded memory whatever the duration).
     let streamed = match spec.record.any() {
@@ -163,7 +164,10 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     report_failure(&session, r);
     let outcome = session.finish();
     let scene = crate::sim::scene::scene(&model, &title, outcome.com_extent);
-    let trace_path = out.write_run(&outcome, &manifest, &scene, streamed.as_deref())?;
+    let trace_path = out.write_run(&outcome, &manifest, &scene, streamed.as_deref(), &planned_outputs(&spec))?;
+    if let Some(t) = outcome.interrupted {
+        return Err(super::signal::Interrupted(t, out.path().display().to_string()).into());
+    }
     if let Some(f) = &outcome.failure {
         eprintln!("note: the rows up to the failure are in {}", trace_path.display());
         return Err(anyhow::anyhow!("{}", f.error).context(format!("the simulation stopped at t = {:.3} s", f.time)));
@@ -217,17 +221,29 @@ fn check_record(spec: &SimSpec) -> anyhow::Result<()> {
     use crate::session::ColumnSet as C;
     let has = |want: &[C]| spec.record.sets.iter().any(|s| want.contains(s));
     if (spec.outputs.plot || spec.outputs.view) && !spec.record.any() {
-        return Err(super::UsageError("--plot and --view need a trace: drop --record none".into()).into());
+        return Err(super::UsageError::new("--plot and --view need a trace: drop --record none").into());
     }
     if spec.outputs.plot && !has(&[C::Default, C::All, C::Commands, C::Strings]) {
         let msg = "--plot needs the commands or the rest lengths: --record default, all, commands or strings";
-        return Err(super::UsageError(msg.into()).into());
+        return Err(super::UsageError::new(msg).into());
     }
     if spec.outputs.view && !has(&[C::Default, C::All]) && !(has(&[C::Nodes]) && has(&[C::Payload])) {
         let msg = "--view needs the node and payload positions: --record default, all, or nodes,payload";
-        return Err(super::UsageError(msg.into()).into());
+        return Err(super::UsageError::new(msg).into());
     }
     Ok(())
+}
+
+/// The files `finish_outputs` will write (listed in the manifest as the run's).
+pub fn planned_outputs(spec: &SimSpec) -> Vec<&'static str> {
+    let mut names = Vec::new();
+    if spec.outputs.plot {
+        names.extend(["trajectory.svg", "outputs.svg"]);
+    }
+    if spec.outputs.view {
+        names.push("view.html");
+    }
+    names
 }
 
 /// The optional outputs of a complete run, made from the files in the output folder.

@@ -5,11 +5,13 @@ use super::check::load_and_compile;
 use super::{EngineOpt, ModelOpts, Reported, Reporter, UsageError};
 use crate::model::network::Method;
 use crate::session::select::columns;
-use crate::session::simulate::{method_for, simulate, Range, RunWith};
+use crate::session::simulate::{header, method_for, simulate_rows, Ended, Range, RunWith};
 use crate::session::spec::DEFAULT_SEED;
 use crate::source::SourceMap;
-use crate::trace::csv::write_to;
-use std::path::PathBuf;
+use crate::trace::check_replaceable;
+use anyhow::Context;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 
 /// Arguments of `tensile run`.
 #[derive(clap::Args, Debug)]
@@ -40,20 +42,25 @@ pub struct RunArgs {
     pub engine: EngineOpt,
 }
 
-/// Runs `tensile run`.
+/// Runs `tensile run`: the rows go to the output while the run goes (a temporary file beside
+/// it, renamed into place at the end; `-` streams to stdout).
 pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
-    let range = Range::parse(&a.time, 0.001).map_err(UsageError)?;
+    let range = Range::parse(&a.time, 0.001).map_err(|m| UsageError(m, Some("E717")))?;
     let mut map = SourceMap::new();
     let Some((net, program)) = load_and_compile(&mut map, &a.file, &a.model, r)? else {
         return Err(Reported(1).into());
     };
-    let cols = columns(&net, &a.monitor).map_err(|m| UsageError(format!("-m: {m}")))?;
+    let cols = columns(&net, &a.monitor).map_err(|m| UsageError::new(format!("-m: {m}")))?;
     let method = method_for(&net, a.integrator.as_deref());
     let how = RunWith { method, seed: a.seed, engine: a.engine.engine(r) };
-    match simulate(&net, program, how, range, &cols) {
-        Ok(trace) => {
-            write_to(&trace, &a.output)?;
-            if a.output.as_os_str() != "-" {
+    let mut out = RowOut::open(&a.output, &header(&net, &cols))?;
+    let stop = super::signal::interrupt_flag();
+    let ended = simulate_rows(program, how, range, &cols, Some(&stop), |row| out.push(row));
+    let to_file = a.output.as_os_str() != "-";
+    match ended {
+        Ok(Ended::Complete) => {
+            out.finish(&a.output)?;
+            if to_file {
                 r.info(format!(
                     "tensile: {} steps of {} from t={} ({}, seed {}), {} columns written to {}",
                     range.steps,
@@ -67,16 +74,111 @@ pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
             }
             Ok(0)
         }
-        Err((d, partial)) => {
+        Ok(Ended::Interrupted(t)) => {
+            let p = partial_path(&a.output);
+            out.finish(&p)?;
+            Err(super::signal::Interrupted(t, p.display().to_string()).into())
+        }
+        Err(d) => {
             r.diagnostics(&map, &[d]);
-            if a.output.as_os_str() != "-" {
-                let mut p = a.output.clone().into_os_string();
-                p.push(".partial");
-                let p = PathBuf::from(p);
-                write_to(&partial, &p)?;
+            let p = partial_path(&a.output);
+            out.finish(&p)?;
+            if to_file {
                 eprintln!("note: the rows up to the failure were written to {}", p.display());
             }
             Err(Reported(1).into())
+        }
+    }
+}
+
+/// `FILE.partial` (stdout stays stdout).
+fn partial_path(output: &Path) -> PathBuf {
+    if output.as_os_str() == "-" {
+        return output.to_path_buf();
+    }
+    let mut p = output.as_os_str().to_owned();
+    p.push(".partial");
+    PathBuf::from(p)
+}
+
+/// The rows of `tensile run` on their way out.
+struct RowOut {
+    w: Box<dyn Write>,
+    /// The temporary file (none for stdout).
+    tmp: Option<PathBuf>,
+    buf: Vec<u8>,
+    error: Option<std::io::Error>,
+}
+
+impl RowOut {
+    /// Stdout for `-`, else a new temporary file beside `output` (so an unwritable folder
+    /// or an output that is not a regular file fails before the run), the header written.
+    fn open(output: &Path, columns: &[String]) -> anyhow::Result<RowOut> {
+        let mut buf = Vec::new();
+        crate::trace::csv::write_header(&mut buf, columns);
+        if output.as_os_str() == "-" {
+            let mut o = RowOut { w: Box::new(std::io::stdout()), tmp: None, buf: Vec::new(), error: None };
+            o.write(&buf);
+            return Ok(o);
+        }
+        let cannot = || format!("cannot write `{}`", output.display());
+        check_replaceable(output).with_context(cannot)?;
+        check_replaceable(&partial_path(output)).with_context(cannot)?;
+        let dir = output.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        std::fs::create_dir_all(dir).with_context(cannot)?;
+        let name = output.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+        let tmp = dir.join(format!(".{name}.{}.run.tmp", std::process::id()));
+        let file = std::fs::File::create(&tmp).with_context(cannot)?;
+        let w = Box::new(std::io::BufWriter::with_capacity(1 << 16, file));
+        let mut o = RowOut { w, tmp: Some(tmp), buf: Vec::new(), error: None };
+        o.write(&buf);
+        Ok(o)
+    }
+
+    fn write(&mut self, bytes: &[u8]) {
+        if self.error.is_none() {
+            self.error = self.w.write_all(bytes).err();
+        }
+    }
+
+    fn push(&mut self, row: &[f64]) {
+        let mut buf = std::mem::take(&mut self.buf);
+        buf.clear();
+        crate::trace::csv::write_row(&mut buf, row);
+        self.write(&buf);
+        self.buf = buf;
+    }
+
+    /// Flushes and moves the rows to `to` (stdout: flushes; a closed pipe is not an error).
+    fn finish(mut self, to: &Path) -> anyhow::Result<()> {
+        let flushed = self.w.flush();
+        let error = self.error.take().or(flushed.err());
+        let Some(tmp) = self.tmp.take() else {
+            return match error {
+                Some(e) if e.kind() != std::io::ErrorKind::BrokenPipe => Err(e).context("cannot write to stdout"),
+                _ => Ok(()),
+            };
+        };
+        drop(std::mem::replace(&mut self.w, Box::new(std::io::sink())));
+        let placed = match error {
+            Some(e) => Err(e),
+            None => std::fs::File::open(&tmp)
+                .and_then(|f| f.sync_all())
+                .and_then(|_| check_replaceable(to))
+                .and_then(|_| std::fs::rename(&tmp, to)),
+        };
+        if placed.is_err() {
+            let _ = std::fs::remove_file(&tmp);
+        }
+        placed.with_context(|| format!("cannot write `{}`", to.display()))
+    }
+}
+
+impl Drop for RowOut {
+    /// A run that ended without [`RowOut::finish`] leaves no temporary file.
+    fn drop(&mut self) {
+        if let Some(tmp) = self.tmp.take() {
+            let _ = std::fs::remove_file(tmp);
         }
     }
 }

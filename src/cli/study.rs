@@ -74,7 +74,7 @@ fn parse_shard(s: &str) -> Result<(usize, usize), String> {
 
 fn jobs(j: Option<usize>) -> anyhow::Result<usize> {
     match j {
-        Some(0) => Err(super::UsageError("--jobs must be at least 1".into()).into()),
+        Some(0) => Err(super::UsageError::new("--jobs must be at least 1").into()),
         Some(n) => Ok(n),
         None => Ok(study::eval::default_jobs()),
     }

@@ -162,10 +162,27 @@ pub fn validate(m: &ModelFile) -> Vec<Issue> {
     c.issues
 }
 
+/// The smallest controller step a model may have, s (bounds a run's steps: 3.6e7 in 3600 s).
+pub const MIN_CONTROLLER_DT: f64 = 1e-4;
+/// The largest controller step, s.
+pub const MAX_CONTROLLER_DT: f64 = 1.0;
+
 fn world(c: &mut Checker, m: &ModelFile) {
     let w = &m.world;
     c.finite("world.gravity", w.gravity);
     c.positive("world.controller_dt", w.controller_dt, "s");
+    if w.controller_dt.is_finite()
+        && w.controller_dt > 0.0
+        && !(MIN_CONTROLLER_DT..=MAX_CONTROLLER_DT).contains(&w.controller_dt)
+    {
+        c.push(
+            "E505",
+            "world.controller_dt",
+            format!("must be between {MIN_CONTROLLER_DT} and {MAX_CONTROLLER_DT} s, found {}", num(w.controller_dt)),
+            "out of range",
+            Some("the thesis steps at 1/60 s; a 3600 s run at the smallest step is 36 million steps".into()),
+        );
+    }
     if w.substeps == 0 || w.substeps > 1000 {
         c.push(
             "E505",

@@ -4,7 +4,8 @@
 //! order, maps sorted): the tensile version and git revision (from build.rs), the command
 //! line, every input file with its sha256 (model, controller and each file it includes,
 //! scenario), the controller's resolved defines, the `-p` overrides, terrain, seed, time
-//! steps, duration and the rapier version and features. No timestamp: two identical runs
+//! steps, duration, the rapier version and features, then the time reached, whether a
+//! signal interrupted the run, and the files the run wrote into its folder. No timestamp: two identical runs
 //! write identical manifests (apart from the command line when it differs). The command line
 //! is passed in ([`Manifest::of`]), never read from the process.
 
@@ -42,6 +43,13 @@ pub struct Manifest {
     pub duration: f64,
     /// The physics engine.
     pub rapier: Rapier,
+    /// The simulated time the run reached (set when the folder is written).
+    pub time_reached: Option<f64>,
+    /// Whether the run was interrupted by a signal before its duration.
+    pub interrupted: bool,
+    /// The files of the folder this run wrote: the next run into the folder removes only
+    /// these (see `OutputDir`).
+    pub outputs: Vec<String>,
 }
 
 /// An input file and the sha256 of its bytes.
@@ -115,6 +123,12 @@ pub struct RunInfo<'a> {
 }
 
 impl Manifest {
+    /// Records how the run ended: the time it reached and whether it was interrupted.
+    pub fn finished(&mut self, outcome: &super::Outcome) {
+        self.time_reached = Some(outcome.end.time);
+        self.interrupted = outcome.interrupted.is_some();
+    }
+
     /// The manifest of a run made by `command_line` (reads and hashes the files).
     pub fn of(info: &RunInfo, command_line: Vec<String>) -> Result<Manifest, ManifestError> {
         let mut files = Vec::new();
@@ -153,6 +167,9 @@ impl Manifest {
                 version: crate::physics::RAPIER_VERSION.into(),
                 features: crate::physics::RAPIER_FEATURES.iter().map(|s| s.to_string()).collect(),
             },
+            time_reached: None,
+            interrupted: false,
+            outputs: Vec::new(),
         })
     }
 

@@ -56,6 +56,8 @@ pub struct Outcome {
     pub com_extent: [f64; 4],
     /// Why a streamed trace could not be written whole (see [`Session::stream_to`]).
     pub trace_error: Option<String>,
+    /// The simulated time at which a stop flag ended the run (see [`Session::stop_when`]).
+    pub interrupted: Option<f64>,
 }
 
 enum Engine {
@@ -103,6 +105,10 @@ pub struct Session {
     warnings: Vec<Diagnostic>,
     model_params: Vec<String>,
     controller_params: Vec<String>,
+    /// Set from outside (a signal handler) to stop [`Session::run_with`] after the current step.
+    stop: Option<Arc<std::sync::atomic::AtomicBool>>,
+    /// The simulated time at which the stop flag ended the run.
+    interrupted: Option<f64>,
 }
 
 /// Loads the spec's model with its model overrides, seed and terrain.
@@ -205,6 +211,8 @@ impl Session {
             warnings,
             model_params,
             controller_params,
+            stop: None,
+            interrupted: None,
         };
         s.observe();
         Ok(s)
@@ -240,10 +248,26 @@ impl Session {
 
     /// Steps to the spec's duration, calling `each(steps taken, steps in all)` after every
     /// step (e.g. for a progress display); stops at a failure (see [`Session::failure`]).
+    /// Stops early, at the end of a step, once the stop flag (see [`Session::stop_when`]) is set.
     pub fn run_with(&mut self, mut each: impl FnMut(usize, usize)) {
-        while self.taken < self.steps && self.step().is_ok() {
+        use std::sync::atomic::Ordering;
+        while self.taken < self.steps {
+            if self.stop.as_ref().is_some_and(|s| s.load(Ordering::Relaxed)) {
+                self.interrupted = Some(self.time());
+                return;
+            }
+            if self.step().is_err() {
+                return;
+            }
             each(self.taken, self.steps);
         }
+    }
+
+    /// From now on [`Session::run_with`] (and [`Session::run`]) stop after the step during
+    /// which `flag` becomes true, and the outcome says so ([`Outcome::interrupted`]): what a
+    /// signal handler sets so an interrupted run keeps what it computed.
+    pub fn stop_when(&mut self, flag: Arc<std::sync::atomic::AtomicBool>) {
+        self.stop = Some(flag);
     }
 
     /// Steps to the spec's duration (stops at a failure).
@@ -407,7 +431,8 @@ impl Session {
         };
         let com_extent = self.tracker.com_extent();
         let summary = self.tracker.summary(plant);
-        Outcome { summary, trace: self.trace, failure: self.failure, end, com_extent, trace_error }
+        let interrupted = self.interrupted;
+        Outcome { summary, trace: self.trace, failure: self.failure, end, com_extent, trace_error, interrupted }
     }
 
     fn observe(&mut self) {

@@ -9,10 +9,12 @@
 //!
 //! E701 TOML syntax, E702 unknown key, E703 a value of the wrong type or a missing key,
 //! E704 a named file does not exist, E705 a value out of range, E706 a controller together
-//! with `passive = true`, E707 a model override or terrain the model rejects. Session-level
+//! with `passive = true`, E707 a model override or terrain the model rejects, E708 an
+//! `[outputs] dir` that is absolute or climbs out of the working folder. Session-level
 //! problems with a run's values: E709 a malformed `-p`, E710 a duration out of range, E711
 //! controller overrides for the passive robot, E712 a `-m` that selects nothing, E713 an
-//! output folder that is a file.
+//! output folder that is a file, cannot be made or cannot be written, E714 an output file that
+//! cannot be written, or that is not a regular file (a symlink, FIFO, device).
 
 use super::data::{locate as shipped, DEFAULT_MODEL};
 use super::spec::{split_params, Outputs, SimSpec, DEFAULT_DURATION, MAX_DURATION};
@@ -98,7 +100,7 @@ struct Raw {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawOutputs {
-    dir: Option<String>,
+    dir: Option<Spanned<String>>,
     plot: Option<bool>,
     view: Option<bool>,
 }
@@ -186,6 +188,27 @@ pub fn load_with(
     }
 }
 
+/// Whether a relative path stays below the folder it is resolved from (no root, no prefix,
+/// never more `..` than folders before it).
+fn contained(p: &Path) -> bool {
+    use std::path::Component;
+    let mut depth = 0i64;
+    for c in p.components() {
+        match c {
+            Component::Normal(_) => depth += 1,
+            Component::CurDir => {}
+            Component::ParentDir => {
+                depth -= 1;
+                if depth < 0 {
+                    return false;
+                }
+            }
+            Component::RootDir | Component::Prefix(_) => return false,
+        }
+    }
+    true
+}
+
 fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) -> Scenario {
     let span = |r: std::ops::Range<usize>| Span::new(file, r.start, r.end);
     let mut exists = |v: &Spanned<String>, what: &str| {
@@ -230,6 +253,13 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
     let defines = raw.defines.map(|t| flatten(file, t, errors)).unwrap_or_default();
     let params = raw.params.map(|t| flatten(file, t, errors)).unwrap_or_default();
     let outputs = raw.outputs.unwrap_or(RawOutputs { dir: None, plot: None, view: None });
+    if let Some(d) = outputs.dir.as_ref().filter(|d| !contained(Path::new(d.get_ref()))) {
+        errors.push(
+            Diagnostic::error("E708", format!("the output folder `{}` leaves the working folder", d.get_ref()), span(d.span()))
+                .label("absolute, or climbing out with `..`")
+                .hint("a scenario writes only below the folder it is run from; give `-o DIR` on the command line to write elsewhere"),
+        );
+    }
     Scenario {
         path: path.to_path_buf(),
         name: path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
@@ -243,7 +273,7 @@ fn resolve(file: FileId, path: &Path, raw: Raw, errors: &mut Vec<Diagnostic>) ->
         monitor: raw.monitor.unwrap_or_default(),
         defines,
         params,
-        out: outputs.dir.map(PathBuf::from),
+        out: outputs.dir.map(|d| PathBuf::from(d.into_inner())),
         plot: outputs.plot.unwrap_or(false),
         view: outputs.view.unwrap_or(false),
         experiment: raw.experiment.map(|e| ExperimentInfo {

@@ -2,8 +2,10 @@
 //! row at `from` and one after each step, `time` first.
 //!
 //! Owns: the time range `to`, `from:to` or `from:step:to` ([`Range`]: a whole number of
-//! steps), the run loop of a compiled network (a runtime error returns the rows so far; an
-//! event `to terminate` ends it after the step it fired in) and the choice of integrator.
+//! steps), the run loop of a compiled network (rows handed out as they are made, so a run's
+//! memory does not grow with its length; a runtime error returns the rows so far; an event
+//! `to terminate` ends it after the step it fired in; a stop flag ends it after a step) and
+//! the choice of integrator.
 
 use crate::diagnostic::Diagnostic;
 use crate::integrate::{Engine, Runner};
@@ -59,6 +61,58 @@ pub struct RunWith {
     pub engine: Engine,
 }
 
+/// How a run over a range ended.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Ended {
+    /// It reached the end of the range (or an event ended it: `to terminate`).
+    Complete,
+    /// The stop flag was set; the time of the last row.
+    Interrupted(f64),
+}
+
+/// Runs a compiled network over a range, handing each row (`time`, then `cols`) to `sink`
+/// as it is made, so nothing grows with the run's length. Checks `stop` after every step and
+/// stops there when it is set. On a runtime error returns its diagnostic (the rows up to it
+/// went to `sink`).
+pub fn simulate_rows(
+    program: Program,
+    how: RunWith,
+    range: Range,
+    cols: &[VarId],
+    stop: Option<&std::sync::atomic::AtomicBool>,
+    mut sink: impl FnMut(&[f64]),
+) -> Result<Ended, Diagnostic> {
+    let RunWith { method, seed, engine } = how;
+    let mut runner = Runner::with_engine(Arc::new(program), method, seed, engine);
+    let mut row = vec![0.0; cols.len() + 1];
+    let mut record = |r: &Runner| {
+        row[0] = r.time();
+        for (i, &v) in cols.iter().enumerate() {
+            row[i + 1] = r.value(v);
+        }
+        sink(&row);
+    };
+    runner.begin(range.from)?;
+    record(&runner);
+    for _ in 0..range.steps {
+        if stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
+            return Ok(Ended::Interrupted(runner.time()));
+        }
+        runner.step(range.step)?;
+        record(&runner);
+        // An event `to terminate` ends the run after recording the step it fired in.
+        if runner.terminated() {
+            break;
+        }
+    }
+    Ok(Ended::Complete)
+}
+
+/// The column names of a run's rows: `time`, then the paths of `cols`.
+pub fn header(net: &Network, cols: &[VarId]) -> Vec<String> {
+    std::iter::once("time".to_string()).chain(cols.iter().map(|&v| net.var(v).path.clone())).collect()
+}
+
 /// Runs a compiled network over a range, recording `cols`; on a runtime error returns it with
 /// the rows recorded so far.
 pub fn simulate(
@@ -68,34 +122,11 @@ pub fn simulate(
     range: Range,
     cols: &[VarId],
 ) -> Result<Trace, (Diagnostic, Trace)> {
-    let RunWith { method, seed, engine } = how;
-    let mut header = vec!["time".to_string()];
-    header.extend(cols.iter().map(|&v| net.var(v).path.clone()));
-    let mut trace = Trace::new(header);
-    let mut runner = Runner::with_engine(Arc::new(program), method, seed, engine);
-    let mut row = vec![0.0; cols.len() + 1];
-    let record = |r: &Runner, row: &mut Vec<f64>, trace: &mut Trace| {
-        row[0] = r.time();
-        for (i, &v) in cols.iter().enumerate() {
-            row[i + 1] = r.value(v);
-        }
-        trace.push(row);
-    };
-    if let Err(d) = runner.begin(range.from) {
-        return Err((d, trace));
+    let mut trace = Trace::new(header(net, cols));
+    match simulate_rows(program, how, range, cols, None, |row| trace.push(row)) {
+        Ok(_) => Ok(trace),
+        Err(d) => Err((d, trace)),
     }
-    record(&runner, &mut row, &mut trace);
-    for _ in 0..range.steps {
-        if let Err(d) = runner.step(range.step) {
-            return Err((d, trace));
-        }
-        record(&runner, &mut row, &mut trace);
-        // An event `to terminate` ends the run after recording the step it fired in.
-        if runner.terminated() {
-            break;
-        }
-    }
-    Ok(trace)
 }
 
 /// The method to use: the command line's, else the file's (RK4 when it declares none).

@@ -83,9 +83,31 @@ impl Trace {
     }
 }
 
+/// Whether an output may be written at `path`: nothing there, or a regular file (never
+/// followed through a symlink). Anything else is an `InvalidInput` error saying what it is.
+pub fn check_replaceable(path: &Path) -> io::Result<()> {
+    let Ok(meta) = fs::symlink_metadata(path) else { return Ok(()) };
+    let t = meta.file_type();
+    if t.is_file() {
+        return Ok(());
+    }
+    let kind = if t.is_symlink() {
+        "a symbolic link"
+    } else if t.is_dir() {
+        "a folder"
+    } else {
+        "not a regular file (a FIFO, a device or a socket)"
+    };
+    Err(io::Error::new(io::ErrorKind::InvalidInput, format!("it is {kind}; tensile replaces only regular files")))
+}
+
 /// Writes `data` to a temporary file beside `path`, then renames it over `path`, so a reader
 /// never sees a half-written file.
+///
+/// Refuses (`InvalidInput`) to replace anything but a regular file: a symlink, a FIFO, a
+/// device or a folder at `path` is left as it is (see [`check_replaceable`]).
 pub fn write_atomic(path: &Path, data: &[u8]) -> io::Result<()> {
+    check_replaceable(path)?;
     let dir = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
     fs::create_dir_all(dir)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
