@@ -644,7 +644,7 @@ fn a_passive_session_records_every_output_port_and_writes_its_folder() {
     let out = s.finish();
     assert!(out.failure.is_none());
     let folder = OutputDir::new(&dir).unwrap();
-    folder.write_run(&out, &info, &scene, None).unwrap();
+    folder.write_run(&out, &info, &scene, None, &[]).unwrap();
     let text = std::fs::read_to_string(dir.join("trace.csv")).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert!(lines[0].starts_with("time,node0.x,"), "{}", &lines[0][..40]);

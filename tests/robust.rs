@@ -54,3 +54,147 @@ fn invalid_utf8_is_located() {
     let err = stderr(&o);
     assert!(err.contains("E004") && err.contains("bad.cdn:2:8"), "{err}");
 }
+
+fn json(p: &Path) -> serde_json::Value {
+    serde_json::from_str(&std::fs::read_to_string(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))).unwrap()
+}
+
+/// Starts `tensile ARGS`, sends SIGINT after `after` once stderr shows it started, and
+/// returns (exit code, stderr).
+fn interrupt(args: &[&str], after: std::time::Duration) -> (Option<i32>, String) {
+    let child = Command::new(env!("CARGO_BIN_EXE_tensile"))
+        .args(args)
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .expect("spawn tensile");
+    std::thread::sleep(after);
+    let ok = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap().success();
+    assert!(ok);
+    let out = child.wait_with_output().unwrap();
+    (out.status.code(), String::from_utf8_lossy(&out.stderr).into_owned())
+}
+
+/// SIGINT 3 s into a 3 600 s sim: the run stops after the step, exits 130 and leaves the
+/// trace so far (partial), the summary and manifest marked interrupted with the time reached;
+/// the earlier complete run's files in the reused folder are gone, so nothing older looks
+/// like this run.
+#[test]
+fn an_interrupted_sim_keeps_what_it_computed() {
+    let dir = scratch("robust-signal");
+    let d = dir.to_str().unwrap();
+    let o = tensile(&["sim", "--passive", "--duration", "1", "-o", d, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(dir.join("trace.csv").is_file() && dir.join("summary.json").is_file());
+    let (code, err) =
+        interrupt(&["sim", "--passive", "--duration", "3600", "-o", d], std::time::Duration::from_secs(3));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("interrupted at t ="), "{err}");
+    assert!(!dir.join("trace.csv").exists() && !dir.join("summary.json").exists(), "the older run's files stayed");
+    let trace = std::fs::read_to_string(dir.join("trace.partial.csv")).unwrap();
+    let rows = trace.lines().count() - 1;
+    let summary = json(&dir.join("summary.partial.json"));
+    let manifest = json(&dir.join("manifest.json"));
+    assert_eq!(summary["interrupted"], true);
+    assert_eq!(manifest["interrupted"], true);
+    let reached = manifest["time_reached"].as_f64().unwrap();
+    assert_eq!(summary["time_reached"].as_f64(), Some(reached));
+    assert!(reached > 0.0 && reached < 3600.0, "{reached}");
+    // One row per controller step of 1/60 s from t = 0 to the time reached.
+    assert_eq!(rows, (reached * 60.0).round() as usize + 1, "rows {rows}, reached {reached}");
+    let last: f64 = trace.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!((last - reached).abs() < 1e-9, "last row {last}, reached {reached}");
+    let listed: Vec<&str> = manifest["outputs"].as_array().unwrap().iter().map(|v| v.as_str().unwrap()).collect();
+    assert_eq!(listed, ["trace.partial.csv", "summary.partial.json", "scene.json", "manifest.json"]);
+}
+
+/// `tensile run` streams its rows: interrupted, its partial file holds every row up to the
+/// time reached, each one step of h after the last.
+#[test]
+fn an_interrupted_run_keeps_its_rows() {
+    let dir = scratch("robust-signal-run");
+    let out = dir.join("hopf.csv");
+    let args = ["run", "cdn/examples/hopf.cdn", "-t", "0:1e-6:1000", "-o", out.to_str().unwrap()];
+    let (code, err) = interrupt(&args, std::time::Duration::from_secs(2));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(!out.exists());
+    let text = std::fs::read_to_string(dir.join("hopf.csv.partial")).unwrap();
+    let times: Vec<f64> = text.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert!(times.len() > 1000, "{}", times.len());
+    for (k, t) in times.iter().enumerate() {
+        assert!((t - k as f64 * 1e-6).abs() < 1e-12, "row {k} at {t}");
+    }
+    let leftovers: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(leftovers.len(), 1, "{leftovers:?}");
+}
+
+/// A write that fails (the file-size limit here) leaves the earlier results whole, with a
+/// coded error naming the file; no temporary file stays.
+#[test]
+fn a_failed_write_keeps_the_earlier_results() {
+    let dir = scratch("robust-fsize");
+    let d = dir.to_str().unwrap();
+    let o = tensile(&["sim", "--passive", "--duration", "0.5", "-o", d, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let before: Vec<(String, Vec<u8>)> = ["trace.csv", "summary.json", "manifest.json", "scene.json"]
+        .iter()
+        .map(|n| (n.to_string(), std::fs::read(dir.join(n)).unwrap()))
+        .collect();
+    // 200 blocks of 512 bytes: the 20 s trace (about 3 MB) cannot be written.
+    let script = format!("trap '' XFSZ; ulimit -f 200; exec \"$0\" sim --passive --duration 20 -o {d}");
+    let o = Command::new("sh").args(["-c", &script, env!("CARGO_BIN_EXE_tensile")]).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("E714") && err.contains("trace.csv"), "{err}");
+    for (name, bytes) in &before {
+        assert_eq!(&std::fs::read(dir.join(name)).unwrap(), bytes, "{name} changed");
+    }
+    let names: Vec<String> =
+        std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
+    assert_eq!(names.len(), 4, "{names:?}");
+}
+
+/// An output name that is a symlink or a FIFO is refused before the run (E714), and left as
+/// it was; a file the user put in the folder under an output name tensile does not write
+/// this time, and no manifest claims, stays.
+#[test]
+fn outputs_replace_only_regular_files_tensile_wrote() {
+    let dir = scratch("robust-targets");
+    let d = dir.to_str().unwrap();
+    let target = dir.join("precious.txt");
+    std::fs::write(&target, "mine").unwrap();
+    std::os::unix::fs::symlink(&target, dir.join("trace.csv")).unwrap();
+    let o = tensile(&["sim", "--passive", "--duration", "0.1", "-o", d]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("E714") && err.contains("symbolic link"), "{err}");
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "mine");
+    assert!(std::fs::symlink_metadata(dir.join("trace.csv")).unwrap().file_type().is_symlink());
+    std::fs::remove_file(dir.join("trace.csv")).unwrap();
+    mkfifo(&dir.join("summary.json"));
+    let o = tensile(&["sim", "--passive", "--duration", "0.1", "-o", d]);
+    assert!(stderr(&o).contains("E714"), "{}", stderr(&o));
+    std::fs::remove_file(dir.join("summary.json")).unwrap();
+    // `tensile run -o` too.
+    std::os::unix::fs::symlink(&target, dir.join("run.csv")).unwrap();
+    let o = tensile(&["run", "cdn/examples/hopf.cdn", "-t", "1", "-o", dir.join("run.csv").to_str().unwrap()]);
+    assert!(stderr(&o).contains("symbolic link") && stderr(&o).contains("run.csv"), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "mine");
+    // The user's own outputs.svg is not this run's and no manifest lists it: it stays.
+    std::fs::write(dir.join("outputs.svg"), "<svg/>").unwrap();
+    let o = tensile(&["sim", "--passive", "--duration", "0.1", "-o", d, "-q"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(std::fs::read_to_string(dir.join("outputs.svg")).unwrap(), "<svg/>");
+}
+
+/// A scenario's `[outputs] dir` stays below the working folder (E708 located at the value).
+#[test]
+fn scenario_outputs_stay_inside() {
+    let dir = scratch("robust-scenario");
+    for bad in ["/tmp/elsewhere", "../up", "a/../../up"] {
+        let p = dir.join("s.toml");
+        std::fs::write(&p, format!("passive = true\nduration = 0.1\n\n[outputs]\ndir = \"{bad}\"\n")).unwrap();
+        let o = tensile(&["sim", p.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert!(err.contains("E708") && err.contains("s.toml:5:7"), "{bad}: {err}");
+    }
+}
