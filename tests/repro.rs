@@ -333,7 +333,7 @@ fn bad_output_folder_and_negative_duration_are_usage_errors() {
     std::fs::write(&file, "x").unwrap();
     let o = tensile(&["sim", "--duration", "0.1", "-o", file.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains("is a file"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is not a folder"), "{}", stderr(&o));
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "x");
     let o = tensile(&["sim", "--duration", "-1", "-o", dir.to_str().unwrap()]);
     assert!(stderr(&o).contains("--duration must be between 0 and"), "{}", stderr(&o));

@@ -164,6 +164,9 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     report_failure(&session, r);
     let outcome = session.finish();
     let scene = crate::sim::scene::scene(&model, &title, outcome.com_extent);
+    if let Some(w) = outcome.summary.saturation_warning() {
+        r.diagnostics(&crate::source::SourceMap::new(), &[crate::session::warning("W602", w)]);
+    }
     let trace_path = out.write_run(&outcome, &manifest, &scene, streamed.as_deref(), &planned_outputs(&spec))?;
     if let Some(t) = outcome.interrupted {
         return Err(super::signal::Interrupted(t, out.path().display().to_string()).into());

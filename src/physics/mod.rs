@@ -43,5 +43,5 @@ pub const RAPIER_VERSION: &str = "0.36.1";
 /// The rapier3d features enabled (its defaults and Cargo.toml's `enhanced-determinism`).
 pub const RAPIER_FEATURES: &[&str] = &["dim3", "enhanced-determinism", "f32", "std"];
 pub use model_file::ModelFile;
-pub use plant::{Plant, PlantError};
+pub use plant::{Plant, PlantError, Saturation};
 pub use ports::{Direction, PortError, PortId, PortInfo};

@@ -110,3 +110,78 @@ pub fn unused_defines(net: &Network) -> Vec<Diagnostic> {
         })
         .collect()
 }
+
+/// The define in which a controller states the model settings it needs (`;`-separated
+/// conditions `KEY OP NUMBER` on the model's keys, OP one of `>`, `>=`, `<`, `<=`, `==`, `!=`),
+/// e.g. `defines { requires = "payload.anchor_radius > 0" }`.
+pub const REQUIRES: &str = "requires";
+
+impl Controller {
+    /// E606 for each condition of the controller's `requires` define that `model` (with its
+    /// overrides) does not meet, located at the condition in the controller's sources; E606
+    /// too for a condition that does not parse or names no model key.
+    pub fn check_requires(&self, model: &crate::physics::ModelFile) -> Result<(), Failed> {
+        let Some((_, text)) = self.network.defines.iter().find(|(n, _)| n == REQUIRES) else { return Ok(()) };
+        let table = toml::Value::try_from(model).ok();
+        let errors: Vec<Diagnostic> = text
+            .split(';')
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .filter_map(|cond| {
+                let span = self.find_span(cond);
+                let d = |msg: String| Diagnostic::error("E606", msg, span);
+                let Some((key, op, want)) = parse_condition(cond) else {
+                    return Some(d(format!("cannot read the requirement `{cond}`")).hint("write KEY OP NUMBER, e.g. `payload.anchor_radius > 0`"));
+                };
+                let have = table.as_ref().and_then(|t| key.split('.').try_fold(t, |v, k| v.get(k))).and_then(|v| {
+                    v.as_float().or_else(|| v.as_integer().map(|i| i as f64))
+                });
+                match have {
+                    None => Some(d(format!("the requirement `{cond}` names no numeric model key `{key}`"))),
+                    Some(x) if holds(x, op, want) => None,
+                    Some(x) => Some(
+                        d(format!("this controller requires {key} {op} {want}; the model has {key} = {x}"))
+                            .label("required here")
+                            .hint(format!("run it with a model that meets it, e.g. `-p {key}=...` or its scenario in cdn/scenarios/")),
+                    ),
+                }
+            })
+            .collect();
+        match errors.is_empty() {
+            true => Ok(()),
+            false => Err(Failed::new(self.sources.clone(), errors)),
+        }
+    }
+
+    /// The first place a condition's text appears in the controller's sources.
+    fn find_span(&self, text: &str) -> Span {
+        self.sources
+            .files()
+            .iter()
+            .enumerate()
+            .find_map(|(i, f)| {
+                f.text.find(text).map(|at| Span::new(crate::source::FileId(i as u32), at, at + text.len()))
+            })
+            .unwrap_or(Span::DUMMY)
+    }
+}
+
+/// `KEY OP NUMBER`.
+fn parse_condition(c: &str) -> Option<(&str, &str, f64)> {
+    let ops = [">=", "<=", "==", "!=", ">", "<"];
+    let (at, op) = ops.iter().filter_map(|op| c.find(op).map(|i| (i, *op))).min_by_key(|(i, op)| (*i, 2 - op.len()))?;
+    let key = c[..at].trim();
+    let value = c[at + op.len()..].trim().parse().ok()?;
+    (!key.is_empty()).then_some((key, op, value))
+}
+
+fn holds(x: f64, op: &str, want: f64) -> bool {
+    match op {
+        ">" => x > want,
+        ">=" => x >= want,
+        "<" => x < want,
+        "<=" => x <= want,
+        "==" => x == want,
+        _ => x != want,
+    }
+}

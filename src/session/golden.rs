@@ -100,6 +100,7 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
         model: a.model.clone(),
         rand_seed: Some(a.seed),
         engine: a.engine,
+        check_requires: false,
         ..SimSpec::controller(f)
     };
     let mut session = match super::Session::new(&spec) {

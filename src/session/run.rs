@@ -176,6 +176,9 @@ impl Session {
             return Err(Failed::message("E711", format!("unknown model key(s) for the passive robot: {keys}")));
         }
         let model = load_model(spec, &model_params)?;
+        if let Some(c) = controller.as_ref().filter(|_| spec.check_requires) {
+            c.check_requires(&model)?;
+        }
         let plant = Plant::new(&model).map_err(|e| Failed::new(SourceMap::new(), vec![e.diagnostic()]))?;
         let mut warnings = Vec::new();
         let (engine, mut recorder) = match &controller {

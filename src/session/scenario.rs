@@ -443,6 +443,7 @@ impl Scenario {
             outputs: Outputs { dir: self.out.clone(), plot: self.plot, view: self.view },
             title: self.title.clone(),
             record: super::record::Record::default(),
+            check_requires: true,
         }
     }
 }

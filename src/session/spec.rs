@@ -51,6 +51,10 @@ pub struct SimSpec {
     pub record: super::record::Record,
     /// Which engine runs the controller (the same bits either way).
     pub engine: crate::integrate::Engine,
+    /// Whether the controller's `requires` define is checked against the model (E606). Only
+    /// golden traces, which pin a controller's run on the reference model whatever it needs,
+    /// turn it off.
+    pub check_requires: bool,
 }
 
 /// The files a run asks for beyond the trace, summary and manifest.
@@ -81,6 +85,7 @@ impl Default for SimSpec {
             title: None,
             record: super::record::Record::default(),
             engine: crate::integrate::Engine::default(),
+            check_requires: true,
         }
     }
 }

@@ -7,7 +7,8 @@
 //! by element (the controller stores column-major, the plant row-major; the binding maps
 //! one onto the other). Variables outside `robot` are the controller's own.
 //! Errors: E601 unknown port (with the nearest names), E602 shape mismatch (both shapes),
-//! E603 a `robot` variable that is neither `| in` nor `| out`, E604 a direction mismatch.
+//! E603 a `robot` variable that is neither `| in` nor `| out`, E604 a direction mismatch;
+//! at run time (sim/couple) E605 a command that is NaN or infinite.
 
 use crate::diagnostic::Diagnostic;
 use crate::model::network::{Network, VarId};
@@ -25,6 +26,10 @@ pub struct Binding {
     pub id: PortId,
     /// The controller variables, one per port value (row-major port order).
     pub vars: Vec<VarId>,
+    /// Where the controller declares it.
+    pub span: crate::source::Span,
+    /// The port's columns (to name an element `[row, col]`).
+    pub cols: usize,
 }
 
 /// All bindings of a controller.
@@ -146,5 +151,5 @@ fn bind_one(
     for &(r, c, id) in &g.elems {
         vars[r * p.cols + c] = id;
     }
-    Ok(Binding { port: p.name.clone(), id: p.id(), vars })
+    Ok(Binding { port: p.name.clone(), id: p.id(), vars, span, cols: p.cols })
 }

@@ -189,10 +189,15 @@ impl Coupled {
     }
 
     /// Step 3: the controller's `| out` variables into the plant's inputs.
+    /// A command that is NaN or infinite stops the run (E605): the plant would ignore a NaN
+    /// rest length and clamp an infinite one, so the run would go on silently wrong.
     fn write(&mut self) -> Result<(), SimError> {
         for b in &self.bindings.writes {
             self.buf.clear();
             self.buf.extend(b.vars.iter().map(|v| self.runner.value(*v)));
+            if let Some(k) = self.buf.iter().position(|x| !x.is_finite()) {
+                return Err(SimError::Controller(bad_command(b, k, self.buf[k], self.plant.time())));
+            }
             self.plant.write_input(b.id, &self.buf).map_err(PlantError::from)?;
         }
         Ok(())
@@ -225,4 +230,19 @@ impl Coupled {
     pub fn time(&self) -> f64 {
         self.plant.time()
     }
+}
+
+/// E605: element `k` of the command bound by `b` is `x` (not finite) at time `t`.
+fn bad_command(b: &super::bind::Binding, k: usize, x: f64, t: f64) -> Diagnostic {
+    let element = match b.vars.len() {
+        1 => String::new(),
+        n if b.cols == 1 || b.cols == n => format!("[{k}]"),
+        _ => format!("[{}, {}]", k / b.cols, k % b.cols),
+    };
+    let value = crate::ir::number::format_number(x);
+    Diagnostic::error("E605", format!("the command `robot.{}{element}` is {value} at t = {t:.4} s", b.port), b.span)
+        .label(format!("{value} here"))
+        .hint(
+            "a command must be a finite number; look for a division by zero or an overflow in what it is computed from",
+        )
 }

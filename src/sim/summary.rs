@@ -60,6 +60,8 @@ pub struct Summary {
     pub transitions_from_planar: usize,
     /// pp_transitions / transitions_from_planar (0 when there is none).
     pub pp_share: f64,
+    /// How often the motors were clamped or ran at their speed limit (per motor substep).
+    pub motors: crate::physics::Saturation,
 }
 
 fn v3(s: &[f64]) -> [f64; 3] {
@@ -143,6 +145,7 @@ impl Tracker {
             pp_transitions: pp,
             transitions_from_planar: from_p,
             pp_share: if from_p > 0 { pp as f64 / from_p as f64 } else { 0.0 },
+            motors: plant.saturation(),
         }
     }
 }
@@ -209,4 +212,22 @@ pub fn after_switch(trace: &crate::trace::Trace, t0: f64) -> Option<(f64, f64)> 
         _ => f64::NAN,
     };
     Some((dx.hypot(dz), angle))
+}
+
+impl Summary {
+    /// W602, said once at the end of a run whose commands the motors could not follow: the
+    /// share of motor substeps whose target was clamped into the motor's range, and of those
+    /// at the speed limit. None when neither happened.
+    pub fn saturation_warning(&self) -> Option<String> {
+        let m = &self.motors;
+        if m.motor_substeps == 0 || (m.targets_clamped == 0 && m.speed_limited == 0) {
+            return None;
+        }
+        let share = |n: u64| 100.0 * n as f64 / m.motor_substeps as f64;
+        Some(format!(
+            "the motors could not follow every command: {:.1}% of motor substeps had a target outside [motors.min_rest, motors.max_rest] (clamped), {:.1}% ran at motors.max_velocity (summary.json: motors)",
+            share(m.targets_clamped),
+            share(m.speed_limited)
+        ))
+    }
 }

@@ -58,6 +58,25 @@ impl PlantError {
     }
 }
 
+/// How often the motors could not do what they were told, counted per motor and substep.
+#[derive(Clone, Copy, Debug, Default, PartialEq, serde::Serialize)]
+pub struct Saturation {
+    /// Motor substeps counted.
+    pub motor_substeps: u64,
+    /// Those whose target rest length lay outside the motor's range (clamped into it).
+    pub targets_clamped: u64,
+    /// Those that ran at the motor's largest speed (`motors.max_velocity`).
+    pub speed_limited: u64,
+}
+
+impl Saturation {
+    fn count(&mut self, target: f64, velocity: f64, lim: &MotorLimits) {
+        self.motor_substeps += 1;
+        self.targets_clamped += u64::from(target < lim.min_rest || target > lim.max_rest);
+        self.speed_limited += u64::from(velocity.abs() >= lim.max_velocity * (1.0 - 1e-9));
+    }
+}
+
 /// The robot plant.
 pub struct Plant {
     world: PhysicsWorld,
@@ -67,6 +86,7 @@ pub struct Plant {
     strings: Vec<StringDef>,
     motors: Vec<Motor>,
     limits: MotorLimits,
+    saturation: Saturation,
     k: f64,
     c: f64,
     substeps: u32,
@@ -124,6 +144,7 @@ impl Plant {
                 min_rest: m.motors.min_rest,
                 max_rest: m.motors.max_rest,
             },
+            saturation: Saturation::default(),
             k: m.strings.k,
             c: m.strings.damping,
             substeps: m.world.substeps,
@@ -221,6 +242,11 @@ impl Plant {
         Ok(())
     }
 
+    /// How often the motors were clamped or ran at their speed limit so far.
+    pub fn saturation(&self) -> Saturation {
+        self.saturation
+    }
+
     /// The controller step in s.
     pub fn dt(&self) -> f64 {
         self.dt
@@ -263,6 +289,7 @@ impl Plant {
             let (l, u, rate) = self.measure(&s);
             let target = self.motor_target(i, l, rate);
             self.motors[i].step(target, &self.limits, self.h);
+            self.saturation.count(target, self.motors[i].velocity, &self.limits);
             let f = laws::string_force(self.k, self.c, l, self.motors[i].rest, rate);
             if f > 0.0 {
                 self.pull(s.a, geometry::scale(u, f));
