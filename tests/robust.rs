@@ -198,3 +198,69 @@ fn scenario_outputs_stay_inside() {
         assert!(err.contains("E708") && err.contains("s.toml:5:7"), "{bad}: {err}");
     }
 }
+
+/// A command that becomes infinite stops the run with E605 naming the port, the element and
+/// the time (t_n = n/60 s: the first step after 0.5 s is n = 31, 0.5167 s), located at the
+/// variable; the rows before it are kept.
+#[test]
+fn a_non_finite_command_stops_the_run() {
+    let dir = scratch("robust-nan");
+    let p = dir.join("nan.cdn");
+    let lib = std::fs::canonicalize("cdn/lib/robot.cdn").unwrap();
+    let text = format!(
+        "include \"{}\"\nnode \"robot\" {{\n  node \"payload\" {{\n    torque = \"[0, t > 0.5 ? 1/0 : 0, 0]\" | out\n  }}\n}}\n",
+        lib.display()
+    );
+    std::fs::write(&p, text).unwrap();
+    let out = dir.join("out");
+    let o = tensile(&["sim", p.to_str().unwrap(), "--duration", "2", "-o", out.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("E605") && err.contains("`robot.payload.torque[1]` is inf at t = 0.5167 s"), "{err}");
+    assert!(err.contains("nan.cdn:4:15"), "{err}");
+    // The rows before the step whose command failed: t_0 to t_30 = 0.5 s.
+    let text = std::fs::read_to_string(out.join("trace.partial.csv")).unwrap();
+    assert_eq!(text.lines().count() - 1, 31);
+    assert!(text.lines().last().unwrap().starts_with("0.5,"));
+}
+
+/// Commands the motors cannot follow are counted in summary.json and said once (W602):
+/// every one of 36 strings × 4 substeps × 60 steps in 1 s has a target of 1e300, far past
+/// `motors.max_rest`; a passive run counts none.
+#[test]
+fn clamped_commands_are_counted_and_reported() {
+    let dir = scratch("robust-clamp");
+    let p = dir.join("far.cdn");
+    let text = "node \"robot\" {\n  node \"strings\" {\n    target = \"zeros(36, 1) + 1e300\" | out\n  }\n}\n";
+    std::fs::write(&p, text).unwrap();
+    let out = dir.join("out");
+    let o = tensile(&["sim", p.to_str().unwrap(), "--duration", "1", "-o", out.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert_eq!(err.matches("W602").count(), 1, "{err}");
+    assert!(err.contains("100.0% of motor substeps had a target outside"), "{err}");
+    let m = &json(&out.join("summary.json"))["motors"];
+    assert_eq!(m["motor_substeps"], 36 * 4 * 60);
+    assert_eq!(m["targets_clamped"], 36 * 4 * 60);
+    let limited = m["speed_limited"].as_u64().unwrap();
+    assert!(limited > 0 && limited <= 36 * 4 * 60, "{limited}");
+    let o = tensile(&["sim", "--passive", "--duration", "1", "-o", out.to_str().unwrap()]);
+    assert!(!stderr(&o).contains("W602"));
+    assert_eq!(json(&out.join("summary.json"))["motors"]["targets_clamped"], 0);
+}
+
+/// A controller that states what it needs from the model refuses a model without it (E606,
+/// located at the requirement), and runs with it.
+#[test]
+fn a_controller_states_the_model_it_needs() {
+    let dir = scratch("robust-requires");
+    let out = dir.to_str().unwrap();
+    let o = tensile(&["sim", "cdn/controllers/gyroscopic.cdn", "--duration", "0.2", "-o", out]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("E606") && err.contains("payload.anchor_radius = 0") && err.contains("gyroscopic.cdn:"), "{err}");
+    let args = ["sim", "cdn/controllers/gyroscopic.cdn", "--duration", "0.2", "-o", out, "-p", "payload.anchor_radius=0.05"];
+    assert!(tensile(&args).status.success());
+    let o = tensile(&["sim", "cdn/scenarios/gyroscopic-flat.toml", "--duration", "0.2", "-o", out]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
