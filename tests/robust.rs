@@ -144,7 +144,7 @@ fn a_failed_write_keeps_the_earlier_results() {
     let o = Command::new("sh").args(["-c", &script, env!("CARGO_BIN_EXE_tensile")]).output().unwrap();
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("E714") && err.contains("trace.csv"), "{err}");
+    assert!(err.contains("E716") && err.contains("trace.csv"), "{err}");
     for (name, bytes) in &before {
         assert_eq!(&std::fs::read(dir.join(name)).unwrap(), bytes, "{name} changed");
     }
@@ -153,7 +153,7 @@ fn a_failed_write_keeps_the_earlier_results() {
     assert_eq!(names.len(), 4, "{names:?}");
 }
 
-/// An output name that is a symlink or a FIFO is refused before the run (E714), and left as
+/// An output name that is a symlink or a FIFO is refused before the run (E716), and left as
 /// it was; a file the user put in the folder under an output name tensile does not write
 /// this time, and no manifest claims, stays.
 #[test]
@@ -166,13 +166,13 @@ fn outputs_replace_only_regular_files_tensile_wrote() {
     let o = tensile(&["sim", "--passive", "--duration", "0.1", "-o", d]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
-    assert!(err.contains("E714") && err.contains("symbolic link"), "{err}");
+    assert!(err.contains("E716") && err.contains("symbolic link"), "{err}");
     assert_eq!(std::fs::read_to_string(&target).unwrap(), "mine");
     assert!(std::fs::symlink_metadata(dir.join("trace.csv")).unwrap().file_type().is_symlink());
     std::fs::remove_file(dir.join("trace.csv")).unwrap();
     mkfifo(&dir.join("summary.json"));
     let o = tensile(&["sim", "--passive", "--duration", "0.1", "-o", d]);
-    assert!(stderr(&o).contains("E714"), "{}", stderr(&o));
+    assert!(stderr(&o).contains("E716"), "{}", stderr(&o));
     std::fs::remove_file(dir.join("summary.json")).unwrap();
     // `tensile run -o` too.
     std::os::unix::fs::symlink(&target, dir.join("run.csv")).unwrap();
@@ -258,8 +258,12 @@ fn a_controller_states_the_model_it_needs() {
     let o = tensile(&["sim", "cdn/controllers/gyroscopic.cdn", "--duration", "0.2", "-o", out]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("E606") && err.contains("payload.anchor_radius = 0") && err.contains("gyroscopic.cdn:"), "{err}");
-    let args = ["sim", "cdn/controllers/gyroscopic.cdn", "--duration", "0.2", "-o", out, "-p", "payload.anchor_radius=0.05"];
+    assert!(
+        err.contains("E606") && err.contains("payload.anchor_radius = 0") && err.contains("gyroscopic.cdn:"),
+        "{err}"
+    );
+    let args =
+        ["sim", "cdn/controllers/gyroscopic.cdn", "--duration", "0.2", "-o", out, "-p", "payload.anchor_radius=0.05"];
     assert!(tensile(&args).status.success());
     let o = tensile(&["sim", "cdn/scenarios/gyroscopic-flat.toml", "--duration", "0.2", "-o", out]);
     assert!(o.status.success(), "{}", stderr(&o));

@@ -6,7 +6,7 @@
 //! into place; the earlier run's files that this run does not replace are removed then, but
 //! only those the earlier run's `manifest.json` lists as written by tensile (`outputs`), so a
 //! file the user put in the folder is never touched. Anything at an output name that is not a
-//! regular file (a symlink, a FIFO, a device) is refused before the run (E714), and the folder
+//! regular file (a symlink, a FIFO, a device) is refused before the run (E716), and the folder
 //! is checked writable before the run (E713). A complete run writes `trace.csv` and
 //! `summary.json`, one that stopped early or was interrupted `trace.partial.csv` and
 //! `summary.partial.json`, both `manifest.json` and `scene.json`.
@@ -18,7 +18,7 @@ use crate::trace::view::Scene;
 use crate::trace::{check_replaceable, write_atomic};
 use std::path::{Path, PathBuf};
 
-/// A file that could not be written or removed (E714).
+/// A file that could not be written or removed (E716).
 #[derive(Debug, thiserror::Error)]
 #[error("cannot {what} `{}`: {error}", path.display())]
 pub struct OutputError {
@@ -32,7 +32,7 @@ pub struct OutputError {
 
 impl OutputError {
     /// Its code.
-    pub const CODE: &'static str = "E714";
+    pub const CODE: &'static str = "E716";
 }
 
 fn usage(code: &'static str, message: String) -> Failed {
@@ -61,7 +61,7 @@ impl OutputDir {
 
     /// The folder at `path`, created when missing, checked before a run: it must be a folder
     /// (E713) that can be written in (E713), and no output name in it may be a symlink, a
-    /// FIFO or a device (E714).
+    /// FIFO or a device (E716).
     pub fn new(path: impl Into<PathBuf>) -> Result<OutputDir, Failed> {
         let path = path.into();
         if !path.exists() {
@@ -81,7 +81,7 @@ impl OutputDir {
             .map_err(|e| usage("E713", format!("cannot write in the output folder `{}`: {e}", path.display())))?;
         for name in Self::FILES {
             let p = path.join(name);
-            check_replaceable(&p).map_err(|e| usage("E714", format!("will not replace `{}`: {e}", p.display())))?;
+            check_replaceable(&p).map_err(|e| usage("E716", format!("will not replace `{}`: {e}", p.display())))?;
         }
         Ok(OutputDir { path })
     }

@@ -13,8 +13,10 @@
 //! `[outputs] dir` that is absolute or climbs out of the working folder. Session-level
 //! problems with a run's values: E709 a malformed `-p`, E710 a duration out of range, E711
 //! controller overrides for the passive robot, E712 a `-m` that selects nothing, E713 an
-//! output folder that is a file, cannot be made or cannot be written, E714 an output file that
-//! cannot be written, or that is not a regular file (a symlink, FIFO, device).
+//! output folder that is a file, cannot be made or cannot be written, E714 (library) a run of
+//! a loaded controller asked for overrides it was not loaded with, E715 a manifest input that
+//! cannot be read, E716 an output file that cannot be written or is not a regular file (a
+//! symlink, FIFO, device), E717 a bad `-t` time range.
 
 use super::data::{locate as shipped, DEFAULT_MODEL};
 use super::spec::{split_params, Outputs, SimSpec, DEFAULT_DURATION, MAX_DURATION};
