@@ -71,7 +71,8 @@ fn every_example_gives_the_same_bits_on_both_engines() {
 }
 
 fn controller_trace(f: &Path, engine: Engine) -> Vec<Vec<u64>> {
-    let spec = SimSpec { duration: 2.0, engine, ..SimSpec::controller(f) };
+    // On the reference model whatever a controller requires, as its golden trace.
+    let spec = SimSpec { duration: 2.0, engine, check_requires: false, ..SimSpec::controller(f) };
     let mut s = Session::new(&spec).unwrap_or_else(|e| panic!("{}: {e}", f.display()));
     s.run();
     let out = s.finish();

@@ -268,3 +268,30 @@ fn a_controller_states_the_model_it_needs() {
     let o = tensile(&["sim", "cdn/scenarios/gyroscopic-flat.toml", "--duration", "0.2", "-o", out]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// A failing `tensile test` leads with the earliest divergence over all columns, then gives
+/// each column's first divergence with how many rows differ.
+#[test]
+fn a_failing_golden_leads_with_the_earliest_divergence() {
+    let dir = scratch("robust-golden");
+    std::fs::copy("cdn/examples/hopf.cdn", dir.join("hopf.cdn")).unwrap();
+    let text = std::fs::read_to_string("cdn/examples/hopf.golden.csv").unwrap();
+    let mut lines: Vec<String> = text.lines().map(String::from).collect();
+    // Row 10 (t = 0.1) of `oscillator.x` and rows 4 and 5 (t = 0.04, 0.05) of `oscillator.y`.
+    let bump = |line: &mut String, col: usize| {
+        let mut f: Vec<String> = line.split(',').map(String::from).collect();
+        f[col] = format!("{}", f[col].parse::<f64>().unwrap() + 0.5);
+        *line = f.join(",");
+    };
+    bump(&mut lines[11], 1);
+    bump(&mut lines[5], 2);
+    bump(&mut lines[6], 2);
+    std::fs::write(dir.join("hopf.golden.csv"), lines.join("\n") + "\n").unwrap();
+    let o = tensile(&["test", dir.join("hopf.cdn").to_str().unwrap()]);
+    let all = format!("{}{}", crate::common::stdout(&o), stderr(&o));
+    assert_eq!(o.status.code(), Some(1), "{all}");
+    let first = all.find("diverges first at `oscillator.y` at t=0.04").unwrap_or_else(|| panic!("{all}"));
+    let x = all.find("`oscillator.x` at t=0.1: expected").unwrap_or_else(|| panic!("{all}"));
+    assert!(first < x, "{all}");
+    assert!(all.contains("2 of 1001 rows differ") && all.contains("1 of 1001 rows differ"), "{all}");
+}

@@ -357,6 +357,8 @@ fn compare(
         fails.push(format!("{}: {} rows expected, {} produced", path.display(), erows.len(), rows.len()));
         return;
     }
+    let mut earliest: Option<(usize, String)> = None;
+    let mut columns = Vec::new();
     for (c, name) in eh.iter().enumerate() {
         if header.get(c) != Some(name) {
             fails.push(format!(
@@ -366,16 +368,26 @@ fn compare(
             ));
             return;
         }
-        if let Some(r) = (0..rows.len()).find(|&r| !close(rows[r][c], erows[r][c], a)) {
-            let (e, got) = (erows[r][c], rows[r][c]);
-            fails.push(format!(
-                "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
-                path.display(),
-                rows[r][0],
-                (got - e).abs()
-            ));
+        let bad: Vec<usize> = (0..rows.len()).filter(|&r| !close(rows[r][c], erows[r][c], a)).collect();
+        let Some(&r) = bad.first() else { continue };
+        let (e, got) = (erows[r][c], rows[r][c]);
+        let worst = bad.iter().map(|&r| (rows[r][c] - erows[r][c]).abs()).fold(0.0, f64::max);
+        let first = format!("`{name}` at t={}: expected {e}, got {got} (diff {:e})", rows[r][0], (got - e).abs());
+        if earliest.as_ref().is_none_or(|(er, _)| r < *er) {
+            earliest = Some((r, first.clone()));
         }
+        columns.push(format!(
+            "{}: {first}; {} of {} rows differ, largest diff {worst:e}",
+            path.display(),
+            bad.len(),
+            rows.len()
+        ));
     }
+    // The earliest divergence leads (the cause is usually there); then each column's count.
+    if let (Some((_, first)), true) = (earliest, columns.len() > 1) {
+        fails.push(format!("{}: diverges first at {first}", path.display()));
+    }
+    fails.extend(columns);
 }
 
 fn bless(
@@ -394,7 +406,12 @@ fn bless(
             if fails.is_empty() {
                 format!("{} unchanged", path.display())
             } else {
-                format!("updated {}: {} column(s) changed, first: {}", path.display(), fails.len(), fails[0])
+                format!(
+                    "updated {}: {} column(s) changed, first: {}",
+                    path.display(),
+                    fails.iter().filter(|f| !f.contains(": diverges first at ")).count(),
+                    fails[0]
+                )
             }
         }
     };
