@@ -6,6 +6,8 @@ mod controllers;
 mod docs;
 mod engines;
 mod examples;
+mod fuzz;
+mod fuzz_fixes;
 mod house;
 mod lang_builtins;
 mod lang_full;

@@ -59,7 +59,8 @@ impl Terrain {
         if !self.spec.needs_heightfield() {
             return None;
         }
-        let n = (self.spec.size / self.spec.cell).round() as usize + 1;
+        // At least 2 samples a side (validation rejects a size below one cell).
+        let n = ((self.spec.size / self.spec.cell).round() as usize + 1).max(2);
         let size = (n - 1) as f64 * self.spec.cell;
         let mut heights = vec![0.0; n * n];
         for j in 0..n {

@@ -362,6 +362,20 @@ fn terrain(c: &mut Checker, m: &ModelFile) {
             Some("use a larger cell or a smaller size".into()),
         );
     }
+    // A heightfield needs at least 2 samples a side (parry3d panics on fewer): one cell.
+    if t.needs_heightfield() && t.cell > 0.0 && t.size > 0.0 && t.size < t.cell {
+        c.push(
+            "E505",
+            "terrain.size",
+            format!(
+                "a terrain of {} m is smaller than one cell ({} m): bumps and random relief need a heightfield of at least 2 x 2 samples",
+                num(t.size),
+                num(t.cell)
+            ),
+            "smaller than terrain.cell",
+            Some(format!("use a size of at least {} m (terrain.cell), or a smaller cell", num(t.cell))),
+        );
+    }
     c.finite("terrain.bumps.height", t.bumps.height);
     c.positive("terrain.bumps.wavelength", t.bumps.wavelength, "m");
     c.non_negative("terrain.random.amplitude", t.random.amplitude, "m");

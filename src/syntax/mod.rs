@@ -3,7 +3,8 @@
 //! Owns: the pest grammar binding (`grammar/cdn.pest`), the conversion of pest pairs into the
 //! data-only AST, doc-comment attachment, and syntax errors (codes E1xx):
 //! E101 syntax error, E102 nesting too deep, E103 bad number, E104 matrix or index syntax not
-//! supported yet, E105 construct not supported yet.
+//! supported yet, E105 construct not supported yet, E106 a file that is not UTF-8
+//! ([`text::decode_source`], with the line and column of the first bad byte).
 //! It does not expand generators or resolve names (that is `model`).
 
 pub mod ast;
@@ -11,6 +12,12 @@ mod columns;
 mod convert;
 mod exprs;
 mod select;
+pub mod text;
+
+pub use text::utf8_error_location;
+// `model::load_file` and `model::sources::include_file` are to read bytes and call this (E106).
+#[allow(unused_imports)]
+pub use text::decode_source;
 
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, SourceMap, Span};
@@ -25,14 +32,18 @@ mod parser {
 }
 use parser::{CdnParser, Rule};
 
-/// Deepest bracket nesting accepted before parsing (pest recurses per level).
+/// Deepest bracket nesting accepted in text as written (pest recurses per level).
 pub const MAX_NESTING: usize = 200;
+
+/// Deepest bracket nesting accepted in text that macros or the model made (a polynomial's
+/// pieces become a `?:` chain nested one level per piece).
+pub const MAX_GENERATED_NESTING: usize = 5000;
 
 /// Parses a whole file already added to `map`.
 pub fn parse_file(map: &SourceMap, file: FileId) -> Result<ast::File, Vec<Diagnostic>> {
     let text = &map.file(file).expect("file id comes from this map").text;
-    check_nesting(text, file, 0)?;
-    let pairs = parse_with_room(Rule::file, text).map_err(|e| vec![pest_error_in(e, file, 0, text)])?;
+    let depth = check_nesting(text, file, 0, MAX_NESTING)?;
+    let pairs = parse_with_room(Rule::file, text, depth).map_err(|e| vec![pest_error_in(e, file, 0, text)])?;
     convert::file(pairs, file, text)
 }
 
@@ -42,9 +53,11 @@ pub fn parse_expr(text: &str, base: Option<usize>, whole: Span) -> Result<ast::E
     let file = whole.file;
     let offset = base.unwrap_or(0);
     let fix = |d: Diagnostic| if base.is_some() { d } else { relocate(d, whole) };
-    check_nesting(text, file, offset).map_err(|mut v| fix(v.remove(0)))?;
+    let limit = if base.is_some() { MAX_NESTING } else { MAX_GENERATED_NESTING };
+    let depth = check_nesting(text, file, offset, limit).map_err(|mut v| fix(v.remove(0)))?;
     let text = &*columns::matrix_commas(text);
-    let pairs = parse_with_room(Rule::expression, text).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
+    let pairs =
+        parse_with_room(Rule::expression, text, depth).map_err(|e| fix(pest_error_in(e, file, offset, text)))?;
     let pos = exprs::Pos { file, offset, whole: if base.is_some() { None } else { Some(whole) } };
     exprs::expression(pairs, &pos).map_err(fix)
 }
@@ -56,13 +69,25 @@ const PARSE_STACK_PER_BYTE: usize = 512;
 /// Stack pest needs besides (it stops with an error when less than 64 KB are left).
 const PARSE_STACK_BASE: usize = 256 * 1024;
 
+/// Stack pest may need per level of bracket nesting (a `(` goes down a dozen rules, from
+/// `expression` to `primary`).
+const PARSE_STACK_PER_LEVEL: usize = 32 * 1024;
+
 /// The most stack a parse gets (the `tensile` binary once ran on a thread this large).
 const PARSE_STACK_MAX: usize = 512 * 1024 * 1024;
 
-/// Runs pest with the stack its recursion may need for `text`, so whether a text parses does
-/// not depend on the calling thread's stack.
-fn parse_with_room(rule: Rule, text: &str) -> Result<pest::iterators::Pairs<'_, Rule>, pest::error::Error<Rule>> {
-    let room = text.len().saturating_mul(PARSE_STACK_PER_BYTE).saturating_add(PARSE_STACK_BASE);
+/// Runs pest with the stack its recursion may need for `text` nested `depth` levels deep, so
+/// whether a text parses does not depend on the calling thread's stack.
+fn parse_with_room(
+    rule: Rule,
+    text: &str,
+    depth: usize,
+) -> Result<pest::iterators::Pairs<'_, Rule>, pest::error::Error<Rule>> {
+    let room = text
+        .len()
+        .saturating_mul(PARSE_STACK_PER_BYTE)
+        .saturating_add(depth.saturating_mul(PARSE_STACK_PER_LEVEL))
+        .saturating_add(PARSE_STACK_BASE);
     crate::ir::stack::with_room(room.min(PARSE_STACK_MAX), || CdnParser::parse(rule, text))
 }
 
@@ -73,22 +98,36 @@ fn relocate(mut d: Diagnostic, whole: Span) -> Diagnostic {
     d
 }
 
-fn check_nesting(text: &str, file: FileId, offset: usize) -> Result<(), Vec<Diagnostic>> {
-    let mut depth = 0usize;
+/// The deepest bracket nesting of `text`, or E102 past `limit` (in text as written, at the
+/// bracket; in made text, `limit` is [`MAX_GENERATED_NESTING`] and the message says so).
+fn check_nesting(text: &str, file: FileId, offset: usize, limit: usize) -> Result<usize, Vec<Diagnostic>> {
+    let (mut depth, mut deepest) = (0usize, 0usize);
     for (i, c) in text.char_indices() {
         match c {
             '{' | '(' | '[' => depth += 1,
             '}' | ')' | ']' => depth = depth.saturating_sub(1),
             _ => {}
         }
-        if depth > MAX_NESTING {
+        deepest = deepest.max(depth);
+        if depth > limit {
             let span = Span::new(file, offset + i, offset + i + 1);
-            return Err(vec![Diagnostic::error("E102", format!("nesting deeper than {MAX_NESTING} levels"), span)
-                .label("too deep here")
-                .hint("split the expression or the block into smaller named pieces")]);
+            let d = if limit == MAX_NESTING {
+                Diagnostic::error("E102", format!("nesting deeper than {limit} levels"), span)
+                    .label("too deep here")
+                    .hint("split the expression or the block into smaller named pieces")
+            } else {
+                Diagnostic::error(
+                    "E102",
+                    format!("this value expands to an expression nested deeper than {limit} levels"),
+                    span,
+                )
+                .label("expands too deep")
+                .hint("use fewer pieces, generated terms or nested macros in one value")
+            };
+            return Err(vec![d]);
         }
     }
-    Ok(())
+    Ok(deepest)
 }
 
 /// A syntax error; one at the very end of the input points at the last real character
@@ -103,9 +142,15 @@ fn pest_error_in(e: pest::error::Error<Rule>, file: FileId, offset: usize, text:
             !text[p.min(text.len())..].chars().skip(1).any(|c| c == '"')
         }
     };
+    let pos = match e.location {
+        pest::error::InputLocation::Pos(p) | pest::error::InputLocation::Span((p, _)) => p.min(text.len()),
+    };
     let mut d = pest_error(e, file, offset);
     if !unclosed {
         d.hint = None;
+    }
+    if let Some((open, close)) = string_closed_late(text, pos) {
+        return unclosed_string(d, text, file, offset, open, close);
     }
     if at_end {
         let last = text.trim_end().len();
@@ -121,6 +166,61 @@ fn pest_error_in(e: pest::error::Error<Rule>, file: FileId, offset: usize, text:
         }
     }
     d
+}
+
+/// The string literal that most likely lost its closing quote, when the error at `pos` is on
+/// the line where a string spanning several lines ends: the `"` that ended it is then the
+/// opening quote of a later string, and the real mistake is at the string's start. Returns
+/// the byte offsets of its opening and closing quotes. (Strings may span lines, as a long
+/// matrix does; one that closes and is followed by an error on that very line rarely does.)
+fn string_closed_late(text: &str, pos: usize) -> Option<(usize, usize)> {
+    let b = text.as_bytes();
+    let (mut i, mut found) = (0, None);
+    while i < b.len() && i < pos {
+        match b[i] {
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'"' => {
+                let open = i;
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                if i >= b.len() {
+                    return None;
+                }
+                if i < pos && text[open..i].contains('\n') && !text[i..pos].contains('\n') {
+                    found = Some((open, i));
+                }
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    found
+}
+
+/// The diagnostic of a string that is not closed on its line: at its opening quote, with the
+/// parser's complaint as a second label and a hint.
+fn unclosed_string(d: Diagnostic, text: &str, file: FileId, offset: usize, open: usize, close: usize) -> Diagnostic {
+    let line_of = |at: usize| text[..at].matches('\n').count() + 1;
+    let (open_line, close_line) = (line_of(open), line_of(close));
+    let first = d.labels.first().cloned();
+    let mut out = Diagnostic::error(
+        "E101",
+        "syntax error: a string is not closed on its line",
+        Span::new(file, offset + open, offset + open + 1),
+    )
+    .label("this string is never closed on its line");
+    if let Some(l) = first {
+        out = out.with_label(l.span, format!("so the parser is lost here: {}", l.message));
+    }
+    out.hint(format!(
+        "add the closing `\"` on line {open_line}: as written, the string runs on to the `\"` on line {close_line}"
+    ))
 }
 
 fn pest_error(e: pest::error::Error<Rule>, file: FileId, offset: usize) -> Diagnostic {

@@ -63,6 +63,21 @@ fn field(s: &str) -> String {
     }
 }
 
+/// Reads and parses a trace file (E801 when it cannot be read, with its line for a file that
+/// is not UTF-8).
+pub fn read_file(path: &Path) -> Result<Trace, TableError> {
+    let io = |message: String| TableError::Io { path: path.display().to_string(), message };
+    let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
+    let text = match String::from_utf8(bytes) {
+        Ok(t) => t,
+        Err(e) => {
+            let (line, col) = crate::syntax::utf8_error_location(e.as_bytes()).unwrap_or((1, 1));
+            return Err(io(format!("line {line}, column {col}: the file is not UTF-8 text")));
+        }
+    };
+    read(&text)
+}
+
 /// Parses CSV text with a header row.
 pub fn read(text: &str) -> Result<Trace, TableError> {
     let mut rdr = ::csv::ReaderBuilder::new().has_headers(true).flexible(true).from_reader(text.as_bytes());

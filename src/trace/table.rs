@@ -1,22 +1,31 @@
 //! trace/table: choosing columns of a [`Trace`] by name or glob pattern, and the errors of
 //! reading a trace back.
 //!
-//! Owns: [`TableError`] (a trace that is not CSV, a cell that is not a number, with line and
-//! column; a selector that matches nothing, with close names) and the column selectors of
+//! Owns: [`TableError`] (codes E801-E807: a trace that cannot be read or is not CSV, a cell
+//! that is not a number, with line and column; a selector that matches nothing, with close
+//! names) and the column selectors of
 //! `tensile plot` (`com.*`, `*tension*`, `string[0-3].rest`; an exact name always wins, so
 //! `robot.heading[0 0]` names that column and is not a character class).
 
 use super::Trace;
 use thiserror::Error;
 
-/// What can be wrong with a trace or a column choice.
+/// What can be wrong with a trace or a column choice (codes E801-E807, see [`TableError::code`]).
 #[derive(Debug, Error, PartialEq)]
 pub enum TableError {
+    /// The file cannot be read (missing, a folder, not UTF-8).
+    #[error("E801: cannot read the trace `{path}`: {message}")]
+    Io {
+        /// The file.
+        path: String,
+        /// Why.
+        message: String,
+    },
     /// No header row, or no data row.
-    #[error("the trace is empty ({0}); a trace has a header row and at least one row of numbers")]
+    #[error("E803: the trace is empty ({0}); a trace has a header row and at least one row of numbers")]
     Empty(&'static str),
     /// A cell that is not a number.
-    #[error("line {line}, column {column} (`{name}`): `{cell}` is not a number")]
+    #[error("E805: line {line}, column {column} (`{name}`): `{}` is not a number", shorten(.cell))]
     NotNumeric {
         /// 1-based line.
         line: u64,
@@ -28,7 +37,7 @@ pub enum TableError {
         cell: String,
     },
     /// A row with the wrong number of cells.
-    #[error("line {line}: {found} cells, but the header has {expected}")]
+    #[error("E804: line {line}: {found} cells, but the header has {expected}")]
     Ragged {
         /// 1-based line.
         line: u64,
@@ -38,7 +47,7 @@ pub enum TableError {
         expected: usize,
     },
     /// Not CSV.
-    #[error("line {line}: {message}")]
+    #[error("E802: line {line}: {message}")]
     Csv {
         /// 1-based line.
         line: u64,
@@ -46,7 +55,7 @@ pub enum TableError {
         message: String,
     },
     /// A selector that matches no column.
-    #[error("no column matches `{pattern}`{}", suggestion(.close))]
+    #[error("E806: no column matches `{}`{}", shorten(.pattern), suggestion(.close))]
     UnknownColumn {
         /// The selector.
         pattern: String,
@@ -54,13 +63,39 @@ pub enum TableError {
         close: Vec<String>,
     },
     /// A bad glob pattern.
-    #[error("bad column pattern `{pattern}`: {message}")]
+    #[error("E807: bad column pattern `{}`: {message}", shorten(.pattern))]
     BadPattern {
         /// The selector.
         pattern: String,
         /// What is wrong.
         message: String,
     },
+}
+
+impl TableError {
+    /// The error's code: E801 unreadable, E802 not CSV, E803 empty, E804 a row of the wrong
+    /// length, E805 a cell that is not a number, E806 no column matches, E807 a bad pattern.
+    /// Its text starts with the code too (`E805: line 3, ...`).
+    pub fn code(&self) -> &'static str {
+        match self {
+            TableError::Io { .. } => "E801",
+            TableError::Csv { .. } => "E802",
+            TableError::Empty(_) => "E803",
+            TableError::Ragged { .. } => "E804",
+            TableError::NotNumeric { .. } => "E805",
+            TableError::UnknownColumn { .. } => "E806",
+            TableError::BadPattern { .. } => "E807",
+        }
+    }
+}
+
+/// Text from the input cut to 80 characters, for a message.
+fn shorten(s: &str) -> String {
+    if s.chars().count() <= 80 {
+        s.to_string()
+    } else {
+        s.chars().take(79).chain(['…']).collect()
+    }
 }
 
 fn suggestion(close: &[String]) -> String {

@@ -20,18 +20,30 @@ pub use svg::to_svg;
 
 use thiserror::Error;
 
-/// What can go wrong making a plot.
+/// What can go wrong making a plot (codes E810-E812; the text starts with the code).
 #[derive(Debug, Error, PartialEq)]
 pub enum PlotError {
     /// A column the plot needs is not in the trace.
-    #[error("the trace has no column `{0}`, which this plot needs")]
+    #[error("E810: the trace has no column `{0}`, which this plot needs")]
     MissingColumn(String),
     /// The trace cannot be plotted as asked.
-    #[error("{0}")]
+    #[error("E811: {0}")]
     Invalid(String),
     /// Rasterising the SVG failed.
-    #[error("rendering the PNG failed: {0}")]
+    #[error("E812: rendering the PNG failed: {0}")]
     Render(String),
+}
+
+impl PlotError {
+    /// E810 a column the plot needs is missing, E811 the trace cannot be plotted as asked,
+    /// E812 the PNG could not be rendered.
+    pub fn code(&self) -> &'static str {
+        match self {
+            PlotError::MissingColumn(_) => "E810",
+            PlotError::Invalid(_) => "E811",
+            PlotError::Render(_) => "E812",
+        }
+    }
 }
 
 /// One line: x and y values (non-finite points are left out).

@@ -66,12 +66,23 @@ struct Axes {
     y_down: bool,
 }
 
+/// Where `v` lies in the range `r`, 0 at its start and 1 at its end. Computed on halves, so a
+/// range from -1e308 to 1e308 (whose width overflows) still maps every finite value.
+fn fraction(v: f64, r: (f64, f64)) -> f64 {
+    (v / 2.0 - r.0 / 2.0) / (r.1 / 2.0 - r.0 / 2.0)
+}
+
+/// Half the width of a range (finite for any finite ends).
+fn half_width(r: (f64, f64)) -> f64 {
+    r.1 / 2.0 - r.0 / 2.0
+}
+
 impl Axes {
     fn px_x(&self, v: f64) -> f64 {
-        self.ax + (v - self.x.0) / (self.x.1 - self.x.0) * self.aw
+        self.ax + fraction(v, self.x) * self.aw
     }
     fn px_y(&self, v: f64) -> f64 {
-        let f = (v - self.y.0) / (self.y.1 - self.y.0);
+        let f = fraction(v, self.y);
         if self.y_down {
             self.ay + f * self.ah
         } else {
@@ -191,7 +202,8 @@ fn ranges(p: &Panel, aw: f64, ah: f64) -> ((f64, f64), (f64, f64)) {
     let mut x = padded(&xs);
     let mut y = padded(&ys);
     if p.equal_aspect {
-        let scale = (aw / (x.1 - x.0)).min(ah / (y.1 - y.0));
+        // Pixels per data unit, and the half widths that give both axes that scale.
+        let scale = (aw / half_width(x)).min(ah / half_width(y));
         x = centred(x, aw / scale);
         y = centred(y, ah / scale);
     }
@@ -206,21 +218,22 @@ fn padded(vs: &[f64]) -> (f64, f64) {
     }
     if hi - lo <= 1e-12 * lo.abs().max(1.0) {
         let d = if lo == 0.0 { 1.0 } else { lo.abs() * 0.1 };
-        return (lo - d, hi + d);
+        return ((lo - d).max(-f64::MAX), (hi + d).min(f64::MAX));
     }
-    let pad = (hi - lo) * 0.03;
-    (lo - pad, hi + pad)
+    let pad = half_width((lo, hi)) * 0.06;
+    ((lo - pad).max(-f64::MAX), (hi + pad).min(f64::MAX))
 }
 
-fn centred(r: (f64, f64), span: f64) -> (f64, f64) {
-    let mid = (r.0 + r.1) / 2.0;
-    (mid - span / 2.0, mid + span / 2.0)
+/// The range of half width `half` around the middle of `r` (kept finite).
+fn centred(r: (f64, f64), half: f64) -> (f64, f64) {
+    let mid = r.0 / 2.0 + r.1 / 2.0;
+    ((mid - half).max(-f64::MAX), (mid + half).min(f64::MAX))
 }
 
 /// Round tick values (1, 2 or 5 times a power of ten) inside the range, and their decimals.
 fn ticks(lo: f64, hi: f64, pixels: f64) -> (Vec<f64>, usize) {
     let target = (pixels / 80.0).clamp(2.0, 10.0);
-    let raw = (hi - lo) / target;
+    let raw = half_width((lo, hi)) / target * 2.0;
     let mag = libm::pow(10.0, libm::floor(libm::log10(raw)));
     let norm = raw / mag;
     let step = mag
@@ -233,6 +246,9 @@ fn ticks(lo: f64, hi: f64, pixels: f64) -> (Vec<f64>, usize) {
         } else {
             10.0
         };
+    if !(step.is_finite() && step > 0.0) {
+        return (Vec::new(), 0);
+    }
     let decimals = (-libm::floor(libm::log10(step) + 1e-9)).max(0.0) as usize;
     let first = libm::ceil(lo / step - 1e-9);
     let mut out = Vec::new();
@@ -245,6 +261,9 @@ fn ticks(lo: f64, hi: f64, pixels: f64) -> (Vec<f64>, usize) {
 }
 
 fn tick_text(v: f64, decimals: usize) -> String {
+    if v.abs() >= 1e15 {
+        return format!("{v:e}");
+    }
     let t = format!("{:.*}", decimals, v);
     if t.trim_start_matches('-').chars().all(|c| c == '0' || c == '.') {
         t.trim_start_matches('-').to_string()
@@ -453,5 +472,21 @@ mod tests {
         assert_eq!(tick_text(-0.0001, 1), "0.0");
         assert_eq!(px(12.345), "12.3");
         assert_eq!(px(-0.04), "0");
+    }
+
+    #[test]
+    fn extreme_values_map_to_finite_pixels() {
+        for (lo, hi) in [(-1e308, 1e308), (-f64::MAX, f64::MAX), (1.7e308, 1.7e308), (5e-324, 1e-323), (0.0, 1e308)] {
+            for equal_aspect in [false, true] {
+                let se = Series::new("y", vec![lo, hi, 0.0], vec![hi, lo, 1.0], "#000000");
+                let p = Panel { series: vec![se], equal_aspect, ..Default::default() };
+                let (x, y) = ranges(&p, 600.0, 400.0);
+                assert!(x.0.is_finite() && x.1.is_finite() && x.0 < x.1, "{lo} {hi}: {x:?}");
+                assert!(y.0.is_finite() && y.1.is_finite() && y.0 < y.1, "{lo} {hi}: {y:?}");
+                let fig = Figure { title: String::new(), width: 600, height: 400, panels: vec![p] };
+                let svg = to_svg(&fig);
+                assert!(!svg.contains("NaN") && !svg.contains("inf"), "{lo} {hi}: {svg}");
+            }
+        }
     }
 }

@@ -31,14 +31,15 @@ use serde::Serialize;
 /// Replay frames per simulated second (about).
 pub const FPS: f64 = 30.0;
 
-/// Why a page cannot be made.
+/// Why a page cannot be made (E822 a missing column, E823 no rows; the text starts with the
+/// code).
 #[derive(Debug, thiserror::Error)]
 pub enum ViewError {
     /// A column the page needs is missing.
-    #[error("no column `{0}` (the page needs time, node*.x/y/z, payload.*, com.* and string*.tension)")]
+    #[error("E822: no column `{0}` (the page needs time, node*.x/y/z, payload.*, com.* and string*.tension)")]
     MissingColumn(String),
     /// The trace has no rows.
-    #[error("the trace has no rows")]
+    #[error("E823: the trace has no rows")]
     Empty,
 }
 

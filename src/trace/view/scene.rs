@@ -86,10 +86,25 @@ pub struct SceneBox {
 }
 
 impl Scene {
-    /// Checks the indices: every strut and string end names a node (or the payload for a string).
+    /// The scene of a `scene.json` text, checked (E820 not such JSON, E821 see [`Scene::check`]).
+    pub fn from_json(bytes: &[u8]) -> Result<Scene, String> {
+        let scene: Scene = serde_json::from_slice(bytes).map_err(|e| format!("E820: {e}"))?;
+        scene.check()?;
+        Ok(scene)
+    }
+
+    /// Checks the indices: every strut and string end names a node (or the payload for a
+    /// string), and the terrain grid (E821; the text starts with the code).
     pub fn check(&self) -> Result<(), String> {
+        self.check_parts().map_err(|e| format!("E821: {e}"))
+    }
+
+    fn check_parts(&self) -> Result<(), String> {
         if self.format != FORMAT {
-            return Err(format!("format is `{}`, expected `{FORMAT}`", self.format));
+            return Err(format!(
+                "format is `{}`, expected `{FORMAT}`",
+                self.format.chars().take(80).collect::<String>()
+            ));
         }
         let n = self.nodes as i64;
         if let Some(s) = self.struts.iter().find(|s| s.iter().any(|&i| !(0..n).contains(&i))) {
