@@ -86,6 +86,7 @@ fn main() {
         keep,
         minimize_budget: Duration::from_secs(30),
         verbose: !args.iter().any(|a| a == "--quiet"),
+        known: fuzz::store::known(&repo.join("tests/fuzz")).into_iter().map(|(f, _)| f).collect(),
     };
     if let Some(index) = value::<u64>(&args, "--case") {
         let (case, o) = fuzz::one(&cfg, index);

@@ -62,6 +62,7 @@ fn kept_cases_replay_without_failures() {
 fn a_bounded_fuzz_run_finds_nothing_new() {
     let work = crate::common::scratch("fuzz-run");
     let found = work.join("found");
+    let known = harness::store::known(&repo().join("tests/fuzz"));
     let cfg = harness::Config {
         runner: runner(&work),
         work: work.join("cases"),
@@ -72,6 +73,7 @@ fn a_bounded_fuzz_run_finds_nothing_new() {
         keep: Some(found.clone()),
         minimize_budget: Duration::from_secs(10),
         verbose: false,
+        known: known.iter().map(|(f, _)| f.clone()).collect(),
     };
     let s = harness::run(&cfg);
     eprintln!(
@@ -83,7 +85,6 @@ fn a_bounded_fuzz_run_finds_nothing_new() {
         s.findings.len()
     );
     assert!(s.cases > 0, "the fuzzer ran no case");
-    let known = harness::store::known(&repo().join("tests/fuzz"));
     let new: Vec<String> =
         s.findings.iter().filter(|f| !harness::store::is_known(&known, &f.stem)).map(|f| f.describe()).collect();
     assert!(

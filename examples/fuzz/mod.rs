@@ -44,6 +44,8 @@ pub struct Config {
     pub minimize_budget: Duration,
     /// Print each failure as it is found.
     pub verbose: bool,
+    /// Stems of known failures (`tests/fuzz/known.txt`): recorded, not confirmed or shrunk.
+    pub known: Vec<String>,
 }
 
 /// One failure found.
@@ -122,7 +124,7 @@ fn normalize(s: &str) -> String {
 
 /// What identifies a failure: its kind, the command and what the failure says (a panic's
 /// place and message, an uncoded error's text with numbers and quoted names blanked; for a
-/// timeout or an out-of-memory, the seed file it came from).
+/// timeout or an out-of-memory, the order of magnitude of the input's longest line).
 pub fn signature(case: &Case, o: &Outcome) -> String {
     let kind = o.failure.unwrap_or("ok");
     let cmd = case.args.first().map(String::as_str).unwrap_or("");
@@ -139,7 +141,14 @@ pub fn signature(case: &Case, o: &Outcome) -> String {
         "uncoded" => normalize(&exec::key_line(&o.stderr)).chars().take(60).collect(),
         "signal" => format!("{:?}", o.signal),
         "nan-plot" => String::new(),
-        _ => case.origin.clone(),
+        // A timeout or an out-of-memory says nothing about where: the shape of the input
+        // (the order of magnitude of its longest line) tells the usual suspects apart, and
+        // keeps one name for one bug whichever seed file it was mutated from.
+        _ => {
+            let longest =
+                case.main.map_or(0, |m| case.files[m].1.split(|&c| c == b'\n').map(<[u8]>::len).max().unwrap_or(0));
+            format!("line~1e{}", (longest.max(1) as f64).log10().floor())
+        }
     };
     format!("{kind}|{cmd}|{detail}")
 }
@@ -169,8 +178,18 @@ fn found(cfg: &Config, dir: &Path, case: Case, o: Outcome, index: u64, seen: &Mu
     if seen.lock().unwrap().iter().any(|f| f.stem == sig) {
         return;
     }
+    if cfg.known.contains(&sig) {
+        let mut s = seen.lock().unwrap();
+        if !s.iter().any(|f| f.stem == sig) {
+            s.push(Finding { stem: sig, case, outcome: o, index, kept: None });
+        }
+        return;
+    }
     if o.failure == Some("timeout") {
-        let again = cfg.runner.run(dir, &case);
+        // Confirmed with three times the time, so a starved child on a busy machine is not
+        // taken for a hang.
+        let patient = Runner { timeout: cfg.runner.timeout * 3, ..cfg.runner.clone() };
+        let again = patient.run(dir, &case);
         if again.failure != Some("timeout") {
             return;
         }
