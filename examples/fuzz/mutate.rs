@@ -277,7 +277,9 @@ pub fn mutate_once(rng: &mut Rng, b: &mut Vec<u8>, donors: &[&[u8]]) {
         4 if !lines.is_empty() => {
             let (a, z) = lines[rng.below(lines.len())];
             let line = b[a..z].to_vec();
-            let times = *rng.pick(&[1usize, 1, 2, 3, 10, 200, 2000]);
+            // At most about 4 MB of copies.
+            let cap = ((4usize << 20) / line.len().max(1)).max(1);
+            let times = (*rng.pick(&[1usize, 1, 2, 3, 10, 200, 2000])).min(cap);
             let mut ins = Vec::new();
             for _ in 0..times {
                 ins.extend_from_slice(&line);

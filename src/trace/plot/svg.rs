@@ -253,8 +253,13 @@ fn ticks(lo: f64, hi: f64, pixels: f64) -> (Vec<f64>, usize) {
     let first = libm::ceil(lo / step - 1e-9);
     let mut out = Vec::new();
     let mut k = first;
-    while k * step <= hi + step * 1e-9 && out.len() < 50 {
-        out.push(k * step);
+    while out.len() < 50 {
+        let v = k * step;
+        // Near ±f64::MAX the next tick can overflow: stop at the last finite one.
+        if !(v.is_finite() && v <= hi + step * 1e-9) {
+            break;
+        }
+        out.push(v);
         k += 1.0;
     }
     (out, decimals)
