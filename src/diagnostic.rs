@@ -137,13 +137,26 @@ pub fn did_you_mean<'a>(name: &str, candidates: impl IntoIterator<Item = &'a str
 
 /// Renders diagnostics as text: `error[E201]: ...`, `--> file:line:col`, the source line with
 /// an underline, then hint and notes. `color` turns ANSI colours on.
+///
+/// At most [`MAX_RENDERED`] are drawn with their source; the rest are counted in one line
+/// (a file with thousands of the same mistake would otherwise print gigabytes).
 pub fn render(map: &SourceMap, diags: &[Diagnostic], color: bool) -> String {
     let mut out = String::new();
-    for d in diags {
+    for d in diags.iter().take(MAX_RENDERED) {
         render_one(map, d, color, &mut out);
+    }
+    if diags.len() > MAX_RENDERED {
+        let _ = writeln!(
+            out,
+            "note: {} more diagnostic(s) not shown; fix the ones above first",
+            diags.len() - MAX_RENDERED
+        );
     }
     out
 }
+
+/// The most diagnostics [`render`] draws.
+pub const MAX_RENDERED: usize = 50;
 
 fn render_one(map: &SourceMap, d: &Diagnostic, color: bool, out: &mut String) {
     use ariadne::{Config, Label as ALabel, Report, ReportKind, Source};

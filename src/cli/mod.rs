@@ -317,6 +317,8 @@ fn code_of(e: &anyhow::Error) -> String {
             Some(crate::session::output::OutputError::CODE)
         } else if c.is::<crate::session::manifest::ManifestError>() {
             Some("E715")
+        } else if let Some(e) = c.downcast_ref::<crate::source::ReadError>() {
+            Some(e.code())
         } else {
             c.downcast_ref::<UsageError>().and_then(|u| u.1)
         }

@@ -34,12 +34,9 @@ pub fn write_view(dir: &Path, r: &Reporter) -> anyhow::Result<PathBuf> {
         bail!("{} is not a folder; {HINT}", dir.display());
     }
     let scene_path = dir.join("scene.json");
-    let scene: Scene = serde_json::from_slice(&read(&scene_path)?)
-        .map_err(anyhow::Error::new)
-        .and_then(|s: Scene| s.check().map(|_| s).map_err(anyhow::Error::msg))
-        .with_context(|| {
-            format!("{} is not a tensile scene; re-run `tensile sim` to rewrite it", scene_path.display())
-        })?;
+    let scene: Scene = Scene::from_json(&read(&scene_path)?).map_err(anyhow::Error::msg).with_context(|| {
+        format!("{} is not a tensile scene; re-run `tensile sim` to rewrite it", scene_path.display())
+    })?;
     let trace_path = dir.join("trace.csv");
     let caption = caption(dir)?;
     let text = String::from_utf8_lossy(&read(&trace_path)?).into_owned();
@@ -67,6 +64,7 @@ fn caption(dir: &Path) -> anyhow::Result<String> {
         return Ok(String::new());
     }
     let v: serde_json::Value = serde_json::from_slice(&read(&path)?)
+        .map_err(|e| anyhow::anyhow!("E824: {e}"))
         .with_context(|| format!("{} is not JSON; re-run `tensile sim` to rewrite it", path.display()))?;
     let f = |k: &str| v.get(k).and_then(|x| x.as_f64());
     Ok(match (f("duration"), f("distance"), f("mean_speed")) {

@@ -133,9 +133,7 @@ fn row_major(t: &Trace) -> Vec<Vec<f64>> {
 
 /// A golden CSV read back: (header, rows).
 fn read_golden(path: &Path) -> Result<Table, GoldenError> {
-    let text =
-        crate::source::read_text(path, crate::source::MAX_TRACE_BYTES).map_err(|e| GoldenError(e.to_string()))?;
-    let t = crate::trace::csv::read(&text).map_err(|e| GoldenError(format!("{}: {e}", path.display())))?;
+    let t = crate::trace::csv::read_file(path).map_err(|e| GoldenError(format!("{}: {e}", path.display())))?;
     Ok((t.columns.clone(), row_major(&t)))
 }
 

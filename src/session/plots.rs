@@ -11,9 +11,7 @@ use std::path::{Path, PathBuf};
 
 /// Reads and parses a trace, naming the file in any error.
 pub fn read_trace(path: &Path) -> Result<Trace, String> {
-    let text = crate::source::read_text(path, crate::source::MAX_TRACE_BYTES)
-        .map_err(|e| format!("cannot read the trace: {e}"))?;
-    crate::trace::csv::read(&text).map_err(|e| format!("{}: {e}", path.display()))
+    crate::trace::csv::read_file(path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
 /// A JSON file of the output folder, if it is there and parses.

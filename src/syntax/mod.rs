@@ -3,8 +3,8 @@
 //! Owns: the pest grammar binding (`grammar/cdn.pest`), the conversion of pest pairs into the
 //! data-only AST, doc-comment attachment, and syntax errors (codes E1xx):
 //! E101 syntax error, E102 nesting too deep, E103 bad number, E104 matrix or index syntax not
-//! supported yet, E105 construct not supported yet, E106 a file that is not UTF-8
-//! ([`text::decode_source`], with the line and column of the first bad byte).
+//! supported yet, E105 construct not supported yet. (A file that is not UTF-8 is E004, from
+//! `source`, which reads every file.)
 //! It does not expand generators or resolve names (that is `model`).
 
 pub mod ast;
@@ -12,12 +12,6 @@ mod columns;
 mod convert;
 mod exprs;
 mod select;
-pub mod text;
-
-pub use text::utf8_error_location;
-// `model::load_file` and `model::sources::include_file` are to read bytes and call this (E106).
-#[allow(unused_imports)]
-pub use text::decode_source;
 
 use crate::diagnostic::Diagnostic;
 use crate::source::{FileId, SourceMap, Span};

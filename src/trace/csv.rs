@@ -63,18 +63,11 @@ fn field(s: &str) -> String {
     }
 }
 
-/// Reads and parses a trace file (E801 when it cannot be read, with its line for a file that
-/// is not UTF-8).
+/// Reads and parses a trace file (E801 when it cannot be read: not a regular file, too large,
+/// or not UTF-8, with the line and column of its first bad byte).
 pub fn read_file(path: &Path) -> Result<Trace, TableError> {
-    let io = |message: String| TableError::Io { path: path.display().to_string(), message };
-    let bytes = std::fs::read(path).map_err(|e| io(e.to_string()))?;
-    let text = match String::from_utf8(bytes) {
-        Ok(t) => t,
-        Err(e) => {
-            let (line, col) = crate::syntax::utf8_error_location(e.as_bytes()).unwrap_or((1, 1));
-            return Err(io(format!("line {line}, column {col}: the file is not UTF-8 text")));
-        }
-    };
+    let text = crate::source::read_text(path, crate::source::MAX_TRACE_BYTES)
+        .map_err(|e| TableError::Io { path: path.display().to_string(), message: e.to_string() })?;
     read(&text)
 }
 
