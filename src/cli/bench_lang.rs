@@ -40,7 +40,7 @@ fn var(v: VarId) -> Expr {
 }
 
 fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
-    Expr::Binary(op, Box::new(a), Box::new(b))
+    Expr::Binary(op, a, b)
 }
 
 fn add_var(net: &mut Network, node: NodeId, name: &str, expr: Expr, integrated: bool) -> VarId {

@@ -174,6 +174,10 @@ pub struct ModelOpts {
     /// Override a variable's value: `-p osc.mu=0.5` (an expression, as in the file).
     #[arg(short = 'p', long = "param", value_name = "NODE.VAR=VALUE")]
     pub params: Vec<String>,
+    /// Raise or lower a loading budget: `--limit matrix_elements=1e7` (repeatable; the
+    /// budgets and their defaults are in docs/cli.md).
+    #[arg(long = "limit", value_name = "NAME=VALUE")]
+    pub limits: Vec<String>,
 }
 
 impl ModelOpts {
@@ -183,8 +187,18 @@ impl ModelOpts {
         let mut opts = crate::session::controller::load_options(&defines, &self.params)
             .map_err(|d| anyhow::Error::new(UsageError(d.message)))?;
         opts.defines = defines;
+        opts.limits = limits(&self.limits)?;
         Ok(opts)
     }
+}
+
+/// The default budgets with the `--limit NAME=VALUE` overrides laid over, or a usage error.
+pub fn limits(items: &[String]) -> anyhow::Result<crate::model::Limits> {
+    let mut l = crate::model::Limits::default();
+    for s in items {
+        l.set(s).map_err(|why| anyhow::Error::new(UsageError(format!("--limit: {why}"))))?;
+    }
+    Ok(l)
 }
 
 /// `NAME=VALUE` arguments of `flag` as pairs, or a usage error.

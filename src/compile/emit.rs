@@ -8,56 +8,53 @@
 //! numbers that `lower` relocates once their counts are known.
 
 use crate::ir::builtins::{self, Lowered};
+use crate::ir::dag::{post_order, rewrite, IdMap, Memo};
 use crate::ir::program::{Instr, Slot};
 use crate::ir::scalar as ops;
 use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr, UnOp};
+use crate::ir::{BinOp, Expr, Term, UnOp};
 use std::collections::BTreeMap;
 
 /// Tag of a temporary slot before relocation (low bits: temp index).
 pub const TEMP_TAG: u32 = 0x8000_0000;
 /// Tag of a constant slot before relocation (low bits: constant index).
 pub const CONST_TAG: u32 = 0x4000_0000;
+/// Tag of a pinned temporary before relocation (both tags; low bits: pin index): the value
+/// of a node used more than once in an expression, kept until the expression is done.
+pub const PIN_TAG: u32 = TEMP_TAG | CONST_TAG;
 /// Mask of the index part of a tagged slot.
 pub const INDEX_MASK: u32 = 0x3fff_ffff;
 
-/// Folds constant subtrees; drops unary `+`.
-pub fn fold(e: &Expr) -> Expr {
-    deep(|| fold_here(e))
+/// Folds constant subtrees and drops unary `+`, each shared node once (the memo may serve
+/// many expressions).
+pub fn fold_with(e: &Expr, memo: &mut Memo) -> Expr {
+    rewrite(e, memo, |n, kids| Some(fold_node(n, kids))).expect("folding never stops")
 }
 
-fn fold_here(e: &Expr) -> Expr {
-    match e {
-        Expr::Const(_)
-        | Expr::Var(_)
-        | Expr::Deriv(_)
-        | Expr::Rand(_)
-        | Expr::Delayed(_)
-        | Expr::BlockOut(..)
-        | Expr::Input(..) => e.clone(),
-        Expr::Unary(UnOp::Plus, a) => fold(a),
-        Expr::Unary(op, a) => match fold(a) {
-            Expr::Const(x) => Expr::Const(ops::unop(*op, x)),
-            a => Expr::Unary(*op, Box::new(a)),
+/// One node of [`fold`], its children already folded. `c ? a : b` with a constant
+/// condition is the branch it picks.
+fn fold_node(e: &Expr, kids: Vec<Expr>) -> Expr {
+    let k = |i: usize| kids[i].as_const();
+    match e.term() {
+        Term::Unary(UnOp::Plus, _) => kids[0].clone(),
+        Term::Unary(op, _) => match k(0) {
+            Some(x) => Expr::Const(ops::unop(*op, x)),
+            None => e.with_children(kids),
         },
-        Expr::Binary(op, a, b) => match (fold(a), fold(b)) {
-            (Expr::Const(x), Expr::Const(y)) => Expr::Const(ops::binop(*op, x, y)),
-            (a, b) => Expr::Binary(*op, Box::new(a), Box::new(b)),
+        Term::Binary(op, ..) => match (k(0), k(1)) {
+            (Some(x), Some(y)) => Expr::Const(ops::binop(*op, x, y)),
+            _ => e.with_children(kids),
         },
-        Expr::Cond(c, a, b) => match fold(c) {
-            Expr::Const(x) if ops::truth(x) => fold(a),
-            Expr::Const(_) => fold(b),
-            c => Expr::Cond(Box::new(c), Box::new(fold(a)), Box::new(fold(b))),
+        Term::Cond(..) => match k(0) {
+            Some(x) if ops::truth(x) => kids[1].clone(),
+            Some(_) => kids[2].clone(),
+            None => e.with_children(kids),
         },
-        Expr::Call(f, args) => {
-            let args: Vec<Expr> = args.iter().map(fold).collect();
-            let consts: Option<Vec<f64>> =
-                args.iter().map(|a| if let Expr::Const(x) = a { Some(*x) } else { None }).collect();
-            match consts {
-                Some(xs) => Expr::Const(builtins::call(*f, &xs)),
-                None => Expr::Call(*f, args),
-            }
-        }
+        Term::Call(f, _) => match kids.iter().map(|a| a.as_const()).collect::<Option<Vec<f64>>>() {
+            Some(xs) => Expr::Const(builtins::call(*f, &xs)),
+            None => e.with_children(kids),
+        },
+        _ => e.clone(),
     }
 }
 
@@ -83,6 +80,16 @@ pub struct Emitter<'a> {
     next_temp: u32,
     /// Number of temporaries used at most.
     pub max_temps: u32,
+    next_pin: u32,
+    /// Number of pinned temporaries used at most.
+    pub max_pins: u32,
+    /// Uses of each interior node of the expression being emitted (by node identity).
+    uses: IdMap<u32>,
+    /// The slot of every shared node of the expression being emitted, once computed.
+    done: IdMap<Slot>,
+    /// Folded nodes, kept over the whole program (a node shared by many expressions is
+    /// folded once).
+    folded: Memo,
 }
 
 impl<'a> Emitter<'a> {
@@ -100,6 +107,11 @@ impl<'a> Emitter<'a> {
             const_values: Vec::new(),
             next_temp: 0,
             max_temps: 0,
+            next_pin: 0,
+            max_pins: 0,
+            uses: IdMap::default(),
+            done: IdMap::default(),
+            folded: Memo::new(),
         }
     }
 
@@ -126,16 +138,52 @@ impl<'a> Emitter<'a> {
         TEMP_TAG | t
     }
 
+    /// `e` with its constant subtrees folded (see [`fold_with`]).
+    pub fn fold(&mut self, e: &Expr) -> Expr {
+        fold_with(e, &mut self.folded)
+    }
+
     /// Emits code leaving the (folded) value of `e` in `dst`.
     pub fn expr_into(&mut self, e: &Expr, dst: Slot, code: &mut Vec<Instr>) {
+        let e = &self.fold(e);
+        self.begin(e);
         let s = self.compute(e, Some(dst), code);
         debug_assert_eq!(s, dst);
     }
 
-    /// Emits code for `e` and returns the slot holding its value (a temporary, or the slot
+    /// Emits code for (folded) `e` and returns the slot holding its value (a temporary, or the slot
     /// of a leaf). Temporaries stay reserved until the caller resets them.
     pub fn operand(&mut self, e: &Expr, code: &mut Vec<Instr>) -> Slot {
+        let e = &self.fold(e);
+        self.begin(e);
         self.compute(e, None, code)
+    }
+
+    /// Starts an expression: counts the uses of its interior nodes, so each node used more
+    /// than once is computed once into a pinned temporary and read from there after (its
+    /// operations and their order are those of the first computation, so values do not
+    /// change). Pins are free again at the next expression.
+    fn begin(&mut self, e: &Expr) {
+        self.uses.clear();
+        self.done.clear();
+        self.next_pin = 0;
+        let uses = &mut self.uses;
+        post_order(std::slice::from_ref(e), |n| {
+            for k in 0..n.arity() {
+                let c = n.child(k).expect("arity");
+                if c.arity() > 0 {
+                    *uses.entry(c.id()).or_insert(0) += 1;
+                }
+            }
+        });
+    }
+
+    /// A fresh pinned temporary (free at the next expression).
+    fn pin(&mut self) -> Slot {
+        let p = self.next_pin;
+        self.next_pin += 1;
+        self.max_pins = self.max_pins.max(self.next_pin);
+        PIN_TAG | p
     }
 
     /// Frees every temporary (between top-level expressions).
@@ -144,14 +192,14 @@ impl<'a> Emitter<'a> {
     }
 
     fn leaf(&mut self, e: &Expr) -> Option<Slot> {
-        Some(match e {
-            Expr::Const(x) => self.konst(*x),
-            Expr::Var(v) => self.var_slot[v.0 as usize],
-            Expr::Deriv(v) => self.deriv_base + self.state_of[v.0 as usize],
-            Expr::Rand(k) => self.rand_base + k,
-            Expr::Delayed(k) => self.delay_slot[*k as usize],
-            Expr::BlockOut(b, k) => self.mat_out[*b as usize] + k,
-            Expr::Input(k, c) => self.input_base[*k as usize] + c,
+        Some(match e.term() {
+            Term::Const(x) => self.konst(*x),
+            Term::Var(v) => self.var_slot[v.0 as usize],
+            Term::Deriv(v) => self.deriv_base + self.state_of[v.0 as usize],
+            Term::Rand(k) => self.rand_base + k,
+            Term::Delayed(k) => self.delay_slot[*k as usize],
+            Term::BlockOut(b, k) => self.mat_out[*b as usize] + k,
+            Term::Input(k, c) => self.input_base[*k as usize] + c,
             _ => return None,
         })
     }
@@ -161,7 +209,7 @@ impl<'a> Emitter<'a> {
     }
 
     fn compute_here(&mut self, e: &Expr, dst: Option<Slot>, code: &mut Vec<Instr>) -> Slot {
-        if let Some(s) = self.leaf(e) {
+        if let Some(s) = self.leaf(e).or_else(|| self.done.get(&e.id()).copied()) {
             return match dst {
                 Some(d) if d != s => {
                     code.push(Instr::Copy { dst: d, a: s });
@@ -170,45 +218,61 @@ impl<'a> Emitter<'a> {
                 _ => s,
             };
         }
-        if let Expr::Call(f, args) = e {
+        if let Term::Call(f, args) = e.term() {
             if builtins::lower(*f, args.len()) == Lowered::Identity {
                 return self.compute(&args[0], dst, code);
             }
         }
-        if let Expr::Unary(UnOp::Plus, a) = e {
+        if let Term::Unary(UnOp::Plus, a) = e.term() {
             return self.compute(a, dst, code);
         }
+        let shared = self.uses.get(&e.id()).is_some_and(|&n| n > 1);
         let mark = self.next_temp;
         let ins = self.select(e, code);
         self.next_temp = mark;
-        let d = dst.unwrap_or_else(|| self.temp());
+        let d = if shared { self.pin() } else { dst.unwrap_or_else(|| self.temp()) };
         let mut ins = ins;
         ins.map_slots(&mut |s| if s == PLACEHOLDER { d } else { s });
         code.push(ins);
-        d
+        if !shared {
+            return d;
+        }
+        self.done.insert(e.id(), d);
+        match dst {
+            Some(x) => {
+                code.push(Instr::Copy { dst: x, a: d });
+                x
+            }
+            None => d,
+        }
     }
 
     /// The instruction computing `e` (an interior node), with its destination left as
     /// [`PLACEHOLDER`]; operands are computed first.
+    /// An operand inside the expression being emitted.
+    fn sub(&mut self, e: &Expr, code: &mut Vec<Instr>) -> Slot {
+        self.compute(e, None, code)
+    }
+
     fn select(&mut self, e: &Expr, code: &mut Vec<Instr>) -> Instr {
         const D: Slot = PLACEHOLDER;
-        match e {
-            Expr::Unary(op, a) => {
-                let a = self.operand(a, code);
+        match e.term() {
+            Term::Unary(op, a) => {
+                let a = self.sub(a, code);
                 match op {
                     UnOp::Not => Instr::Not { dst: D, a },
                     _ => Instr::Neg { dst: D, a },
                 }
             }
-            Expr::Binary(op, a, b) => self.binary(*op, a, b, code),
-            Expr::Cond(c, a, b) => {
-                let c = self.operand(c, code);
-                let a = self.operand(a, code);
-                let b = self.operand(b, code);
+            Term::Binary(op, a, b) => self.binary(*op, a, b, code),
+            Term::Cond(c, a, b) => {
+                let c = self.sub(c, code);
+                let a = self.sub(a, code);
+                let b = self.sub(b, code);
                 Instr::Select { dst: D, c, a, b }
             }
-            Expr::Call(f, args) => {
-                let s: Vec<Slot> = args.iter().map(|a| self.operand(a, code)).collect();
+            Term::Call(f, args) => {
+                let s: Vec<Slot> = args.iter().map(|a| self.sub(a, code)).collect();
                 match builtins::lower(*f, args.len()) {
                     Lowered::Call1(f) => Instr::Call1 { dst: D, f, a: s[0] },
                     Lowered::Pow => Instr::Pow { dst: D, a: s[0], b: s[1] },
@@ -226,8 +290,8 @@ impl<'a> Emitter<'a> {
         if let Some(ins) = self.fused(op, a, b, code) {
             return ins;
         }
-        let a = self.operand(a, code);
-        let b = self.operand(b, code);
+        let a = self.sub(a, code);
+        let b = self.sub(b, code);
         match op {
             BinOp::Add => Instr::Add { dst: D, a, b },
             BinOp::Sub => Instr::Sub { dst: D, a, b },
@@ -257,9 +321,9 @@ impl<'a> Emitter<'a> {
             (BinOp::Sub, None, Some(p)) => (2, p, a),
             _ => return None,
         };
-        let x = self.operand(x, code);
-        let y = self.operand(y, code);
-        let z = self.operand(z, code);
+        let x = self.sub(x, code);
+        let y = self.sub(y, code);
+        let z = self.sub(z, code);
         Some(match kind {
             0 => Instr::MulAdd { dst: D, a: x, b: y, c: z },
             1 => Instr::MulSub { dst: D, a: x, b: y, c: z },
@@ -273,8 +337,8 @@ pub const PLACEHOLDER: Slot = u32::MAX;
 
 /// `(x, y)` when `e` is `x * y`.
 pub fn as_mul(e: &Expr) -> Option<(&Expr, &Expr)> {
-    match e {
-        Expr::Binary(BinOp::Mul, x, y) => Some((x, y)),
+    match e.term() {
+        Term::Binary(BinOp::Mul, x, y) => Some((x, y)),
         _ => None,
     }
 }

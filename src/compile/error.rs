@@ -21,6 +21,8 @@
 //! - `E311` a file input whose table is empty, whose times are not strictly increasing, or
 //!   whose columns do not have one value per time.
 //! - `E312` an event whose `within` tolerance is not a positive finite number.
+//! - `E320` the program has more instructions than the `instructions` budget
+//!   (`--limit instructions=N`; the budgets are `model::limits`).
 
 use crate::diagnostic::Diagnostic;
 use crate::source::Span;
@@ -122,4 +124,9 @@ pub fn bad_input(what: &str, span: Span) -> Diagnostic {
 pub fn bad_within(eps: f64, span: Span) -> Diagnostic {
     Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span)
         .label("this event")
+}
+
+/// E320: the instruction budget is reached while compiling the node at `span`.
+pub fn budget(reached: u64, limit: u64, span: Span) -> Diagnostic {
+    crate::model::limits::exceeded("instructions", "instructions", reached, limit, span)
 }

@@ -9,8 +9,8 @@
 //! and the init graph (only `t`, `dt`, inputs and gates are given).
 
 use super::classify::{Classes, Kind};
-use crate::ir::stack::deep;
-use crate::ir::{Expr, VarId};
+use crate::ir::dag::post_order;
+use crate::ir::{Expr, Term, VarId};
 use crate::model::network::Network;
 
 /// A node of a dependency graph.
@@ -45,32 +45,17 @@ pub enum Read {
     Input,
 }
 
-/// Calls `f` on every read of `e`, in order of appearance.
+/// Calls `f` on every read of `e`, in order of first appearance (a shared node once).
 pub fn visit_reads(e: &Expr, f: &mut impl FnMut(Read)) {
-    deep(|| visit_reads_here(e, f))
-}
-
-fn visit_reads_here(e: &Expr, f: &mut impl FnMut(Read)) {
-    match e {
-        Expr::Const(_) => {}
-        Expr::Var(v) => f(Read::Var(*v)),
-        Expr::Deriv(v) => f(Read::Deriv(*v)),
-        Expr::Rand(_) => f(Read::Rand),
-        Expr::Delayed(k) => f(Read::Delayed(*k)),
-        Expr::BlockOut(b, _) => f(Read::Block(*b)),
-        Expr::Input(..) => f(Read::Input),
-        Expr::Unary(_, a) => visit_reads(a, f),
-        Expr::Binary(_, a, b) => {
-            visit_reads(a, f);
-            visit_reads(b, f);
-        }
-        Expr::Cond(c, a, b) => {
-            visit_reads(c, f);
-            visit_reads(a, f);
-            visit_reads(b, f);
-        }
-        Expr::Call(_, args) => args.iter().for_each(|a| visit_reads(a, f)),
-    }
+    post_order(std::slice::from_ref(e), |n| match n.term() {
+        Term::Var(v) => f(Read::Var(*v)),
+        Term::Deriv(v) => f(Read::Deriv(*v)),
+        Term::Rand(_) => f(Read::Rand),
+        Term::Delayed(k) => f(Read::Delayed(*k)),
+        Term::BlockOut(b, _) => f(Read::Block(*b)),
+        Term::Input(..) => f(Read::Input),
+        _ => {}
+    })
 }
 
 /// A dependency graph over node ids: variables, then derivative sums, projections, delays

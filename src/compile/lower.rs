@@ -5,10 +5,11 @@
 //! node is in [`super::nodes`]; the tables beside the variables in [`super::tables`].
 
 use super::classify::{Classes, Kind};
-use super::emit::{Emitter, CONST_TAG, INDEX_MASK, TEMP_TAG};
+use super::emit::{Emitter, CONST_TAG, INDEX_MASK, PIN_TAG, TEMP_TAG};
 use super::graph::{group_of, node_exprs, visit_reads, Graph, Node, Read};
 use super::nodes::{emit_node, Ctx};
 use super::tables;
+use crate::diagnostic::Diagnostic;
 use crate::ir::program::{Block, Layout, MachineInfo, Program, Slot, StateInfo, DT_SLOT};
 use crate::ir::VarId;
 use crate::model::network::Network;
@@ -24,7 +25,7 @@ pub struct Orders {
 }
 
 /// Builds the program.
-pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program {
+pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Result<Program, Diagnostic> {
     let (var_slot, mut next) = var_slots(net, c);
     let mut tabs = tables::layout(net, &var_slot, &mut next);
     let ns = c.states.len() as u32;
@@ -48,8 +49,14 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
     let varying = varying(net, c, g, &orders.stage);
     let needed = needed(g);
     let (mut init, mut stage, mut post) = (Block::default(), Block::default(), Block::default());
+    let budget = |n: Node, blocks: [&Block; 3]| {
+        let total = blocks.iter().map(|b| b.code.len() as u64).sum::<u64>();
+        let limit = net.limits.instructions;
+        (total <= limit).then_some(()).ok_or_else(|| super::error::budget(total, limit, node_span(net, c, n)))
+    };
     for &n in &orders.init {
         emit_node(&mut em, &cx, n, &mut init);
+        budget(n, [&init, &stage, &post])?;
     }
     for &n in &orders.stage {
         let id = g.id(n) as usize;
@@ -58,19 +65,21 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
             if needed[id] {
                 emit_node(&mut em, &cx, n, &mut stage);
             }
+            budget(n, [&init, &stage, &post])?;
         }
     }
     let mut probe = tables::probe(&mut em, net, &tabs);
     tables::fire_blocks(&mut em, net, &mut tabs);
     let temps = rands + net.rand_count;
-    let consts = temps + em.max_temps;
+    let pins = temps + em.max_temps;
+    let consts = pins + em.max_pins;
     for b in
         [&mut init, &mut stage, &mut post, &mut probe].into_iter().chain(tabs.events.iter_mut().map(|e| &mut e.fire))
     {
-        relocate(b, temps, consts);
+        relocate(b, temps, pins, consts);
     }
     let const_values = em.const_values.clone();
-    let n_temps = em.max_temps;
+    let n_temps = em.max_temps + em.max_pins;
     let n_slots = consts + const_values.len() as u32;
     let mut layout = Layout {
         var_slot,
@@ -92,7 +101,7 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
     stage.code.iter().for_each(|i| i.for_each_operand(&mut |s| stage_reads_dt |= s == DT_SLOT));
     let states = c.states.iter().map(|&v| state_info(net, c, v)).collect();
     let machines = net.machines.iter().map(|m| MachineInfo { states: m.states.clone(), initial: m.initial }).collect();
-    Program {
+    Ok(Program {
         layout,
         states,
         init,
@@ -107,7 +116,7 @@ pub fn lower(net: &Network, c: &Classes, g: &Graph, orders: &Orders) -> Program 
         mats: tabs.mats,
         stage_reads_dt,
         method: net.method,
-    }
+    })
 }
 
 /// Variable slots: t, dt, the states, (their derivative sums), then every other variable in
@@ -183,10 +192,12 @@ fn needed(g: &Graph) -> Vec<bool> {
     seen
 }
 
-fn relocate(b: &mut Block, temps: Slot, consts: Slot) {
+fn relocate(b: &mut Block, temps: Slot, pins: Slot, consts: Slot) {
     for ins in &mut b.code {
         ins.map_slots(&mut |s| {
-            if s & TEMP_TAG != 0 {
+            if s & PIN_TAG == PIN_TAG {
+                pins + (s & INDEX_MASK)
+            } else if s & TEMP_TAG != 0 {
                 temps + (s & INDEX_MASK)
             } else if s & CONST_TAG != 0 {
                 consts + (s & INDEX_MASK)

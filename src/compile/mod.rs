@@ -50,7 +50,7 @@ pub fn compile(net: &Network) -> Result<Program, Vec<Diagnostic>> {
     }
     let flat = |g: &Graph, v: Vec<Vec<u32>>| v.into_iter().flatten().map(|n| g.node(n)).collect();
     let orders = lower::Orders { stage: flat(&stage_g, stage), init: flat(&init_g, init) };
-    Ok(lower::lower(net, &c, &stage_g, &orders))
+    lower::lower(net, &c, &stage_g, &orders).map_err(|d| vec![d])
 }
 
 /// Whether a node is computed only at begin (a state's initial value, once, in).

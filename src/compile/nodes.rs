@@ -55,7 +55,7 @@ pub fn emit_node(em: &mut Emitter, cx: &Ctx, n: Node, b: &mut Block) {
         (Node::Val(v), None) => {
             emit_raw(em, cx, v, &mut b.code);
             if let Some(k) = &net.var(v).constraint {
-                em.expr_into(&emit::fold(k), em.var_slot(v), &mut b.code);
+                em.expr_into(k, em.var_slot(v), &mut b.code);
             }
             Target::Value(v)
         }
@@ -66,18 +66,18 @@ pub fn emit_node(em: &mut Emitter, cx: &Ctx, n: Node, b: &mut Block) {
         (Node::Proj(i), _) => {
             let v = c.states[i as usize];
             if let Some(k) = &net.var(v).constraint {
-                em.expr_into(&emit::fold(k), em.var_slot(v), &mut b.code);
+                em.expr_into(k, em.var_slot(v), &mut b.code);
             }
             Target::Value(v)
         }
         (Node::Delay(k), _) => {
-            em.expr_into(&emit::fold(&net.delays[k as usize].initial), cx.delay_slot[k as usize], &mut b.code);
+            em.expr_into(&net.delays[k as usize].initial, cx.delay_slot[k as usize], &mut b.code);
             Target::Delay(k)
         }
         (Node::Mat(m), _) => {
             for (arg, &base) in net.blocks[m as usize].args.iter().zip(&cx.mat_args[m as usize]) {
                 for (j, e) in arg.elems.iter().enumerate() {
-                    em.expr_into(&emit::fold(e), base + j as u32, &mut b.code);
+                    em.expr_into(e, base + j as u32, &mut b.code);
                     em.reset_temps();
                 }
             }
@@ -95,7 +95,7 @@ fn emit_raw(em: &mut Emitter, cx: &Ctx, v: VarId, code: &mut Vec<Instr>) {
     let slot = em.var_slot(v);
     let acts = &cx.c.direct_actions[v.0 as usize];
     if acts.is_empty() {
-        em.expr_into(&emit::fold(&cx.net.var(v).expr), slot, code);
+        em.expr_into(&cx.net.var(v).expr, slot, code);
     } else {
         emit_direct(em, cx, acts, &cx.net.var(v).expr, slot, code);
     }
@@ -117,7 +117,7 @@ fn emit_group(em: &mut Emitter, cx: &Ctx, n: Node, (first, len): (VarId, u32), b
     let temps: Vec<(Slot, Slot)> = members.clone().map(|v| (em.var_slot(v), em.temp())).collect();
     for (v, &(_, t)) in members.zip(&temps) {
         if let Some(k) = &cx.net.var(v).constraint {
-            em.expr_into(&emit::fold(k), t, &mut b.code);
+            em.expr_into(k, t, &mut b.code);
         }
     }
     b.code.extend(temps.into_iter().map(|(slot, t)| Instr::Copy { dst: slot, a: t }));
@@ -132,7 +132,7 @@ fn emit_direct(em: &mut Emitter, cx: &Ctx, acts: &[usize], own: &Expr, slot: Slo
     let last_assign = acts.iter().rposition(|&a| net.actions[a].kind == ActionKind::Assign && cx.gate[a].is_none());
     let rest = match last_assign {
         Some(j) => {
-            em.expr_into(&emit::fold(&net.actions[acts[j]].expr), slot, code);
+            em.expr_into(&net.actions[acts[j]].expr, slot, code);
             &acts[j + 1..]
         }
         None => {
@@ -146,7 +146,7 @@ fn emit_direct(em: &mut Emitter, cx: &Ctx, acts: &[usize], own: &Expr, slot: Slo
         match (cx.gate[a], net.actions[a].kind) {
             (None, _) => accumulate(em, e, slot, code),
             (Some(g), ActionKind::Assign) => {
-                let x = em.operand(&emit::fold(e), code);
+                let x = em.operand(e, code);
                 code.push(Instr::Select { dst: slot, c: g, a: x, b: slot });
             }
             (Some(g), _) => gated_add(em, g, e, slot, code),
@@ -161,7 +161,7 @@ fn emit_direct(em: &mut Emitter, cx: &Ctx, acts: &[usize], own: &Expr, slot: Slo
         for g in gates {
             code.push(Instr::Or { dst: any, a: any, b: g });
         }
-        let f = em.operand(&emit::fold(own), code);
+        let f = em.operand(own, code);
         code.push(Instr::Select { dst: slot, c: any, a: slot, b: f });
         em.reset_temps();
     }
@@ -169,7 +169,7 @@ fn emit_direct(em: &mut Emitter, cx: &Ctx, acts: &[usize], own: &Expr, slot: Slo
 
 /// `slot = gate ? slot + e : slot`.
 fn gated_add(em: &mut Emitter, g: Slot, e: &Expr, slot: Slot, code: &mut Vec<Instr>) {
-    let x = em.operand(&emit::fold(e), code);
+    let x = em.operand(e, code);
     let sum = em.temp();
     code.push(Instr::Add { dst: sum, a: slot, b: x });
     code.push(Instr::Select { dst: slot, c: g, a: sum, b: slot });
@@ -181,7 +181,7 @@ fn emit_sum(em: &mut Emitter, cx: &Ctx, acts: &[usize], slot: Slot, code: &mut V
     let net = cx.net;
     let rest = match acts.split_first() {
         Some((&first, rest)) if cx.gate[first].is_none() => {
-            em.expr_into(&emit::fold(&net.actions[first].expr), slot, code);
+            em.expr_into(&net.actions[first].expr, slot, code);
             em.reset_temps();
             rest
         }
@@ -202,7 +202,7 @@ fn emit_sum(em: &mut Emitter, cx: &Ctx, acts: &[usize], slot: Slot, code: &mut V
 
 /// `slot = slot + e` (as `MulAdd` when e is a product).
 fn accumulate(em: &mut Emitter, e: &Expr, slot: Slot, code: &mut Vec<Instr>) {
-    let e = emit::fold(e);
+    let e = em.fold(e);
     if let Some((x, y)) = emit::as_mul(&e) {
         let a = em.operand(x, code);
         let b = em.operand(y, code);

@@ -5,10 +5,10 @@
 //! and the signed distance of a condition (positive when true; reference 1.13: every
 //! comparison `a < b` becomes `b - a`, `&&` the minimum, `||` the maximum).
 
-use super::emit::{self, Emitter};
+use super::emit::Emitter;
 use crate::ir::program::{Block, DelayCode, EventCode, GateCode, InputCode, MatCode, Slot, SpanEntry, Target};
 use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr, Func, UnOp};
+use crate::ir::{BinOp, Expr, Func, Term, UnOp};
 use crate::model::network::{Gate, Network};
 
 /// The tables with their slots (event fire blocks are still empty).
@@ -104,7 +104,7 @@ fn gate_slot(gates: &mut Vec<GateCode>, g: &Gate, next: &mut Slot) -> Slot {
 
 fn emit_one(em: &mut Emitter, e: &Expr, dst: Slot, target: Target, span: crate::source::Span, b: &mut Block) {
     let start = b.code.len() as u32;
-    em.expr_into(&emit::fold(e), dst, &mut b.code);
+    em.expr_into(e, dst, &mut b.code);
     em.reset_temps();
     b.spans.push(SpanEntry { start, end: b.code.len() as u32, target, span });
 }
@@ -132,7 +132,7 @@ pub fn fire_blocks(em: &mut Emitter, net: &Network, t: &mut Tables) {
 }
 
 fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
-    Expr::Binary(op, Box::new(a), Box::new(b))
+    Expr::Binary(op, a, b)
 }
 
 /// The signed distance of a condition: positive when it holds, crossing 0 where it changes.
@@ -142,16 +142,14 @@ pub fn distance(e: &Expr) -> Expr {
 
 fn distance_here(e: &Expr) -> Expr {
     let abs = |x: Expr| Expr::Call(Func::Abs, vec![x]);
-    match e {
-        Expr::Binary(BinOp::Lt | BinOp::Le, a, b) => bin(BinOp::Sub, (**b).clone(), (**a).clone()),
-        Expr::Binary(BinOp::Gt | BinOp::Ge, a, b) => bin(BinOp::Sub, (**a).clone(), (**b).clone()),
-        Expr::Binary(BinOp::Eq, a, b) => {
-            Expr::Unary(UnOp::Neg, Box::new(abs(bin(BinOp::Sub, (**a).clone(), (**b).clone()))))
-        }
-        Expr::Binary(BinOp::Ne, a, b) => abs(bin(BinOp::Sub, (**a).clone(), (**b).clone())),
-        Expr::Binary(BinOp::And, a, b) => Expr::Call(Func::Min, vec![distance(a), distance(b)]),
-        Expr::Binary(BinOp::Or, a, b) => Expr::Call(Func::Max, vec![distance(a), distance(b)]),
-        Expr::Unary(UnOp::Not, a) => Expr::Unary(UnOp::Neg, Box::new(distance(a))),
-        other => Expr::Cond(Box::new(other.clone()), Box::new(Expr::Const(1.0)), Box::new(Expr::Const(-1.0))),
+    match e.term() {
+        Term::Binary(BinOp::Lt | BinOp::Le, a, b) => bin(BinOp::Sub, b.clone(), a.clone()),
+        Term::Binary(BinOp::Gt | BinOp::Ge, a, b) => bin(BinOp::Sub, a.clone(), b.clone()),
+        Term::Binary(BinOp::Eq, a, b) => Expr::Unary(UnOp::Neg, abs(bin(BinOp::Sub, a.clone(), b.clone()))),
+        Term::Binary(BinOp::Ne, a, b) => abs(bin(BinOp::Sub, a.clone(), b.clone())),
+        Term::Binary(BinOp::And, a, b) => Expr::Call(Func::Min, vec![distance(a), distance(b)]),
+        Term::Binary(BinOp::Or, a, b) => Expr::Call(Func::Max, vec![distance(a), distance(b)]),
+        Term::Unary(UnOp::Not, a) => Expr::Unary(UnOp::Neg, distance(a)),
+        _ => Expr::Cond(e.clone(), Expr::Const(1.0), Expr::Const(-1.0)),
     }
 }

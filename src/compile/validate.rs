@@ -7,8 +7,8 @@
 
 use super::error;
 use crate::diagnostic::Diagnostic;
-use crate::ir::stack::deep;
-use crate::ir::{BlockOp, EventTarget, Expr, Func};
+use crate::ir::dag::post_order;
+use crate::ir::{BlockOp, EventTarget, Expr, Func, Term};
 use crate::model::network::Network;
 use crate::source::Span;
 
@@ -175,52 +175,41 @@ fn check_inputs(net: &Network, errs: &mut Vec<Diagnostic>) {
 }
 
 fn check_expr(net: &Network, e: &Expr, err: &mut impl FnMut(String)) {
-    deep(|| check_expr_here(net, e, err))
+    post_order(std::slice::from_ref(e), |e| check_node(net, e, err))
 }
 
-fn check_expr_here(net: &Network, e: &Expr, err: &mut impl FnMut(String)) {
+fn check_node(net: &Network, e: &Expr, err: &mut impl FnMut(String)) {
     let n = net.variables.len();
-    match e {
-        Expr::Const(_) => {}
-        Expr::Var(v) | Expr::Deriv(v) => {
+    match e.term() {
+        Term::Var(v) | Term::Deriv(v) => {
             if v.0 as usize >= n {
                 err(format!("variable id {} out of range", v.0))
             }
         }
-        Expr::Rand(k) => {
+        Term::Rand(k) => {
             if *k >= net.rand_count {
                 err(format!("draw {k} out of range (rand_count {})", net.rand_count))
             }
         }
-        Expr::Delayed(k) => {
+        Term::Delayed(k) => {
             if *k as usize >= net.delays.len() {
                 err(format!("delay {k} out of range"))
             }
         }
-        Expr::BlockOut(b, k) => match net.blocks.get(*b as usize) {
+        Term::BlockOut(b, k) => match net.blocks.get(*b as usize) {
             Some(bl) if (*k as usize) < (bl.rows as usize) * (bl.cols as usize) => {}
             _ => err(format!("block output {b}[{k}] out of range")),
         },
-        Expr::Input(k, c) => match net.inputs.get(*k as usize) {
+        Term::Input(k, c) => match net.inputs.get(*k as usize) {
             Some(inp) if (*c as usize) < inp.columns.len() => {}
             _ => err(format!("file input {k} column {c} out of range")),
         },
-        Expr::Unary(_, a) => check_expr(net, a, err),
-        Expr::Binary(_, a, b) => {
-            check_expr(net, a, err);
-            check_expr(net, b, err);
-        }
-        Expr::Cond(c, a, b) => {
-            check_expr(net, c, err);
-            check_expr(net, a, err);
-            check_expr(net, b, err);
-        }
-        Expr::Call(f, args) => {
+        Term::Call(f, args) => {
             if !arity_ok(*f, args.len()) {
                 err(format!("{f:?} called with {} arguments", args.len()))
             }
-            args.iter().for_each(|a| check_expr(net, a, err));
         }
+        _ => {}
     }
 }
 

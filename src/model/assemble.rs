@@ -13,8 +13,9 @@ use super::matrix::{self, Mat};
 use super::resolve::{Resolver, Scope};
 use super::tree::{TAction, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::ir::dag::rewrite;
 use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr, Func};
+use crate::ir::{BinOp, Expr, Func, Term};
 use crate::model::network::*;
 use crate::syntax::ast::ConstraintKind;
 
@@ -329,7 +330,7 @@ impl Resolver<'_> {
                 continue;
             }
             for (k, t) in target.e.iter().enumerate() {
-                let Expr::Var(id) = t else { unreachable!("slot_mat gives references") };
+                let Term::Var(id) = t.term() else { unreachable!("slot_mat gives references") };
                 sets.push((*id, if v.is_scalar() { v.e[0].clone() } else { v.e[k].clone() }));
             }
         }
@@ -360,27 +361,18 @@ impl Resolver<'_> {
         VarId(base[s] + k as u32)
     }
 
-    /// Replaces provisional references by final ids.
+    /// Replaces provisional references by final ids (each shared node once over the whole
+    /// network, so the result shares what the input shared).
     pub fn remap(&self, e: &mut Expr, base: &[u32]) {
-        deep(|| self.remap_here(e, base))
-    }
-
-    fn remap_here(&self, e: &mut Expr, base: &[u32]) {
-        match e {
-            Expr::Var(v) | Expr::Deriv(v) => *v = self.final_id(v.0, base),
-            Expr::Unary(_, a) => self.remap(a, base),
-            Expr::Binary(_, a, b) => {
-                self.remap(a, base);
-                self.remap(b, base);
-            }
-            Expr::Cond(c, a, b) => {
-                self.remap(c, base);
-                self.remap(a, base);
-                self.remap(b, base);
-            }
-            Expr::Call(_, args) => args.iter_mut().for_each(|a| self.remap(a, base)),
-            Expr::Const(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => {}
-        }
+        let mut memo = self.remapped.borrow_mut();
+        let r = rewrite(e, &mut memo, |n, kids| {
+            Some(match n.term() {
+                Term::Var(v) => Expr::Var(self.final_id(v.0, base)),
+                Term::Deriv(v) => Expr::Deriv(self.final_id(v.0, base)),
+                _ => n.with_children(kids),
+            })
+        });
+        *e = r.expect("remapping never stops");
     }
 
     fn variables(&self, net: &mut Network, pending: &[Pending], constraints: &[Option<Mat>], base: &[u32]) {
@@ -449,18 +441,18 @@ fn join(a: &str, b: &str) -> String {
 /// it always holds and never turns from false to true (such an event never fires). Rewritten
 /// through `&&` and `||` only, where Codyn's condition grammar has it.
 fn codyn_eq(e: &Expr, within: Option<f64>) -> Expr {
-    match e {
-        Expr::Binary(op @ (BinOp::And | BinOp::Or), a, b) => {
-            Expr::Binary(*op, Box::new(codyn_eq(a, within)), Box::new(codyn_eq(b, within)))
+    deep(|| match e.term() {
+        Term::Binary(op @ (BinOp::And | BinOp::Or), a, b) => {
+            Expr::Binary(*op, codyn_eq(a, within), codyn_eq(b, within))
         }
-        Expr::Binary(BinOp::Eq, a, b) => match within {
+        Term::Binary(BinOp::Eq, a, b) => match within {
             None => Expr::Const(1.0),
             Some(eps) => Expr::Binary(
                 BinOp::Le,
-                Box::new(Expr::Call(Func::Abs, vec![Expr::Binary(BinOp::Sub, a.clone(), b.clone())])),
-                Box::new(Expr::Const(eps)),
+                Expr::Call(Func::Abs, vec![Expr::Binary(BinOp::Sub, a.clone(), b.clone())]),
+                Expr::Const(eps),
             ),
         },
-        other => other.clone(),
-    }
+        _ => e.clone(),
+    })
 }

@@ -65,6 +65,11 @@ pub struct Builder<'m> {
     /// Where a `templates {}` block registers: `lib` while the file of a top-level
     /// `import ... as "lib"` is replayed (Codyn 5: its templates go to `lib` in the group).
     pub(super) template_prefix: Vec<String>,
+    /// The loading budgets (see `LoadOptions::limits`).
+    pub limits: super::limits::Limits,
+    /// Template applications so far (the `instances` budget) and include pastes (`includes`).
+    pub(super) instances: u64,
+    pub(super) pastes: u64,
 }
 
 impl Scope for Builder<'_> {
@@ -131,6 +136,9 @@ impl<'m> Builder<'m> {
             used: Default::default(),
             library: Vec::new(),
             template_prefix: Vec::new(),
+            limits: Default::default(),
+            instances: 0,
+            pastes: 0,
         }
     }
 
@@ -453,7 +461,7 @@ impl<'m> Builder<'m> {
     /// The child variable an interface alias of `node` stands for, when `name` is an alias
     /// and not a variable of the node itself.
     fn through_interface(&self, node: usize, name: &str) -> Option<(usize, String)> {
-        if self.tree.nodes[node].vars.iter().any(|v| v.name == name) {
+        if self.tree.nodes[node].vars.has(name) {
             return None;
         }
         let (mut n, mut v) = (node, name.to_string());

@@ -11,7 +11,7 @@ use super::matrix::{self, Mat};
 use super::resolve::{Resolver, Scope};
 use super::tree::TFunc;
 use crate::diagnostic::{did_you_mean, Diagnostic};
-use crate::ir::{BinOp, BlockOp, Expr, Func};
+use crate::ir::{BinOp, BlockOp, Expr, Func, Term};
 use crate::model::network::{Block, BlockArg};
 use crate::source::Span;
 use crate::syntax::ast::ExprAst;
@@ -140,10 +140,12 @@ impl Resolver<'_> {
         for x in &mut m.e {
             let draw = Expr::Rand(self.rand_count);
             self.rand_count += 1;
-            match x {
-                Expr::Call(Func::Lerp, v) => v[0] = draw,
-                other => *other = draw,
-            }
+            *x = match x.term() {
+                Term::Call(Func::Lerp, v) => {
+                    Expr::Call(Func::Lerp, std::iter::once(draw).chain(v[1..].iter().cloned()).collect())
+                }
+                _ => draw,
+            };
         }
         Some(m)
     }
@@ -154,7 +156,14 @@ impl Resolver<'_> {
         let r = match (f, args.len()) {
             ("zeros", _) => self.dims(args, span).map(|(r, c)| matrix::zeros(r, c)),
             ("eye", 1) => self.dims(args, span).map(|(r, _)| matrix::eye(r)),
-            ("diag", 1) => Some(matrix::diag(&args[0].0)),
+            ("diag", 1) => {
+                let m = &args[0].0;
+                let n = m.e.len();
+                if (m.rows == 1 || m.cols == 1) && self.fits(n, n, span).is_none() {
+                    return Some(None);
+                }
+                Some(matrix::diag(m))
+            }
             ("tril", 1) => Some(matrix::triangle(&args[0].0, true)),
             ("triu", 1) => Some(matrix::triangle(&args[0].0, false)),
             ("transpose", 1) => Some(args[0].0.transpose()),
@@ -210,19 +219,21 @@ impl Resolver<'_> {
     fn dims(&mut self, args: &[(Mat, Span)], span: Span) -> Option<(usize, usize)> {
         let flat: Vec<Expr> = args.iter().flat_map(|a| a.0.e.iter().cloned()).collect();
         let vals: Option<Vec<f64>> = flat.iter().map(|x| self.constant_of(x)).collect();
-        let ok = |v: f64| v >= 0.0 && v.fract() == 0.0 && v <= 1e6;
-        match vals.as_deref() {
-            Some([n]) if ok(*n) => Some((*n as usize, *n as usize)),
-            Some([r, c]) if ok(*r) && ok(*c) => Some((*r as usize, *c as usize)),
+        let ok = |v: f64| v >= 0.0 && v.fract() == 0.0 && v <= 1e15;
+        let (r, c) = match vals.as_deref() {
+            Some([n]) if ok(*n) => (*n as usize, *n as usize),
+            Some([r, c]) if ok(*r) && ok(*c) => (*r as usize, *c as usize),
             _ => {
                 self.errors.push(
                     Diagnostic::error("E272", "matrix dimensions must be non-negative integer constants", span)
                         .label("not constant dimensions")
                         .hint("all shapes are static: write zeros(3, 1), zeros([3, 1]) or zeros(size(x))"),
                 );
-                None
+                return None;
             }
-        }
+        };
+        self.fits(r, c, span)?;
+        Some((r, c))
     }
 
     fn block(&mut self, op: BlockOp, args: &[(Mat, Span)], span: Span) -> Option<Mat> {
@@ -274,6 +285,7 @@ impl Resolver<'_> {
             return None;
         }
         let mats: Vec<&Mat> = args.iter().map(|a| &a.0).collect();
+        self.fits_zip(&mats, span)?;
         let m = matrix::zip(&mats, |v| Expr::Call(func, v));
         if m.is_none() {
             self.mismatch(

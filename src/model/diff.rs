@@ -10,7 +10,7 @@ use super::matrix::Mat;
 use super::resolve::Resolver;
 use crate::diagnostic::Diagnostic;
 use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr, Func, UnOp};
+use crate::ir::{BinOp, Expr, Func, Term, UnOp};
 use crate::source::Span;
 
 /// Deepest chain of algebraic variables followed.
@@ -21,7 +21,7 @@ fn c(v: f64) -> Expr {
 }
 
 fn is(e: &Expr, v: f64) -> bool {
-    matches!(e, Expr::Const(x) if *x == v)
+    e.as_const() == Some(v)
 }
 
 fn add(a: Expr, b: Expr) -> Expr {
@@ -30,7 +30,7 @@ fn add(a: Expr, b: Expr) -> Expr {
     } else if is(&b, 0.0) {
         a
     } else {
-        Expr::Binary(BinOp::Add, Box::new(a), Box::new(b))
+        Expr::Binary(BinOp::Add, a, b)
     }
 }
 
@@ -38,7 +38,7 @@ fn sub(a: Expr, b: Expr) -> Expr {
     if is(&b, 0.0) {
         a
     } else {
-        Expr::Binary(BinOp::Sub, Box::new(a), Box::new(b))
+        Expr::Binary(BinOp::Sub, a, b)
     }
 }
 
@@ -50,7 +50,7 @@ fn mul(a: Expr, b: Expr) -> Expr {
     } else if is(&b, 1.0) {
         a
     } else {
-        Expr::Binary(BinOp::Mul, Box::new(a), Box::new(b))
+        Expr::Binary(BinOp::Mul, a, b)
     }
 }
 
@@ -58,7 +58,7 @@ fn div(a: Expr, b: Expr) -> Expr {
     if is(&a, 0.0) {
         c(0.0)
     } else {
-        Expr::Binary(BinOp::Div, Box::new(a), Box::new(b))
+        Expr::Binary(BinOp::Div, a, b)
     }
 }
 
@@ -70,7 +70,7 @@ fn neg(a: Expr) -> Expr {
     if is(&a, 0.0) {
         a
     } else {
-        Expr::Unary(UnOp::Neg, Box::new(a))
+        Expr::Unary(UnOp::Neg, a)
     }
 }
 
@@ -91,29 +91,35 @@ impl Resolver<'_> {
         None
     }
 
+    /// The derivative of `e`, memoised by node (a shared node is differentiated once and
+    /// its derivative shared), each new node charged to the `expr_nodes` budget.
     fn d(&mut self, e: &Expr, span: Span, depth: usize) -> Option<Expr> {
-        deep(|| self.d_here(e, span, depth))
+        if let Some(r) = self.dmemo.get(e) {
+            return Some(r.clone());
+        }
+        let r = deep(|| self.d_here(e, span, depth))?;
+        self.charge(4, span)?;
+        self.dmemo.put(e, r.clone());
+        Some(r)
     }
 
     fn d_here(&mut self, e: &Expr, span: Span, depth: usize) -> Option<Expr> {
         if depth > MAX_DEPTH {
             return self.unsupported("a chain of variables this deep", span);
         }
-        Some(match e {
-            Expr::Const(_) => c(0.0),
-            Expr::Var(id) => return self.d_var(*id, span, depth),
-            Expr::Deriv(_) => return self.unsupported("a derivative (second derivatives of states)", span),
-            Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => {
+        Some(match e.term() {
+            Term::Const(_) => c(0.0),
+            Term::Var(id) => return self.d_var(*id, span, depth),
+            Term::Deriv(_) => return self.unsupported("a derivative (second derivatives of states)", span),
+            Term::Rand(_) | Term::Delayed(_) | Term::BlockOut(..) | Term::Input(..) => {
                 return self.unsupported("a random draw, delay, block or file input", span)
             }
-            Expr::Unary(UnOp::Neg, a) => neg(self.d(a, span, depth)?),
-            Expr::Unary(UnOp::Plus, a) => self.d(a, span, depth)?,
-            Expr::Unary(UnOp::Not, _) => c(0.0),
-            Expr::Binary(op, a, b) => self.d_binary(*op, a, b, span, depth)?,
-            Expr::Cond(k, a, b) => {
-                Expr::Cond(k.clone(), Box::new(self.d(a, span, depth)?), Box::new(self.d(b, span, depth)?))
-            }
-            Expr::Call(f, args) => self.d_call(*f, args, span, depth)?,
+            Term::Unary(UnOp::Neg, a) => neg(self.d(a, span, depth)?),
+            Term::Unary(UnOp::Plus, a) => self.d(a, span, depth)?,
+            Term::Unary(UnOp::Not, _) => c(0.0),
+            Term::Binary(op, a, b) => self.d_binary(*op, a, b, span, depth)?,
+            Term::Cond(k, a, b) => Expr::Cond(k.clone(), self.d(a, span, depth)?, self.d(b, span, depth)?),
+            Term::Call(f, args) => self.d_call(*f, args, span, depth)?,
         })
     }
 
@@ -131,9 +137,16 @@ impl Resolver<'_> {
         if var.flags.input || var.flags.once {
             return Some(c(0.0));
         }
+        if let Some(done) = self.derivs.get(&(s, k)) {
+            return done.clone();
+        }
         self.resolve_slot(s);
         let inner = self.slots[s].value.as_ref()?.e.get(k)?.clone();
-        self.d(&inner, span, depth + 1)
+        let r = self.d(&inner, span, depth + 1);
+        if r.is_some() || !self.over {
+            self.derivs.insert((s, k), r.clone());
+        }
+        r
     }
 
     fn d_binary(&mut self, op: BinOp, a: &Expr, b: &Expr, span: Span, depth: usize) -> Option<Expr> {
@@ -144,10 +157,10 @@ impl Resolver<'_> {
             BinOp::Sub => sub(da, db),
             BinOp::Mul => add(mul(da, b), mul(a, db)),
             BinOp::Div => div(sub(mul(da, b.clone()), mul(a, db)), mul(b.clone(), b)),
-            BinOp::Pow => match b {
-                Expr::Const(n) => mul(mul(c(n), Expr::Binary(BinOp::Pow, Box::new(a), Box::new(c(n - 1.0)))), da),
-                _ => {
-                    let pow = Expr::Binary(BinOp::Pow, Box::new(a.clone()), Box::new(b.clone()));
+            BinOp::Pow => match b.as_const() {
+                Some(n) => mul(mul(c(n), Expr::Binary(BinOp::Pow, a, c(n - 1.0))), da),
+                None => {
+                    let pow = Expr::Binary(BinOp::Pow, a.clone(), b.clone());
                     mul(pow, add(mul(db, call(Func::Ln, vec![a.clone()])), div(mul(b, da), a)))
                 }
             },

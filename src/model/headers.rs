@@ -176,6 +176,9 @@ impl Builder<'_> {
             EdgeHead::All(name, m) => {
                 for (id, ki) in self.edge_ids(name.as_ref()) {
                     let (nodes, _) = self.pick_nodes(m, ki, scope);
+                    if !self.edge_budget(nodes.len().saturating_mul(nodes.len()), span) {
+                        break;
+                    }
                     let mut k = 0;
                     for (i, f) in nodes.iter().enumerate() {
                         for (j, t) in nodes.iter().enumerate() {
@@ -203,8 +206,13 @@ impl Builder<'_> {
                     let saved = std::mem::replace(&mut self.from_set, froms.clone());
                     for (fi, f) in froms.iter().enumerate() {
                         let Obj::Node(fnode) = f.obj else { continue };
+                        let mut within = true;
                         self.with_elem(f, fi, |b| {
                             let (tos, plain_to) = b.pick_nodes(to, fi, scope);
+                            within = fi > 0 || b.edge_budget(froms.len().saturating_mul(tos.len()), span);
+                            if !within {
+                                return;
+                            }
                             for (ti, t) in tos.iter().enumerate() {
                                 let Obj::Node(tnode) = t.obj else { continue };
                                 let same = b.tree.nodes[fnode].parent == b.tree.nodes[tnode].parent;
@@ -220,6 +228,9 @@ impl Builder<'_> {
                                 });
                             }
                         });
+                        if !within {
+                            break;
+                        }
                     }
                     self.from_set = saved;
                 }
@@ -230,6 +241,17 @@ impl Builder<'_> {
                     .hint("write `edge from \"a\" to \"b\" { ... }`, `edge on \"a\" { ... }` or `edge self { ... }`; a named edge without ends is only allowed inside `templates {}`"),
             ),
         }
+    }
+
+    /// Whether `n` edges (a statement's from × to) fit the `edges` budget; E283 when not.
+    fn edge_budget(&mut self, n: usize, span: Span) -> bool {
+        let limit = self.limits.edges;
+        if n as u64 <= limit {
+            return true;
+        }
+        let what = "edges of this statement (from × to)";
+        self.errors.push(super::limits::exceeded("edges", what, n as u64, limit, span));
+        false
     }
 
     /// A generated edge id (`edge "d{1:3}" on "s"`) gives one edge per id, each with its own
@@ -268,7 +290,7 @@ impl Builder<'_> {
             scope,
             from,
             to,
-            vars: vec![],
+            vars: Default::default(),
             actions: vec![],
             templates: vec![],
             direct: vec![],

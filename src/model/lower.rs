@@ -9,8 +9,9 @@
 use super::matrix::{self, const_value, Mat};
 use super::resolve::{Resolver, Scope};
 use crate::diagnostic::Diagnostic;
+use crate::ir::dag::{rewrite, Memo};
 use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr};
+use crate::ir::{BinOp, Expr, Term};
 use crate::model::network::Delay;
 use crate::source::Span;
 use crate::syntax::ast::{ExprAst, ExprKind, IndexArg};
@@ -18,7 +19,12 @@ use crate::syntax::ast::{ExprAst, ExprKind, IndexArg};
 impl Resolver<'_> {
     /// Lowers an expression; None when an error was reported.
     pub fn lower(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
-        deep(|| self.lower_here(e, scope))
+        if self.over {
+            return None;
+        }
+        let m = deep(|| self.lower_here(e, scope))?;
+        self.charge(m.e.len() as u64, e.span)?;
+        Some(m)
     }
 
     fn lower_here(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
@@ -27,19 +33,20 @@ impl Resolver<'_> {
             ExprKind::Name(path) => self.name(path, e.span, scope)?,
             ExprKind::Unary(op, a) => {
                 let op = *op;
-                self.lower(a, scope)?.map(|x| Expr::Unary(op, Box::new(x)))
+                self.lower(a, scope)?.map(|x| Expr::Unary(op, x))
             }
-            ExprKind::Binary(op, a, b) => self.binary(*op, a, b, scope)?,
+            ExprKind::Binary(..) => self.left_chain(e, scope)?,
             ExprKind::ElemMul(a, b) => {
                 let (ma, mb) = (self.lower(a, scope)?, self.lower(b, scope)?);
                 self.elementwise(BinOp::Mul, (&ma, a.span), (&mb, b.span))?
             }
             ExprKind::Cond(c, a, b) => {
                 let (mc, ma, mb) = (self.lower(c, scope)?, self.lower(a, scope)?, self.lower(b, scope)?);
+                self.fits_zip(&[&mc, &ma, &mb], e.span)?;
                 let zipped = matrix::zip(&[&mc, &ma, &mb], |v| {
                     let mut it = v.into_iter();
                     let (c, a, b) = (it.next().expect("3"), it.next().expect("3"), it.next().expect("3"));
-                    Expr::Cond(Box::new(c), Box::new(a), Box::new(b))
+                    Expr::Cond(c, a, b)
                 });
                 self.shaped(zipped, (&ma, a.span), (&mb, b.span), "the branches of `?:`")?
             }
@@ -95,31 +102,67 @@ impl Resolver<'_> {
         self.time_derivative(m, span)
     }
 
-    fn binary(&mut self, op: BinOp, a: &ExprAst, b: &ExprAst, scope: Scope) -> Option<Mat> {
-        let (ma, mb) = (self.lower(a, scope)?, self.lower(b, scope)?);
+    /// A binary operation, its left-deep chain (`a + b + c + ...`, as a long sum is parsed)
+    /// lowered in a loop rather than one recursion per term, in the written order.
+    fn left_chain(&mut self, e: &ExprAst, scope: Scope) -> Option<Mat> {
+        let mut spine = Vec::new();
+        let mut left = e;
+        while let ExprKind::Binary(op, a, b) = &left.kind {
+            spine.push((*op, &**a, &**b));
+            left = a;
+        }
+        let mut m = self.lower(left, scope)?;
+        for (op, a, b) in spine.into_iter().rev() {
+            m = self.binary(op, (m, a.span), b, scope)?;
+            self.charge(m.e.len() as u64, b.span)?;
+        }
+        Some(m)
+    }
+
+    fn binary(&mut self, op: BinOp, (ma, sa): (Mat, Span), b: &ExprAst, scope: Scope) -> Option<Mat> {
+        let mb = self.lower(b, scope)?;
         if op == BinOp::Mul && !ma.is_scalar() && !mb.is_scalar() {
+            if ma.cols == mb.rows {
+                let span = sa.to(b.span);
+                self.fits(ma.rows, mb.cols, span)?;
+                self.charge(2 * (ma.rows * mb.cols) as u64 * ma.cols as u64, span)?;
+            }
             return match matrix::matmul(&ma, &mb) {
                 Some(m) => Some(m),
                 None => {
                     self.mismatch(
                         "the matrix product needs the left columns to equal the right rows",
-                        (&ma, a.span),
+                        (&ma, sa),
                         (&mb, b.span),
                     );
                     None
                 }
             };
         }
-        self.elementwise(op, (&ma, a.span), (&mb, b.span))
+        self.elementwise(op, (&ma, sa), (&mb, b.span))
     }
 
     /// `a op b` elementwise with broadcasting.
     pub fn elementwise(&mut self, op: BinOp, a: (&Mat, Span), b: (&Mat, Span)) -> Option<Mat> {
+        if let Some((r, c)) = matrix::broadcast_shape(a.0, b.0) {
+            self.fits(r, c, a.1.to(b.1))?;
+        }
         let zipped = matrix::zip(&[a.0, b.0], |v| {
             let mut it = v.into_iter();
             matrix::bin(op, it.next().expect("2"), it.next().expect("2"))
         });
         self.shaped(zipped, a, b, &format!("`{}` works elementwise", op.symbol()))
+    }
+
+    /// Checks the shape operands broadcast to against the `matrix_elements` budget (a
+    /// mismatch is left to the caller).
+    pub fn fits_zip(&mut self, args: &[&Mat], span: Span) -> Option<()> {
+        let mut shape = Mat { rows: 1, cols: 1, e: vec![] };
+        for a in args {
+            let Some((rows, cols)) = matrix::broadcast_shape(&shape, a) else { return Some(()) };
+            shape = Mat { rows, cols, e: vec![] };
+        }
+        self.fits(shape.rows, shape.cols, span)
     }
 
     /// Reports a broadcast failure.
@@ -209,8 +252,8 @@ impl Resolver<'_> {
     }
 
     fn constant_of_here(&mut self, e: &Expr) -> Option<f64> {
-        match e {
-            Expr::Var(id) => {
+        match e.term() {
+            Term::Var(id) => {
                 let (s, k) = self.refs[id.0 as usize];
                 let is_plain = self.slots[s].var.map(|v| !v.flags.integrated && !v.flags.input).unwrap_or(false);
                 let x = self.slots[s].value.as_ref()?.e.get(k)?.clone();
@@ -364,12 +407,10 @@ impl Resolver<'_> {
 
 /// `e` with `dt` replaced by `x`; None when it reads any other variable.
 fn with_dt(e: &Expr, dt: &[bool], x: f64) -> Option<Expr> {
-    Some(match e {
-        Expr::Const(_) => e.clone(),
-        Expr::Var(id) if dt.get(id.0 as usize).copied().unwrap_or(false) => Expr::Const(x),
-        Expr::Unary(op, a) => Expr::Unary(*op, Box::new(with_dt(a, dt, x)?)),
-        Expr::Binary(op, a, b) => Expr::Binary(*op, Box::new(with_dt(a, dt, x)?), Box::new(with_dt(b, dt, x)?)),
-        Expr::Call(f, args) => Expr::Call(*f, args.iter().map(|a| with_dt(a, dt, x)).collect::<Option<_>>()?),
-        _ => return None,
+    rewrite(e, &mut Memo::new(), |n, kids| match n.term() {
+        Term::Const(_) => Some(n.clone()),
+        Term::Var(id) if dt.get(id.0 as usize).copied().unwrap_or(false) => Some(Expr::Const(x)),
+        Term::Unary(..) | Term::Binary(..) | Term::Call(..) => Some(n.with_children(kids)),
+        _ => None,
     })
 }

@@ -6,8 +6,8 @@
 //! runtime as such: every element is its own scalar expression, so a vector equation
 //! compiles to exactly the code of the same equations written per element.
 
-use crate::ir::stack::deep;
-use crate::ir::{BinOp, Expr, Func};
+use crate::ir::dag::{rewrite, Memo};
+use crate::ir::{BinOp, Expr, Func, Term, UnOp};
 
 /// A matrix of scalar expressions, column-major.
 #[derive(Clone, Debug, PartialEq)]
@@ -97,7 +97,7 @@ pub fn zip(args: &[&Mat], f: impl Fn(Vec<Expr>) -> Expr) -> Option<Mat> {
 
 /// `a op b` for two scalar expressions.
 pub fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
-    Expr::Binary(op, Box::new(a), Box::new(b))
+    Expr::Binary(op, a, b)
 }
 
 /// Up to this many terms are added left to right, as written; longer sums (reductions of
@@ -216,27 +216,30 @@ pub fn eye(n: usize) -> Mat {
     Mat::from_fn(n, n, |r, c| Expr::Const(if r == c { 1.0 } else { 0.0 }))
 }
 
-/// Folds an expression to a number when it is made of constants only.
+/// Folds an expression to a number when it is made of constants only (each shared node
+/// once).
 pub fn const_value(e: &Expr) -> Option<f64> {
-    deep(|| const_value_here(e))
-}
-
-fn const_value_here(e: &Expr) -> Option<f64> {
-    match e {
-        Expr::Const(v) => Some(*v),
-        Expr::Unary(crate::ir::UnOp::Neg, a) => Some(-const_value(a)?),
-        Expr::Unary(crate::ir::UnOp::Plus, a) => const_value(a),
-        Expr::Binary(op, a, b) => {
-            let (a, b) = (const_value(a)?, const_value(b)?);
-            Some(match op {
-                BinOp::Add => a + b,
-                BinOp::Sub => a - b,
-                BinOp::Mul => a * b,
-                BinOp::Div => a / b,
-                BinOp::Pow => libm::pow(a, b),
-                _ => return None,
-            })
-        }
-        _ => None,
-    }
+    let mut memo = Memo::new();
+    let v = rewrite(e, &mut memo, |n, kids| {
+        let k = |i: usize| kids[i].as_const();
+        let v = match n.term() {
+            Term::Const(v) => *v,
+            Term::Unary(UnOp::Neg, _) => -k(0)?,
+            Term::Unary(UnOp::Plus, _) => k(0)?,
+            Term::Binary(op, ..) => {
+                let (a, b) = (k(0)?, k(1)?);
+                match op {
+                    BinOp::Add => a + b,
+                    BinOp::Sub => a - b,
+                    BinOp::Mul => a * b,
+                    BinOp::Div => a / b,
+                    BinOp::Pow => libm::pow(a, b),
+                    _ => return None,
+                }
+            }
+            _ => return None,
+        };
+        Some(Expr::Const(v))
+    })?;
+    v.as_const()
 }

@@ -13,7 +13,8 @@
 //! action target, E230 a template reopened as another kind, E231 unknown template, E232 template cycle,
 //! E233 unnamed template edge, E234 bad item in templates, E240 include not found,
 //! E241 include cycle, E242 includes too deep, E250/E251 integrator settings,
-//! E260 unknown parameter, E261 bad define or parameter syntax.
+//! E260 unknown parameter, E261 bad define or parameter syntax, E280-E285 loading budgets
+//! ([`limits`] lists them).
 
 mod assemble;
 pub(crate) mod build;
@@ -21,6 +22,7 @@ mod calls;
 mod diff;
 pub(crate) mod expand;
 mod headers;
+pub mod limits;
 mod lower;
 pub(crate) mod matrix;
 pub mod network;
@@ -34,6 +36,7 @@ pub(crate) mod tree;
 
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::{FileId, SourceMap, Span};
+pub use limits::Limits;
 use network::{Method, Network};
 use std::path::Path;
 
@@ -47,6 +50,8 @@ pub struct LoadOptions {
     /// Library folders searched last for includes and imports (tensile's shipped `cdn/lib`:
     /// the session layer finds it on its data search path).
     pub library: Vec<std::path::PathBuf>,
+    /// The loading budgets (`--limit NAME=VALUE`).
+    pub limits: limits::Limits,
 }
 
 /// Reads, parses and builds a `.cdn` file.
@@ -69,6 +74,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let path = map.file(id).expect("added").path.clone();
     let mut b = build::Builder::new(map, opts.defines.clone());
     b.library = opts.library.clone();
+    b.limits = opts.limits;
     b.file(&file, &path);
     let mut errors = std::mem::take(&mut b.errors);
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
@@ -91,7 +97,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     }
     let layout =
         tree.nodes.iter().enumerate().filter_map(|(i, n)| n.layout.map(|(x, y)| (tree.path(i), x, y))).collect();
-    let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc)?;
+    let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc, opts.limits)?;
     net.layout = layout;
     net.inputs = inputs;
     net.defines = defines;
@@ -117,7 +123,7 @@ fn apply_params(map: &mut SourceMap, tree: &mut tree::Tree, params: &[(String, S
         let span = Span::new(id, start, start + value.len());
         let (node_path, var) = path.rsplit_once('.').unwrap_or(("", path.as_str()));
         let node = if node_path.is_empty() { Some(0) } else { tree.find_node(0, node_path) };
-        let slot = node.and_then(|n| tree.nodes[n].vars.iter_mut().find(|v| v.name == var));
+        let slot = node.and_then(|n| tree.nodes[n].vars.find_mut(var));
         match slot {
             Some(v) => {
                 v.value = Some(tree::ValueText { text: value.clone(), base: Some(start), span });

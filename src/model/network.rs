@@ -238,6 +238,8 @@ pub struct Network {
     pub unused_defines: Vec<String>,
     /// `layout` positions (display only): node path, x, y, in node order.
     pub layout: Vec<(String, i64, i64)>,
+    /// The budgets it was loaded with (compile checks `instructions`).
+    pub limits: super::limits::Limits,
 }
 
 impl Network {

@@ -75,8 +75,8 @@ impl Builder<'_> {
                 }
                 continue;
             };
-            let exists = self.tree.nodes[c].vars.iter().any(|v| v.name == var)
-                || self.tree.nodes[c].interfaces.iter().any(|i| i.alias == var);
+            let exists =
+                self.tree.nodes[c].vars.has(&var) || self.tree.nodes[c].interfaces.iter().any(|i| i.alias == var);
             if !exists {
                 if !it.optional {
                     self.errors.push(
@@ -152,7 +152,7 @@ impl Builder<'_> {
         for (node, var) in self.select_vars(selector, n) {
             if let Some(v) = value {
                 let Some(vt) = self.value_text(v.pick(0)) else { return };
-                if let Some(x) = self.tree.nodes[node].vars.iter_mut().find(|x| x.name == var) {
+                if let Some(x) = self.tree.nodes[node].vars.find_mut(&var) {
                     x.value = Some(vt);
                 }
             }

@@ -8,12 +8,15 @@
 //! column-major order, variables depth-first in creation order, then edge-local variables.
 //! Expressions are lowered by `lower.rs`; actions, constraints and events by `assemble.rs`.
 
+use super::limits::{self, Limits};
 use super::matrix::Mat;
 use super::tree::{TVar, Tree, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::ir::dag::Memo;
 use crate::ir::Expr;
 use crate::model::network::*;
 use crate::source::Span;
+use std::collections::HashMap;
 
 /// The value of a named constant (reference 2.2).
 pub fn constant(name: &str) -> Option<f64> {
@@ -75,10 +78,32 @@ pub(super) struct Resolver<'t> {
     /// Parameters of the user functions being inlined, innermost last.
     pub locals: Vec<Vec<(String, Mat)>>,
     pub node_id: Vec<NodeId>,
+    /// Each node's variables by name (index into `node_vars`, first declaration).
+    pub var_index: Vec<HashMap<String, usize>>,
+    /// The loading budgets.
+    pub limits: Limits,
+    /// Expression nodes built so far (the `expr_nodes` budget).
+    pub built: u64,
+    /// Scalar variables resolved so far (the `variables` budget).
+    pub variables: u64,
+    /// Whether a budget error was reported (the rest of the build stops short).
+    pub over: bool,
+    /// Time derivatives of slot elements already taken (None: it had none).
+    pub derivs: HashMap<(usize, usize), Option<Expr>>,
+    /// Derivatives of expression nodes already taken.
+    pub dmemo: Memo,
+    /// Nodes already given final ids (`assemble`'s remapping).
+    pub remapped: std::cell::RefCell<Memo>,
 }
 
 /// Flattens the tree and resolves every expression.
-pub fn network(tree: &Tree, method: Method, declared: bool, doc: Vec<String>) -> Result<Network, Vec<Diagnostic>> {
+pub fn network(
+    tree: &Tree,
+    method: Method,
+    declared: bool,
+    doc: Vec<String>,
+    limits: Limits,
+) -> Result<Network, Vec<Diagnostic>> {
     let order = dfs(tree);
     let mut nodes = Vec::new();
     let mut node_id = vec![NodeId(0); tree.nodes.len()];
@@ -99,12 +124,26 @@ pub fn network(tree: &Tree, method: Method, declared: bool, doc: Vec<String>) ->
         delays: vec![],
         locals: vec![],
         node_id,
+        var_index: vec![HashMap::new(); tree.nodes.len()],
+        limits,
+        built: 0,
+        variables: 0,
+        over: false,
+        derivs: HashMap::new(),
+        dmemo: Memo::new(),
+        remapped: Default::default(),
     };
     r.collect_slots(&order);
     for s in 0..r.slots.len() {
+        if r.over {
+            break;
+        }
         r.resolve_slot(s);
     }
-    let mut net = Network { nodes, method, method_declared: declared, doc, ..Network::default() };
+    if !r.errors.is_empty() {
+        return Err(r.errors);
+    }
+    let mut net = Network { nodes, method, method_declared: declared, doc, limits, ..Network::default() };
     r.assemble(&order, &mut net);
     if !r.errors.is_empty() {
         return Err(r.errors);
@@ -147,6 +186,8 @@ impl<'t> Resolver<'t> {
         for &n in order {
             for v in &tree.nodes[n].vars {
                 let id = self.slots.len();
+                let k = self.node_vars[n].len();
+                self.var_index[n].entry(v.name.clone()).or_insert(k);
                 self.node_vars[n].push((v.name.clone(), id));
                 let path = join(&tree.path(n), &v.name);
                 self.slots.push(Slot {
@@ -193,6 +234,48 @@ impl<'t> Resolver<'t> {
         self.locals = saved;
         self.slots[s].value = Some(value);
         self.slots[s].status = Status::Done;
+        self.count_variables(s);
+    }
+
+    /// Charges `n` expression nodes about to be built at `span`; None (with E282, once) when
+    /// that goes over the `expr_nodes` budget.
+    pub fn charge(&mut self, n: u64, span: Span) -> Option<()> {
+        self.built = self.built.saturating_add(n);
+        if self.built <= self.limits.expr_nodes {
+            return Some(());
+        }
+        if !self.over {
+            let d = limits::exceeded("expr_nodes", "expression nodes", self.built, self.limits.expr_nodes, span);
+            self.errors.push(d);
+            self.over = true;
+        }
+        None
+    }
+
+    /// Checks that a `rows` x `cols` matrix fits the `matrix_elements` budget, before it is
+    /// made; None (with E280) when it does not.
+    pub fn fits(&mut self, rows: usize, cols: usize, span: Span) -> Option<()> {
+        let n = (rows as u64).saturating_mul(cols as u64);
+        if n <= self.limits.matrix_elements {
+            return Some(());
+        }
+        let what = format!("a {rows}x{cols} matrix has {n} elements, which");
+        let d = limits::exceeded("matrix_elements", &what, n, self.limits.matrix_elements, span);
+        self.errors.push(d);
+        None
+    }
+
+    /// Counts a resolved slot's elements against the `variables` budget (E281 at the first
+    /// variable past it).
+    fn count_variables(&mut self, s: usize) {
+        let (r, c) = self.slots[s].shape();
+        self.variables = self.variables.saturating_add((r * c) as u64);
+        if self.variables > self.limits.variables && !self.over {
+            let span = self.slots[s].var.map_or(Span::DUMMY, |v| v.span);
+            let d = limits::exceeded("variables", "scalar variables", self.variables, self.limits.variables, span);
+            self.errors.push(d);
+            self.over = true;
+        }
     }
 
     /// Parses and lowers a value.
@@ -243,8 +326,8 @@ impl<'t> Resolver<'t> {
     }
 
     fn var_in_depth(&self, n: usize, name: &str, depth: usize) -> Option<usize> {
-        if let Some(id) = self.node_vars[n].iter().find(|(v, _)| v == name).map(|(_, id)| *id) {
-            return Some(id);
+        if let Some(&k) = self.var_index[n].get(name) {
+            return Some(self.node_vars[n][k].1);
         }
         let iface = self.tree.nodes[n].interfaces.iter().find(|i| i.alias == name)?;
         (depth < 16).then(|| self.var_in_depth(iface.child, &iface.var, depth + 1)).flatten()

@@ -42,9 +42,25 @@ impl Builder<'_> {
                 );
                 return;
             }
+            if !self.paste_budget(path.span) {
+                return;
+            }
             self.required.push(canon.clone());
             self.include_file(&resolved, canon, path.span, t);
         }
+    }
+
+    /// Counts one include paste against the `includes` budget; E285 (once) when over.
+    fn paste_budget(&mut self, at: Span) -> bool {
+        self.pastes += 1;
+        let limit = self.limits.includes;
+        if self.pastes <= limit {
+            return true;
+        }
+        if self.pastes == limit + 1 {
+            self.errors.push(super::limits::exceeded("includes", "include pastes", self.pastes, limit, at));
+        }
+        false
     }
 
     pub(super) fn include_file(&mut self, resolved: &Path, canon: PathBuf, at: Span, t: Target) {

@@ -205,6 +205,9 @@ impl Builder<'_> {
         let mut here: Vec<String> = Vec::new();
         for parts in list {
             let Some((name, TemplateDef::Node(decl, doc))) = self.lookup(parts, false) else { continue };
+            if !self.instance_budget(parts) {
+                return;
+            }
             if !self.enter(&name, parts) {
                 continue;
             }
@@ -241,6 +244,22 @@ impl Builder<'_> {
         }
     }
 
+    /// Counts one template application against the `instances` budget; E284 (once) when
+    /// over.
+    fn instance_budget(&mut self, parts: &[Text]) -> bool {
+        self.instances += 1;
+        let limit = self.limits.instances;
+        if self.instances <= limit {
+            return true;
+        }
+        if self.instances == limit + 1 {
+            let span = parts.first().map_or(crate::source::Span::DUMMY, |p| p.span);
+            let what = "template instances";
+            self.errors.push(super::limits::exceeded("instances", what, self.instances, limit, span));
+        }
+        false
+    }
+
     /// Applies edge templates, left to right, to an edge (the same rule as for nodes).
     pub(super) fn apply_edge_templates(&mut self, list: &[Vec<Text>], edge: usize) {
         self.apply_edge_list(list, edge, true);
@@ -250,6 +269,9 @@ impl Builder<'_> {
         let mut here: Vec<String> = Vec::new();
         for parts in list {
             let Some((name, TemplateDef::Edge(decl))) = self.lookup(parts, true) else { continue };
+            if !self.instance_budget(parts) {
+                return;
+            }
             if !self.enter(&name, parts) {
                 continue;
             }

@@ -6,6 +6,7 @@
 
 use crate::model::network::{ActionKind, Flags};
 use crate::source::Span;
+use std::collections::HashMap;
 
 /// A value after the macro layer, ready to be parsed as an expression.
 #[derive(Clone, Debug, PartialEq)]
@@ -123,7 +124,7 @@ pub struct TNode {
     /// `layout` position.
     pub layout: Option<(i64, i64)>,
     /// Variables in definition order.
-    pub vars: Vec<TVar>,
+    pub vars: Vars,
     /// Actions of its self-edge.
     pub actions: Vec<TAction>,
     /// User functions declared in it (a redefinition replaces: templates can be overridden).
@@ -174,7 +175,7 @@ pub struct TEdge {
     /// Output node.
     pub to: usize,
     /// Edge-local variables.
-    pub vars: Vec<TVar>,
+    pub vars: Vars,
     /// Actions on variables of the output node.
     pub actions: Vec<TAction>,
     /// Templates applied to it.
@@ -197,7 +198,7 @@ impl TNode {
             templates: vec![],
             direct: vec![],
             layout: None,
-            vars: vec![],
+            vars: Vars::default(),
             actions: vec![],
             functions: vec![],
             states: vec![],
@@ -291,7 +292,7 @@ impl Tree {
     }
 
     /// Variables of a statement target.
-    pub fn vars_mut(&mut self, t: Target) -> &mut Vec<TVar> {
+    pub fn vars_mut(&mut self, t: Target) -> &mut Vars {
         match t {
             Target::Node(n) => &mut self.nodes[n].vars,
             Target::Edge(e) => &mut self.edges[e].vars,
@@ -345,6 +346,60 @@ impl Tree {
 }
 
 /// Finds a variable by name in a list.
-pub fn find_var<'a>(vars: &'a mut [TVar], name: &str) -> Option<&'a mut TVar> {
-    vars.iter_mut().find(|v| v.name == name)
+pub fn find_var<'a>(vars: &'a mut Vars, name: &str) -> Option<&'a mut TVar> {
+    vars.find_mut(name)
+}
+
+/// The variables of a node or an edge in definition order, indexed by name (a lookup costs
+/// the same in a node of 100 000 variables as in one of ten). Names never change once
+/// pushed; the index is never iterated, so no hash order reaches output.
+#[derive(Clone, Debug, Default)]
+pub struct Vars {
+    list: Vec<TVar>,
+    index: HashMap<String, usize>,
+}
+
+impl Vars {
+    /// Adds a variable (the first of a name is the one found).
+    pub fn push(&mut self, v: TVar) {
+        self.index.entry(v.name.clone()).or_insert(self.list.len());
+        self.list.push(v);
+    }
+
+    /// The variable called `name`.
+    pub fn find(&self, name: &str) -> Option<&TVar> {
+        self.index.get(name).map(|&k| &self.list[k])
+    }
+
+    /// The variable called `name`, to change it.
+    pub fn find_mut(&mut self, name: &str) -> Option<&mut TVar> {
+        self.index.get(name).map(|&k| &mut self.list[k])
+    }
+
+    /// Whether a variable is called `name`.
+    pub fn has(&self, name: &str) -> bool {
+        self.index.contains_key(name)
+    }
+}
+
+impl std::ops::Deref for Vars {
+    type Target = [TVar];
+    fn deref(&self) -> &[TVar] {
+        &self.list
+    }
+}
+
+impl std::ops::DerefMut for Vars {
+    /// Elements may change in place, but not their names (the index keeps them).
+    fn deref_mut(&mut self) -> &mut [TVar] {
+        &mut self.list
+    }
+}
+
+impl<'a> IntoIterator for &'a Vars {
+    type Item = &'a TVar;
+    type IntoIter = std::slice::Iter<'a, TVar>;
+    fn into_iter(self) -> Self::IntoIter {
+        self.list.iter()
+    }
 }

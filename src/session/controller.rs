@@ -82,7 +82,7 @@ pub fn load_options(defines: &[(String, String)], params: &[String]) -> Result<L
                 .ok_or_else(|| Diagnostic::error("E709", format!("-p expects NAME=VALUE, got `{s}`"), Span::DUMMY))
         })
         .collect::<Result<Vec<_>, _>>()?;
-    Ok(LoadOptions { defines: defines.to_vec(), params, library: library_dirs() })
+    Ok(LoadOptions { defines: defines.to_vec(), params, library: library_dirs(), ..Default::default() })
 }
 
 /// The library folders includes fall back to: the shipped `cdn/lib`.

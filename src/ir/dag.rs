@@ -1,0 +1,226 @@
+//! Walks over the expression DAG, each distinct node once and without recursion.
+//!
+//! Owns: [`post_order`] (every interior node reachable from some roots once, children
+//! first; leaves once per use, as they cost nothing to visit again),
+//! [`Memo`] and [`rewrite`] (a bottom-up rebuild memoised by node identity, so a node shared
+//! k times is rebuilt once and its result shared k times), [`count`] (distinct nodes) and the
+//! structural comparison behind `Expr == Expr`. The walks keep an explicit stack, so a chain
+//! of any length (a 700 000-term sum) costs heap, not call stack.
+
+use super::expr::Expr;
+use std::collections::{HashMap, HashSet};
+use std::hash::{BuildHasherDefault, Hasher};
+
+/// A hasher for node identities (addresses): one multiply per word, the well-mixed high
+/// bits rotated down (addresses are aligned, so their low bits carry nothing).
+#[derive(Clone, Copy, Default)]
+pub struct IdHasher(u64);
+
+impl Hasher for IdHasher {
+    fn write(&mut self, bytes: &[u8]) {
+        bytes.iter().for_each(|&b| self.write_u64(b as u64));
+    }
+    #[inline]
+    fn write_u64(&mut self, n: u64) {
+        self.0 = (self.0 ^ n).wrapping_mul(0xf135_7aea_2e62_a9c5);
+    }
+    #[inline]
+    fn write_usize(&mut self, n: usize) {
+        self.write_u64(n as u64)
+    }
+    #[inline]
+    fn finish(&self) -> u64 {
+        self.0.rotate_left(26)
+    }
+}
+
+/// A map keyed by node identity.
+pub type IdMap<V> = HashMap<usize, V, BuildHasherDefault<IdHasher>>;
+/// A set of node identities.
+pub type IdSet = HashSet<usize, BuildHasherDefault<IdHasher>>;
+
+/// Calls `f` on every interior node reachable from `roots` once and on every leaf once per
+/// use, children before parents, in the order of a left-to-right depth-first walk.
+pub fn post_order(roots: &[Expr], mut f: impl FnMut(&Expr)) {
+    let mut seen = IdSet::default();
+    let mut stack: Vec<(&Expr, usize)> = Vec::new();
+    for r in roots {
+        if r.arity() == 0 {
+            f(r);
+            continue;
+        }
+        if !seen.insert(r.id()) {
+            continue;
+        }
+        stack.push((r, 0));
+        while let Some((e, i)) = stack.last_mut() {
+            let e: &Expr = e;
+            if let Some(c) = e.child(*i) {
+                *i += 1;
+                if c.arity() == 0 {
+                    f(c);
+                } else if seen.insert(c.id()) {
+                    stack.push((c, 0));
+                }
+                continue;
+            }
+            stack.pop();
+            f(e);
+        }
+    }
+}
+
+/// The number of distinct nodes reachable from `roots`.
+pub fn count(roots: &[Expr]) -> usize {
+    let mut seen = IdSet::default();
+    post_order(roots, |e| {
+        seen.insert(e.id());
+    });
+    seen.len()
+}
+
+/// Results of a [`rewrite`] by node identity. Each entry keeps its original node alive, so
+/// an identity is never reused by another node while the memo lives and one memo can serve
+/// many rewrites with the same rule.
+#[derive(Default)]
+pub struct Memo {
+    done: IdMap<(Expr, Expr)>,
+}
+
+impl Memo {
+    /// An empty memo.
+    pub fn new() -> Memo {
+        Memo::default()
+    }
+
+    /// The result recorded for `e`.
+    pub fn get(&self, e: &Expr) -> Option<&Expr> {
+        self.done.get(&e.id()).map(|(_, r)| r)
+    }
+
+    /// Records `r` as the result for `e`.
+    pub fn put(&mut self, e: &Expr, r: Expr) {
+        self.done.insert(e.id(), (e.clone(), r));
+    }
+}
+
+/// Rebuilds `root` bottom-up: `f` gets each node with its children's results and gives the
+/// node's result (or stops the walk with `None`). Interior nodes are rebuilt once, however
+/// often they are shared; leaves (which have no children to walk) once per use.
+pub fn rewrite(root: &Expr, memo: &mut Memo, mut f: impl FnMut(&Expr, Vec<Expr>) -> Option<Expr>) -> Option<Expr> {
+    if root.arity() == 0 {
+        return f(root, Vec::new());
+    }
+    if let Some(r) = memo.get(root) {
+        return Some(r.clone());
+    }
+    let mut stack: Vec<(&Expr, usize)> = vec![(root, 0)];
+    while let Some((e, i)) = stack.last_mut() {
+        let e: &Expr = e;
+        if let Some(c) = e.child(*i) {
+            *i += 1;
+            if c.arity() > 0 && memo.get(c).is_none() {
+                stack.push((c, 0));
+            }
+            continue;
+        }
+        stack.pop();
+        let mut kids = Vec::with_capacity(e.arity());
+        for k in 0..e.arity() {
+            let c = e.child(k).expect("arity");
+            kids.push(if c.arity() == 0 { f(c, Vec::new())? } else { memo.get(c).expect("done").clone() });
+        }
+        let r = f(e, kids)?;
+        memo.put(e, r);
+    }
+    memo.get(root).cloned()
+}
+
+/// Structural equality of two DAGs; each pair of nodes is compared once.
+pub fn same_structure(a: &Expr, b: &Expr) -> bool {
+    use super::expr::Term::*;
+    let mut proven: HashSet<(usize, usize), BuildHasherDefault<IdHasher>> = HashSet::default();
+    let mut todo = vec![(a.clone(), b.clone())];
+    while let Some((x, y)) = todo.pop() {
+        if x.same(&y) || !proven.insert((x.id(), y.id())) {
+            continue;
+        }
+        let leaf_equal = match (x.term(), y.term()) {
+            (Const(p), Const(q)) => p == q,
+            (Var(p), Var(q)) | (Deriv(p), Deriv(q)) => p == q,
+            (Unary(o, _), Unary(p, _)) => o == p,
+            (Binary(o, ..), Binary(p, ..)) => o == p,
+            (Cond(..), Cond(..)) => true,
+            (Call(f, a), Call(g, b)) => f == g && a.len() == b.len(),
+            (Rand(p), Rand(q)) | (Delayed(p), Delayed(q)) => p == q,
+            (BlockOut(p, q), BlockOut(r, s)) | (Input(p, q), Input(r, s)) => p == r && q == s,
+            _ => false,
+        };
+        if !leaf_equal {
+            return false;
+        }
+        for k in 0..x.arity() {
+            todo.push((x.child(k).expect("arity").clone(), y.child(k).expect("arity").clone()));
+        }
+    }
+    true
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{BinOp, VarId};
+
+    /// `x²` squared `n` times: n + 1 distinct nodes for 2^n leaves of the written-out tree.
+    fn squares(n: usize) -> Expr {
+        let mut e = Expr::Var(VarId(0));
+        for _ in 0..n {
+            e = Expr::Binary(BinOp::Mul, e.clone(), e);
+        }
+        e
+    }
+
+    #[test]
+    fn a_shared_node_is_walked_once() {
+        let e = squares(60);
+        assert_eq!(count(&[e.clone()]), 61);
+        // 60 products once each, the leaf once per use (twice, by the innermost product).
+        let mut visits = 0;
+        post_order(&[e.clone(), e], |_| visits += 1);
+        assert_eq!(visits, 62);
+    }
+
+    #[test]
+    fn a_rewrite_rebuilds_a_shared_node_once_and_keeps_it_shared() {
+        let e = squares(60);
+        let mut calls = 0;
+        let mut memo = Memo::new();
+        let r = rewrite(&e, &mut memo, |n, kids| {
+            calls += 1;
+            Some(match n.term() {
+                crate::ir::expr::Term::Var(_) => Expr::Var(VarId(1)),
+                _ => n.with_children(kids),
+            })
+        })
+        .unwrap();
+        assert_eq!(calls, 62);
+        assert_eq!(count(&[r.clone()]), 62);
+        assert!(matches!(r.term(), crate::ir::expr::Term::Binary(_, a, b) if a.same(b)));
+    }
+
+    #[test]
+    fn equal_structures_compare_equal_without_unfolding() {
+        assert_eq!(squares(80), squares(80));
+        assert_ne!(squares(80), squares(79));
+    }
+
+    #[test]
+    fn a_long_chain_drops_without_a_deep_stack() {
+        let mut e = Expr::Var(VarId(0));
+        for k in 0..1_000_000 {
+            e = Expr::Binary(BinOp::Add, e, Expr::Const(k as f64));
+        }
+        assert_eq!(count(&[e.clone()]), 2_000_001);
+        drop(e);
+    }
+}
