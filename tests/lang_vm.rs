@@ -6,7 +6,7 @@ use proptest::prelude::*;
 use std::sync::Arc;
 use tensile::compile::compile;
 use tensile::integrate::Runner;
-use tensile::ir::{BinOp, Expr, Func, UnOp};
+use tensile::ir::{BinOp, Expr, Func, Term, UnOp};
 use tensile::model::network::{Action, ActionKind, Flags, Method, Network, Node, NodeId, VarId, Variable};
 use tensile::source::{FileId, Span};
 
@@ -87,7 +87,7 @@ pub(crate) fn v(id: VarId) -> Expr {
     Expr::Var(id)
 }
 pub(crate) fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
-    Expr::Binary(op, Box::new(a), Box::new(b))
+    Expr::Binary(op, a, b)
 }
 pub(crate) fn mul(a: Expr, b: Expr) -> Expr {
     bin(BinOp::Mul, a, b)
@@ -99,7 +99,7 @@ pub(crate) fn sub(a: Expr, b: Expr) -> Expr {
     bin(BinOp::Sub, a, b)
 }
 pub(crate) fn neg(a: Expr) -> Expr {
-    Expr::Unary(UnOp::Neg, Box::new(a))
+    Expr::Unary(UnOp::Neg, a)
 }
 
 /// x' = -x from 1, integrated to t = 1 with step h: |x(1) - e^-1|.
@@ -461,13 +461,13 @@ fn f(b: bool) -> f64 {
 
 /// The reference semantics (reference sections 2.1 and 2.3), straight from the text.
 fn eval(e: &Expr, vars: &[f64]) -> f64 {
-    match e {
-        Expr::Const(x) => *x,
-        Expr::Var(id) => vars[id.0 as usize],
-        Expr::Unary(UnOp::Neg, a) => -eval(a, vars),
-        Expr::Unary(UnOp::Plus, a) => eval(a, vars),
-        Expr::Unary(UnOp::Not, a) => f(!truth(eval(a, vars))),
-        Expr::Binary(op, a, b) => {
+    match e.term() {
+        Term::Const(x) => *x,
+        Term::Var(id) => vars[id.0 as usize],
+        Term::Unary(UnOp::Neg, a) => -eval(a, vars),
+        Term::Unary(UnOp::Plus, a) => eval(a, vars),
+        Term::Unary(UnOp::Not, a) => f(!truth(eval(a, vars))),
+        Term::Binary(op, a, b) => {
             let (a, b) = (eval(a, vars), eval(b, vars));
             match op {
                 BinOp::Pow => libm::pow(a, b),
@@ -493,15 +493,15 @@ fn eval(e: &Expr, vars: &[f64]) -> f64 {
                 BinOp::Or => f(truth(a) || truth(b)),
             }
         }
-        Expr::Cond(c, a, b) => {
+        Term::Cond(c, a, b) => {
             if truth(eval(c, vars)) {
                 eval(a, vars)
             } else {
                 eval(b, vars)
             }
         }
-        Expr::Call(func, args) => call(*func, &args.iter().map(|a| eval(a, vars)).collect::<Vec<_>>()),
-        Expr::Deriv(_) | Expr::Rand(_) | Expr::Delayed(_) | Expr::BlockOut(..) | Expr::Input(..) => unreachable!(),
+        Term::Call(func, args) => call(*func, &args.iter().map(|a| eval(a, vars)).collect::<Vec<_>>()),
+        Term::Deriv(_) | Term::Rand(_) | Term::Delayed(_) | Term::BlockOut(..) | Term::Input(..) => unreachable!(),
     }
 }
 
@@ -584,13 +584,9 @@ fn arb_expr() -> impl Strategy<Value = Expr> {
     leaf.prop_recursive(5, 40, 3, |inner| {
         prop_oneof![
             (prop::sample::select(&[UnOp::Neg, UnOp::Plus, UnOp::Not][..]), inner.clone())
-                .prop_map(|(op, a)| Expr::Unary(op, Box::new(a))),
+                .prop_map(|(op, a)| Expr::Unary(op, a)),
             (prop::sample::select(BINS), inner.clone(), inner.clone()).prop_map(|(op, a, b)| bin(op, a, b)),
-            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(c, a, b)| Expr::Cond(
-                Box::new(c),
-                Box::new(a),
-                Box::new(b)
-            )),
+            (inner.clone(), inner.clone(), inner.clone()).prop_map(|(c, a, b)| Expr::Cond(c, a, b)),
             (prop::sample::select(FUNCS), prop::collection::vec(inner, 3)).prop_map(|((func, n), mut args)| {
                 args.truncate(n);
                 Expr::Call(func, args)

@@ -171,7 +171,7 @@ impl<'a> Emitter<'a> {
         post_order(std::slice::from_ref(e), |n| {
             for k in 0..n.arity() {
                 let c = n.child(k).expect("arity");
-                if c.arity() > 0 {
+                if c.arity() > 0 && c.is_shared() {
                     *uses.entry(c.id()).or_insert(0) += 1;
                 }
             }
@@ -209,7 +209,8 @@ impl<'a> Emitter<'a> {
     }
 
     fn compute_here(&mut self, e: &Expr, dst: Option<Slot>, code: &mut Vec<Instr>) -> Slot {
-        if let Some(s) = self.leaf(e).or_else(|| self.done.get(&e.id()).copied()) {
+        let done = if e.is_shared() { self.done.get(&e.id()).copied() } else { None };
+        if let Some(s) = done.or_else(|| self.leaf(e)) {
             return match dst {
                 Some(d) if d != s => {
                     code.push(Instr::Copy { dst: d, a: s });
@@ -226,7 +227,7 @@ impl<'a> Emitter<'a> {
         if let Term::Unary(UnOp::Plus, a) = e.term() {
             return self.compute(a, dst, code);
         }
-        let shared = self.uses.get(&e.id()).is_some_and(|&n| n > 1);
+        let shared = e.is_shared() && self.uses.get(&e.id()).is_some_and(|&n| n > 1);
         let mark = self.next_temp;
         let ins = self.select(e, code);
         self.next_temp = mark;

@@ -59,7 +59,7 @@ pub fn post_order(roots: &[Expr], mut f: impl FnMut(&Expr)) {
                 *i += 1;
                 if c.arity() == 0 {
                     f(c);
-                } else if seen.insert(c.id()) {
+                } else if !c.is_shared() || seen.insert(c.id()) {
                     stack.push((c, 0));
                 }
                 continue;
@@ -77,6 +77,13 @@ pub fn count(roots: &[Expr]) -> usize {
         seen.insert(e.id());
     });
     seen.len()
+}
+
+/// The number of distinct interior nodes reachable from `e` (what its code costs).
+pub fn interior(e: &Expr) -> usize {
+    let mut n = 0;
+    post_order(std::slice::from_ref(e), |x| n += usize::from(x.arity() > 0));
+    n
 }
 
 /// Results of a [`rewrite`] by node identity. Each entry keeps its original node alive, so
@@ -105,8 +112,9 @@ impl Memo {
 }
 
 /// Rebuilds `root` bottom-up: `f` gets each node with its children's results and gives the
-/// node's result (or stops the walk with `None`). Interior nodes are rebuilt once, however
-/// often they are shared; leaves (which have no children to walk) once per use.
+/// node's result (or stops the walk with `None`). A shared node (see [`Expr::is_shared`]) is
+/// rebuilt once and its result recorded in `memo`; an unshared one has one parent, so it is
+/// reached once anyway; leaves are given to `f` once per use.
 pub fn rewrite(root: &Expr, memo: &mut Memo, mut f: impl FnMut(&Expr, Vec<Expr>) -> Option<Expr>) -> Option<Expr> {
     if root.arity() == 0 {
         return f(root, Vec::new());
@@ -114,26 +122,32 @@ pub fn rewrite(root: &Expr, memo: &mut Memo, mut f: impl FnMut(&Expr, Vec<Expr>)
     if let Some(r) = memo.get(root) {
         return Some(r.clone());
     }
+    // The results of the children visited so far, in order: each parent takes its own off
+    // the top.
+    let mut results: Vec<Expr> = Vec::new();
     let mut stack: Vec<(&Expr, usize)> = vec![(root, 0)];
     while let Some((e, i)) = stack.last_mut() {
         let e: &Expr = e;
         if let Some(c) = e.child(*i) {
             *i += 1;
-            if c.arity() > 0 && memo.get(c).is_none() {
+            if c.arity() == 0 {
+                results.push(f(c, Vec::new())?);
+            } else if let Some(r) = c.is_shared().then(|| memo.get(c)).flatten() {
+                results.push(r.clone());
+            } else {
                 stack.push((c, 0));
             }
             continue;
         }
         stack.pop();
-        let mut kids = Vec::with_capacity(e.arity());
-        for k in 0..e.arity() {
-            let c = e.child(k).expect("arity");
-            kids.push(if c.arity() == 0 { f(c, Vec::new())? } else { memo.get(c).expect("done").clone() });
-        }
+        let kids = results.split_off(results.len() - e.arity());
         let r = f(e, kids)?;
-        memo.put(e, r);
+        if e.is_shared() {
+            memo.put(e, r.clone());
+        }
+        results.push(r);
     }
-    memo.get(root).cloned()
+    results.pop()
 }
 
 /// Structural equality of two DAGs; each pair of nodes is compared once.

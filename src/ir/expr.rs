@@ -159,6 +159,14 @@ impl Expr {
         Arc::as_ptr(&self.0) as usize
     }
 
+    /// Whether another handle to this node exists. A node that is not shared has one
+    /// parent, so a walk that reaches its parent once reaches it once: walks memoise only
+    /// shared nodes.
+    #[inline]
+    pub fn is_shared(&self) -> bool {
+        Arc::strong_count(&self.0) > 1
+    }
+
     /// Whether both are the same node.
     #[inline]
     pub fn same(&self, other: &Expr) -> bool {
@@ -313,7 +321,8 @@ impl Expr {
             return "…".into();
         }
         let s = deep(|| self.show_here(name, outer, left));
-        *left = left.saturating_sub(s.len());
+        // What this level adds: a leaf's text, an operator's few characters.
+        *left = left.saturating_sub(if self.arity() == 0 { s.len() } else { 3 });
         s
     }
 

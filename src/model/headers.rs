@@ -280,10 +280,11 @@ impl Builder<'_> {
         let base = named.unwrap_or_else(|| format!("{}_to_{}", self.tree.nodes[from].name, self.tree.nodes[to].name));
         let mut unique = base.clone();
         let mut k = 2;
-        while self.tree.edges.iter().any(|e| e.scope == scope && e.name == unique) {
+        while self.tree.edge_names.contains(&(scope, unique.clone())) {
             unique = format!("{base}_{k}");
             k += 1;
         }
+        self.tree.edge_names.insert((scope, unique.clone()));
         let id = self.tree.edges.len();
         self.tree.edges.push(super::tree::TEdge {
             name: unique,

@@ -10,8 +10,9 @@
 //! - `E280` `matrix_elements`: elements of one matrix (checked before the matrix is made).
 //! - `E281` `variables`: scalar variables of the whole network.
 //! - `E282` `expr_nodes`: expression nodes built while lowering (shared nodes count once
-//!   where they are made; a derivative, a matrix product or an inlined call counts what it
-//!   adds).
+//!   where they are made; a derivative or an inlined call counts what it adds; a matrix
+//!   product also counts its operands' code once per use, as the product is scalarised
+//!   and each element of the result is compiled on its own).
 //! - `E283` `edges`: edges one edge statement generates (its from × to product).
 //! - `E284` `instances`: template instances of the whole network.
 //! - `E285` `includes`: files pasted by `include` (each paste counts).
@@ -44,8 +45,8 @@ impl Default for Limits {
         Limits {
             matrix_elements: 1_000_000,
             variables: 2_000_000,
-            expr_nodes: 20_000_000,
-            instructions: 20_000_000,
+            expr_nodes: 10_000_000,
+            instructions: 10_000_000,
             edges: 1_000_000,
             instances: 1_000_000,
             includes: 10_000,

@@ -125,7 +125,7 @@ impl Resolver<'_> {
             if ma.cols == mb.rows {
                 let span = sa.to(b.span);
                 self.fits(ma.rows, mb.cols, span)?;
-                self.charge(2 * (ma.rows * mb.cols) as u64 * ma.cols as u64, span)?;
+                self.charge(product_cost(&ma, &mb), span)?;
             }
             return match matrix::matmul(&ma, &mb) {
                 Some(m) => Some(m),
@@ -413,4 +413,13 @@ fn with_dt(e: &Expr, dt: &[bool], x: f64) -> Option<Expr> {
         Term::Unary(..) | Term::Binary(..) | Term::Call(..) => Some(n.with_children(kids)),
         _ => None,
     })
+}
+
+/// What the scalarised product `a * b` costs: its own products and sums, and, as each
+/// element of a is read by every column of the result (each of b by every row) and every
+/// element of the result is emitted on its own, the code of those elements again each time.
+fn product_cost(a: &Mat, b: &Mat) -> u64 {
+    let size = |m: &Mat| m.e.iter().map(|x| crate::ir::dag::interior(x) as u64).sum::<u64>();
+    let own = 2 * (a.rows * b.cols) as u64 * a.cols as u64;
+    own.saturating_add((b.cols as u64).saturating_mul(size(a))).saturating_add((a.rows as u64).saturating_mul(size(b)))
 }

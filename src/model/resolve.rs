@@ -259,7 +259,7 @@ impl<'t> Resolver<'t> {
         if n <= self.limits.matrix_elements {
             return Some(());
         }
-        let what = format!("a {rows}x{cols} matrix has {n} elements, which");
+        let what = format!("elements of a {rows}x{cols} matrix");
         let d = limits::exceeded("matrix_elements", &what, n, self.limits.matrix_elements, span);
         self.errors.push(d);
         None

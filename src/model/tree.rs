@@ -232,6 +232,8 @@ pub struct Tree {
     pub edges: Vec<TEdge>,
     /// (parent, child name) to child index, for lookups (iteration order never reaches output).
     pub index: std::collections::BTreeMap<(usize, String), usize>,
+    /// (scope, edge name) of every edge, so a new edge's unique name is found at once.
+    pub edge_names: std::collections::HashSet<(usize, String)>,
 }
 
 /// Where statements land: a node body or an edge body.
@@ -247,7 +249,7 @@ impl Tree {
     /// A tree holding only the network node.
     pub fn new() -> Self {
         let root = TNode::new(String::new(), None, Span::DUMMY);
-        Tree { nodes: vec![root], edges: vec![], index: Default::default() }
+        Tree { nodes: vec![root], edges: vec![], index: Default::default(), edge_names: Default::default() }
     }
 
     /// Full dotted path of a node.
