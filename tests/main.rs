@@ -7,6 +7,7 @@ mod docs;
 mod engines;
 mod examples;
 mod house;
+mod lang_budget;
 mod lang_builtins;
 mod lang_full;
 mod lang_model;

@@ -1,6 +1,8 @@
 //! The corpus of broken inputs: every `tests/ui/*.cdn` must fail with a coded, located
 //! diagnostic, rendered exactly as its golden `tests/ui/*.stderr` (review changes by eye;
-//! regenerate with `TENSILE_BLESS=1 cargo test --release ui`).
+//! regenerate with `TENSILE_BLESS=1 cargo test --release ui`). A line `# --limit NAME=VALUE`
+//! in an input lowers a loading budget for it, as the flag does, so a budget's error is met
+//! with a small input.
 
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -10,7 +12,12 @@ use tensile::source::SourceMap;
 
 fn diagnose(path: &Path) -> (SourceMap, Vec<Diagnostic>) {
     let mut map = SourceMap::new();
-    let net = match tensile::model::load_file(&mut map, path, &Default::default()) {
+    let mut opts = tensile::model::LoadOptions::default();
+    let text = std::fs::read_to_string(path).expect("readable");
+    for spec in text.lines().filter_map(|l| l.strip_prefix("# --limit ")) {
+        opts.limits.set(spec.trim()).expect("a valid --limit line");
+    }
+    let net = match tensile::model::load_file(&mut map, path, &opts) {
         Ok(n) => n,
         Err(ds) => return (map, ds),
     };

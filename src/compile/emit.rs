@@ -343,3 +343,46 @@ pub fn as_mul(e: &Expr) -> Option<(&Expr, &Expr)> {
         _ => None,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::ir::{Func, VarId};
+
+    fn emitted(e: &Expr) -> Vec<Instr> {
+        let (slots, states) = (vec![0, 1, 2], vec![u32::MAX; 3]);
+        let mut em = Emitter::new(&slots, &states, 3, 3);
+        let mut code = Vec::new();
+        em.expr_into(e, 2, &mut code);
+        code
+    }
+
+    /// A node shared k times is computed once, however often and however deep it is read.
+    #[test]
+    fn a_shared_node_is_emitted_once() {
+        let s = Expr::Call(Func::Sin, vec![Expr::Var(VarId(0))]);
+        let k = 5;
+        let mut sum = s.clone();
+        for _ in 1..k {
+            sum = Expr::Binary(BinOp::Add, sum, s.clone());
+        }
+        let code = emitted(&sum);
+        let sines = code.iter().filter(|i| matches!(i, Instr::Call1 { .. })).count();
+        assert_eq!((sines, code.len()), (1, k));
+        // 2^40 leaves written out; 40 products as a DAG.
+        let mut sq = Expr::Var(VarId(0));
+        for _ in 0..40 {
+            sq = Expr::Binary(BinOp::Mul, sq.clone(), sq);
+        }
+        assert_eq!(emitted(&sq).len(), 40);
+    }
+
+    /// Equal but distinct nodes are computed each time (identity, not structure, is shared),
+    /// so nothing is reordered.
+    #[test]
+    fn distinct_equal_nodes_are_computed_each() {
+        let s = || Expr::Call(Func::Sin, vec![Expr::Var(VarId(0))]);
+        let code = emitted(&Expr::Binary(BinOp::Add, s(), s()));
+        assert_eq!(code.len(), 3);
+    }
+}

@@ -45,10 +45,10 @@ impl Default for Limits {
         Limits {
             matrix_elements: 1_000_000,
             variables: 2_000_000,
-            expr_nodes: 10_000_000,
+            expr_nodes: 5_000_000,
             instructions: 10_000_000,
             edges: 1_000_000,
-            instances: 1_000_000,
+            instances: 200_000,
             includes: 10_000,
         }
     }
