@@ -4,8 +4,7 @@
 //! instances (`node "n{1:N}" : osc {}` with a five-line oscillator template), plain lines
 //! (`aK = K`) and one sum of N terms. Each is parsed, built and compiled as `tensile check`
 //! does; the report gives the time, the time per element (flat when loading is linear) and
-//! the ratio to the size before. The sum stops at 10k terms: its expression tree is still
-//! copied per level (quadratic; 100k terms takes minutes).
+//! the ratio to the size before (about 10x for 10x the size: loading is linear).
 
 use crate::model::LoadOptions;
 use crate::source::SourceMap;
@@ -22,8 +21,7 @@ pub fn load_bench(quick: bool) -> anyhow::Result<String> {
         [("template instances", instances), ("lines aK = K", lines), ("terms of one sum", sum)];
     for (name, make) in kinds {
         let mut before: Option<(usize, f64)> = None;
-        // A long sum still costs quadratic time (its tree is cloned per level): up to 10k.
-        for &n in sizes.iter().filter(|&&n| name != "terms of one sum" || n <= 10_000) {
+        for &n in sizes {
             let text = make(n);
             let secs = time_load(&text)?;
             let growth =

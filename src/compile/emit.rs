@@ -315,7 +315,11 @@ impl<'a> Emitter<'a> {
     /// roundings (IEEE addition is commutative, so `z + p` equals `p + z`).
     fn fused(&mut self, op: BinOp, a: &Expr, b: &Expr, code: &mut Vec<Instr>) -> Option<Instr> {
         const D: Slot = PLACEHOLDER;
-        let (kind, (x, y), z) = match (op, as_mul(a), as_mul(b)) {
+        // A product read more than once is computed once (into a pin) and added from there:
+        // the same two roundings, without computing its operands again.
+        let once = |e: &Expr| !e.is_shared() || self.uses.get(&e.id()).is_none_or(|&n| n <= 1);
+        let (ma, mb) = (as_mul(a).filter(|_| once(a)), as_mul(b).filter(|_| once(b)));
+        let (kind, (x, y), z) = match (op, ma, mb) {
             (BinOp::Add, Some(p), _) => (0, p, b),
             (BinOp::Add, None, Some(p)) => (0, p, a),
             (BinOp::Sub, Some(p), _) => (1, p, b),
