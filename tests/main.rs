@@ -9,6 +9,7 @@ mod examples;
 mod fuzz;
 mod fuzz_fixes;
 mod house;
+mod lang_budget;
 mod lang_builtins;
 mod lang_full;
 mod lang_model;
