@@ -82,14 +82,9 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     apply_params(map, &mut tree, &opts.params, &mut errors);
     // A template or a generated statement replayed per instance repeats the same diagnostic
     // at the same place: each is reported once.
-    let mut seen: Vec<Diagnostic> = Vec::new();
-    errors.retain(|d| {
-        let new = !seen.contains(d);
-        if new {
-            seen.push(d.clone());
-        }
-        new
-    });
+    // (Keyed by code, place and message, so thousands of errors cost linear time.)
+    let mut seen = std::collections::HashSet::new();
+    errors.retain(|d| seen.insert((d.code, d.span(), d.message.clone())));
     if !errors.is_empty() {
         return Err(errors);
     }
