@@ -312,7 +312,11 @@ fn golden_csv(
         Some((header, rows)) if rows.len() >= 2 => {
             let step = rows[1][0] - rows[0][0];
             let to = rows[rows.len() - 1][0];
-            (Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step).map_err(GoldenError)?, header[1..].to_vec())
+            (
+                Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step)
+                    .map_err(|m| GoldenError(format!("E717: {m}")))?,
+                header[1..].to_vec(),
+            )
         }
         _ => (
             annotated.ok_or_else(|| GoldenError(format!("{}: golden needs at least two rows", path.display())))?,

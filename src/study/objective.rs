@@ -134,7 +134,7 @@ impl Expression {
 
     /// The value over `fields` (a name missing there is NaN).
     pub fn eval(&self, fields: &Fields) -> f64 {
-        crate::ir::stack::deep(|| eval(&self.ast, fields))
+        eval(&self.ast, fields)
     }
 
     /// For a comparison `a <= b` / `a < b`: `a - b`; for `>=` / `>`: `b - a` (a positive
@@ -203,6 +203,10 @@ impl Objective {
 }
 
 fn check(e: &ExprAst, known: &[String]) -> Result<(), Diagnostic> {
+    crate::ir::stack::deep(|| check_one(e, known))
+}
+
+fn check_one(e: &ExprAst, known: &[String]) -> Result<(), Diagnostic> {
     let sub = |xs: &[&ExprAst]| xs.iter().try_for_each(|x| check(x, known));
     match &e.kind {
         ExprKind::Num(_) => Ok(()),
@@ -246,6 +250,10 @@ fn check(e: &ExprAst, known: &[String]) -> Result<(), Diagnostic> {
 }
 
 fn eval(e: &ExprAst, f: &Fields) -> f64 {
+    crate::ir::stack::deep(|| eval_one(e, f))
+}
+
+fn eval_one(e: &ExprAst, f: &Fields) -> f64 {
     match &e.kind {
         ExprKind::Num(v) => *v,
         ExprKind::Name(p) => {
