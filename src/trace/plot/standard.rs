@@ -129,8 +129,13 @@ pub fn columns(t: &Trace, opts: &ColumnPlot) -> Result<Figure, PlotError> {
         }
     }
     let faint_note = (opts.ys.len() > bright).then(|| format!("{} more", opts.ys.len() - bright));
+    // The switch is marked only inside the trace's time span (one far outside would stretch
+    // the axis past what a float can hold).
+    let span =
+        t.column("time").map(|c| c.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| (a.min(v), b.max(v))));
+    let inside = |p: f64| span.is_some_and(|(a, b)| p >= a && p <= b);
     let vlines = match (by_time, opts.phase_at) {
-        (true, Some(p)) if p.is_finite() => vec![(p, format!("t = {} s", num(p)))],
+        (true, Some(p)) if p.is_finite() && inside(p) => vec![(p, format!("t = {} s", num(p)))],
         _ => vec![],
     };
     let y_label = common_label(t, &opts.ys);
