@@ -369,15 +369,28 @@ fn an_installed_binary_runs_the_shipped_defaults_from_an_empty_folder() {
     let (bin, empty, data) = (root.join("prefix/bin"), root.join("empty"), root.join("data"));
     std::fs::create_dir_all(&bin).unwrap();
     std::fs::create_dir_all(&empty).unwrap();
-    std::fs::copy(env!("CARGO_BIN_EXE_tensile"), bin.join("tensile")).unwrap();
+    // Copied by a child process: a write handle opened here could be inherited by a
+    // process another test thread forks at that moment, and exec would then fail with
+    // ETXTBSY ("Text file busy").
+    let cp = Command::new("cp").arg(env!("CARGO_BIN_EXE_tensile")).arg(bin.join("tensile")).status();
+    assert!(cp.unwrap().success());
     let run = |args: &[&str]| {
-        Command::new(bin.join("tensile"))
-            .args(args)
-            .current_dir(&empty)
-            .env("TENSILE_DATA_DIR", &data)
-            .env_remove("TENSILE_PATH")
-            .output()
-            .unwrap()
+        let mut tries = 0;
+        loop {
+            let o = Command::new(bin.join("tensile"))
+                .args(args)
+                .current_dir(&empty)
+                .env("TENSILE_DATA_DIR", &data)
+                .env_remove("TENSILE_PATH")
+                .output();
+            match o {
+                Err(e) if e.kind() == std::io::ErrorKind::ExecutableFileBusy && tries < 50 => {
+                    tries += 1;
+                    std::thread::sleep(std::time::Duration::from_millis(100));
+                }
+                o => break o.unwrap(),
+            }
+        }
     };
     let o = run(&["sim", "--duration", "0.2", "-o", "out", "-q"]);
     assert!(o.status.success(), "{}", stderr(&o));
