@@ -295,3 +295,87 @@ fn a_failing_golden_leads_with_the_earliest_divergence() {
     assert!(first < x, "{all}");
     assert!(all.contains("2 of 1001 rows differ") && all.contains("1 of 1001 rows differ"), "{all}");
 }
+
+/// A study file running the reactive controller for `duration` s: 9 candidates × 3 headings.
+fn long_study(dir: &Path, duration: f64) -> std::path::PathBuf {
+    let text = std::fs::read_to_string("cdn/studies/reactive-gain.toml").unwrap();
+    let root = std::fs::canonicalize(".").unwrap();
+    let text = text
+        .replace("duration = 20.0", &format!("duration = {duration:?}"))
+        .replace("\"cdn/controllers/", &format!("\"{}/cdn/controllers/", root.display()))
+        .replace("\"models/", &format!("\"{}/models/", root.display()));
+    assert!(text.contains(&format!("duration = {duration:?}")), "the study's duration line moved");
+    let p = dir.join("long.toml");
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// SIGINT 2 s into a sweep of 27 runs: no new run starts, the runs in progress stop after
+/// their step and are not recorded, it exits 130 naming the journal, the manifest says
+/// incomplete and no results table claims to be the sweep's; `--resume` then gives the
+/// same results.csv, byte for byte, as a sweep never interrupted.
+#[test]
+fn an_interrupted_sweep_keeps_its_finished_runs() {
+    let dir = scratch("robust-signal-sweep");
+    let study = long_study(&dir, 60.0);
+    let (s, cut, whole) = (study.to_str().unwrap(), dir.join("cut"), dir.join("whole"));
+    let (code, err) =
+        interrupt(&["sweep", s, "-o", cut.to_str().unwrap(), "-j", "1"], std::time::Duration::from_secs(2));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("--resume"), "{err}");
+    let journal = std::fs::read_to_string(cut.join("results.partial.csv")).unwrap();
+    let kept = journal.lines().count() - 1;
+    assert!(kept < 27, "all {kept} runs finished within 2 s: the test no longer interrupts anything");
+    assert!(!journal.contains("interrupted"), "{journal}");
+    assert!(!cut.join("results.csv").exists());
+    assert_eq!(json(&cut.join("manifest.json"))["complete"], false);
+    let o = tensile(&["sweep", s, "-o", cut.to_str().unwrap(), "-j", "2", "--resume"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&format!("{kept} resumed")), "{}", stderr(&o));
+    let o = tensile(&["sweep", s, "-o", whole.to_str().unwrap(), "-j", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let a = std::fs::read_to_string(cut.join("results.csv")).unwrap();
+    assert_eq!(a, std::fs::read_to_string(whole.join("results.csv")).unwrap());
+    assert_eq!(a.lines().count(), 28);
+}
+
+/// SIGINT during the first generation of an optimisation: exit 130, and nothing claims to
+/// be a result.
+#[test]
+fn an_interrupted_optimisation_exits_130() {
+    let dir = scratch("robust-signal-optimize");
+    let study = long_study(&dir, 200.0);
+    let out = dir.join("out");
+    let args = ["optimize", study.to_str().unwrap(), "-o", out.to_str().unwrap(), "-j", "2", "--budget", "40"];
+    let (code, err) = interrupt(&args, std::time::Duration::from_secs(2));
+    assert_eq!(code, Some(130), "{err}");
+    assert!(err.contains("before the first generation finished"), "{err}");
+    assert!(!out.join("best.toml").exists() && !out.join("history.csv").exists());
+}
+
+/// `--limit` reaches every command that loads a controller: sim, test, sweep and check.
+#[test]
+fn limits_apply_to_every_command_that_loads_a_network() {
+    let dir = scratch("robust-limits");
+    let study = long_study(&dir, 1.0);
+    let out = dir.join("o");
+    let o = out.to_str().unwrap();
+    for args in [
+        vec!["sim", "--duration", "0.1", "-o", o, "-q", "--limit", "variables=10"],
+        vec!["check", "cdn/controllers/reactive.cdn", "--limit", "variables=10"],
+        vec!["sweep", study.to_str().unwrap(), "-o", o, "--limit", "variables=10"],
+        vec!["test", "cdn/controllers/reactive.cdn", "--limit", "variables=10"],
+    ] {
+        let r = tensile(&args);
+        assert_eq!(r.status.code(), Some(1), "{args:?}: {}", stderr(&r));
+        assert!(
+            stderr(&r).contains("E281") && stderr(&r).contains("`--limit variables=N`"),
+            "{args:?}: {}",
+            stderr(&r)
+        );
+    }
+    let r = tensile(&["sim", "--duration", "0.1", "-o", o, "-q", "--limit", "variables=nine"]);
+    assert_eq!(r.status.code(), Some(2), "{}", stderr(&r));
+    let r = tensile(&["sim", "--duration", "0.1", "-o", o, "-q", "--limit", "variables=1000"]);
+    assert!(r.status.success(), "{}", stderr(&r));
+}

@@ -289,7 +289,9 @@ impl Sim {
             };
             let spec = base.overlay(&overlay);
             let controller = match &spec.controller {
-                Some(path) => Some(Arc::new(Controller::load(path, &spec.defines, &spec.split_params().1)?)),
+                Some(path) => {
+                    Some(Arc::new(Controller::load_within(path, &spec.defines, &spec.split_params().1, spec.limits)?))
+                }
                 None => None,
             };
             let mut sim = Sim { spec, controller, warnings: Vec::new() };

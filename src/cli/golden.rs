@@ -32,6 +32,9 @@ pub struct TestArgs {
     /// The engine.
     #[command(flatten)]
     pub engine: super::EngineOpt,
+    /// The loading budgets.
+    #[command(flatten)]
+    pub limit: super::LimitOpt,
 }
 
 /// Runs `tensile test`.
@@ -47,8 +50,16 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
         collect(p, &mut files)?;
     }
     let engine = a.engine.engine(r);
-    let opts =
-        golden::Options { bless: a.bless, rtol: a.rtol, atol: a.atol, seed: a.seed, model: a.model.clone(), engine };
+    let limits = a.limit.limits()?;
+    let opts = golden::Options {
+        bless: a.bless,
+        rtol: a.rtol,
+        atol: a.atol,
+        seed: a.seed,
+        model: a.model.clone(),
+        engine,
+        limits,
+    };
     let (mut passed, mut failed, mut skipped) = (0, 0, 0);
     for f in &files {
         // `--bless` creates new goldens only for files named on the command line; inside

@@ -175,10 +175,30 @@ pub struct ModelOpts {
     /// Override a variable's value: `-p osc.mu=0.5` (an expression, as in the file).
     #[arg(short = 'p', long = "param", value_name = "NODE.VAR=VALUE")]
     pub params: Vec<String>,
+    /// The loading budgets.
+    #[command(flatten)]
+    pub limit: LimitOpt,
+}
+
+/// The `--limit` option of the commands that load networks.
+#[derive(clap::Args, Debug, Clone, Default)]
+pub struct LimitOpt {
     /// Raise or lower a loading budget: `--limit matrix_elements=1e7` (repeatable; the
     /// budgets and their defaults are in docs/cli.md).
     #[arg(long = "limit", value_name = "NAME=VALUE")]
     pub limits: Vec<String>,
+}
+
+impl LimitOpt {
+    /// The default budgets with the overrides laid over, or a usage error.
+    pub fn limits(&self) -> anyhow::Result<crate::model::Limits> {
+        limits(&self.limits)
+    }
+
+    /// The budgets when any is given (an overlay on a spec's), or a usage error.
+    pub fn overlay(&self) -> anyhow::Result<Option<crate::model::Limits>> {
+        Ok(if self.limits.is_empty() { None } else { Some(self.limits()?) })
+    }
 }
 
 impl ModelOpts {
@@ -188,7 +208,7 @@ impl ModelOpts {
         let mut opts = crate::session::controller::load_options(&defines, &self.params)
             .map_err(|d| anyhow::Error::new(UsageError::new(d.message)))?;
         opts.defines = defines;
-        opts.limits = limits(&self.limits)?;
+        opts.limits = self.limit.limits()?;
         Ok(opts)
     }
 }

@@ -75,6 +75,9 @@ pub struct SimArgs {
     /// The engine.
     #[command(flatten)]
     pub engine: super::EngineOpt,
+    /// The loading budgets.
+    #[command(flatten)]
+    pub limit: super::LimitOpt,
 }
 
 /// `tensile ports`.
@@ -112,6 +115,7 @@ impl SimArgs {
                 n => n,
             },
             engine: self.engine.engine.as_deref().and_then(crate::integrate::Engine::parse),
+            limits: self.limit.overlay()?,
         })
     }
 
@@ -169,7 +173,7 @@ pub fn sim(args: &SimArgs, r: &Reporter) -> anyhow::Result<()> {
     }
     let trace_path = out.write_run(&outcome, &manifest, &scene, streamed.as_deref(), &planned_outputs(&spec))?;
     if let Some(t) = outcome.interrupted {
-        return Err(super::signal::Interrupted(t, out.path().display().to_string()).into());
+        return Err(super::signal::Interrupted::at(t, out.path()).into());
     }
     if let Some(f) = &outcome.failure {
         eprintln!("note: the rows up to the failure are in {}", trace_path.display());

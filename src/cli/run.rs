@@ -77,7 +77,7 @@ pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
         Ok(Ended::Interrupted(t)) => {
             let p = partial_path(&a.output);
             out.finish(&p)?;
-            Err(super::signal::Interrupted(t, p.display().to_string()).into())
+            Err(super::signal::Interrupted::at(t, &p).into())
         }
         Err(d) => {
             r.diagnostics(&map, &[d]);

@@ -23,7 +23,7 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
                 std::process::exit(EXIT_INTERRUPTED);
             }
             eprintln!(
-                "\ntensile: interrupted; stopping after this step and writing what the run has (again to quit at once)"
+                "\ntensile: interrupted; finishing the step (or the study's runs) in progress and writing what is done (again to quit at once)"
             );
         });
         flag
@@ -31,7 +31,15 @@ pub fn interrupt_flag() -> Arc<AtomicBool> {
     .clone()
 }
 
-/// The error that ends an interrupted command (exit code [`EXIT_INTERRUPTED`]).
+/// The error that ends an interrupted command (exit code [`EXIT_INTERRUPTED`]): what was
+/// kept and where.
 #[derive(Debug, thiserror::Error)]
-#[error("interrupted at t = {0:.3} s; the run so far is in {1}")]
-pub struct Interrupted(pub f64, pub String);
+#[error("interrupted {0}")]
+pub struct Interrupted(pub String);
+
+impl Interrupted {
+    /// A run stopped at `t` seconds whose output so far is at `path`.
+    pub fn at(t: f64, path: &std::path::Path) -> Interrupted {
+        Interrupted(format!("at t = {t:.3} s; the run so far is in {}", path.display()))
+    }
+}

@@ -35,6 +35,9 @@ pub struct SweepArgs {
     /// The engine.
     #[command(flatten)]
     pub engine: super::EngineOpt,
+    /// The loading budgets of the controller.
+    #[command(flatten)]
+    pub limit: super::LimitOpt,
 }
 
 /// `tensile optimize`.
@@ -60,6 +63,9 @@ pub struct OptimizeArgs {
     /// The engine.
     #[command(flatten)]
     pub engine: super::EngineOpt,
+    /// The loading budgets of the controller.
+    #[command(flatten)]
+    pub limit: super::LimitOpt,
 }
 
 fn parse_shard(s: &str) -> Result<(usize, usize), String> {
@@ -124,6 +130,8 @@ pub fn sweep(a: &SweepArgs, r: &Reporter) -> anyhow::Result<i32> {
         shard: a.shard,
         command_line: command_line(),
         engine: a.engine.engine(r),
+        limits: a.limit.limits()?,
+        stop: Some(super::signal::interrupt_flag()),
     };
     let mut pb: Option<Option<ProgressBar>> = None;
     let mut best: Option<f64> = None;
@@ -142,6 +150,16 @@ pub fn sweep(a: &SweepArgs, r: &Reporter) -> anyhow::Result<i32> {
     .map_err(|f| r.failed(f))?;
     if let Some(Some(b)) = pb {
         b.finish_and_clear();
+    }
+    if rep.interrupted {
+        let msg = format!(
+            "after {} of the sweep's runs ({} failed); they are in {}/{} and `--resume` runs the rest",
+            rep.runs,
+            rep.failed,
+            rep.out.display(),
+            study::results::JOURNAL
+        );
+        return Err(super::signal::Interrupted(msg).into());
     }
     report_sweep(r, &study, &rep, "wrote");
     Ok(0)
@@ -172,7 +190,10 @@ pub fn optimize(a: &OptimizeArgs, r: &Reporter) -> anyhow::Result<i32> {
         seed: a.seed,
         command_line: command_line(),
         engine: a.engine.engine(r),
+        limits: a.limit.limits()?,
+        stop: Some(super::signal::interrupt_flag()),
     };
+    let stop = super::signal::interrupt_flag();
     let mut pb: Option<Option<ProgressBar>> = None;
     let rep = study::optimize(&study, &opts, |p| {
         let b = pb.get_or_insert_with(|| bar(r, p.budget));
@@ -181,10 +202,26 @@ pub fn optimize(a: &OptimizeArgs, r: &Reporter) -> anyhow::Result<i32> {
             b.set_position(p.evaluations as u64);
             b.set_message(format!("best {:.4}, generation runs {}/{}", p.best.score, p.runs.0, p.runs.1));
         }
-    })
-    .map_err(|f| r.failed(f))?;
+    });
     if let Some(Some(b)) = pb {
         b.finish_and_clear();
+    }
+    let rep = match rep {
+        Err(f) if f.code() == Some("E728") && stop.load(std::sync::atomic::Ordering::SeqCst) => {
+            return Err(
+                super::signal::Interrupted("before the first generation finished; nothing was kept".into()).into()
+            )
+        }
+        other => other.map_err(|f| r.failed(f))?,
+    };
+    if rep.interrupted {
+        let msg = format!(
+            "after {} generations ({} candidates; the generation in progress is dropped); {} holds them and `--resume` continues",
+            rep.generations,
+            rep.evaluations,
+            rep.out.display()
+        );
+        return Err(super::signal::Interrupted(msg).into());
     }
     let holdout = rep.holdout.map_or_else(String::new, |h| format!(", held out {h}"));
     let resumed = if rep.resumed { " (resumed)" } else { "" };

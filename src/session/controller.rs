@@ -40,9 +40,20 @@ impl Controller {
     /// Loads `path` (located on the data search path) with `defines` and the controller's
     /// `params` overrides (`node.var=value`).
     pub fn load(path: &Path, defines: &[(String, String)], params: &[String]) -> Result<Controller, Failed> {
+        Controller::load_within(path, defines, params, crate::model::Limits::default())
+    }
+
+    /// [`Controller::load`] under the loading budgets `limits`.
+    pub fn load_within(
+        path: &Path,
+        defines: &[(String, String)],
+        params: &[String],
+        limits: crate::model::Limits,
+    ) -> Result<Controller, Failed> {
         let path = super::data::locate(path);
         let mut sources = SourceMap::new();
-        let opts = load_options(defines, params).map_err(|d| Failed::usage(d))?;
+        let mut opts = load_options(defines, params).map_err(|d| Failed::usage(d))?;
+        opts.limits = limits;
         let net = match crate::model::load_file(&mut sources, &path, &opts) {
             Ok(n) => n,
             Err(ds) => return Err(Failed::new(sources, ds)),

@@ -37,6 +37,8 @@ pub struct Options {
     pub model: PathBuf,
     /// The engine every network runs on.
     pub engine: crate::integrate::Engine,
+    /// The loading budgets of every network.
+    pub limits: crate::model::Limits,
 }
 
 impl Default for Options {
@@ -48,6 +50,7 @@ impl Default for Options {
             seed: super::spec::DEFAULT_SEED,
             model: PathBuf::from(super::data::DEFAULT_MODEL),
             engine: crate::integrate::Engine::default(),
+            limits: crate::model::Limits::default(),
         }
     }
 }
@@ -79,8 +82,12 @@ fn is_controller(net: &Network) -> bool {
 }
 
 /// Loads and compiles a network with the shipped library on its include path.
-fn load_and_compile(map: &mut SourceMap, f: &Path) -> Result<(Network, Program), Vec<crate::diagnostic::Diagnostic>> {
-    let opts = crate::model::LoadOptions { library: super::controller::library_dirs(), ..Default::default() };
+fn load_and_compile(
+    map: &mut SourceMap,
+    f: &Path,
+    limits: crate::model::Limits,
+) -> Result<(Network, Program), Vec<crate::diagnostic::Diagnostic>> {
+    let opts = crate::model::LoadOptions { library: super::controller::library_dirs(), limits, ..Default::default() };
     let net = crate::model::load_file(map, f, &opts)?;
     let program = crate::compile::compile(&net)?;
     Ok((net, program))
@@ -100,6 +107,7 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
         model: a.model.clone(),
         rand_seed: Some(a.seed),
         engine: a.engine,
+        limits: a.limits,
         check_requires: false,
         ..SimSpec::controller(f)
     };
@@ -145,7 +153,7 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
     }
     let a = &Options { bless: a.bless && (named || golden_path(f).exists()), model: a.model.clone(), ..*a };
     let mut map = SourceMap::new();
-    let (net, program) = match load_and_compile(&mut map, f) {
+    let (net, program) = match load_and_compile(&mut map, f, a.limits) {
         Ok(x) => x,
         Err(ds) => return Ok(Verdict::Broken(Failed::new(map, ds))),
     };

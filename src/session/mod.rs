@@ -83,6 +83,11 @@ impl Failed {
         render(&self.sources, &self.diagnostics, color)
     }
 
+    /// The code of the first error, if any.
+    pub fn code(&self) -> Option<&str> {
+        self.diagnostics.iter().find(|d| d.severity == Severity::Error).map(|d| &*d.code)
+    }
+
     /// The number of errors (warnings not counted).
     pub fn errors(&self) -> usize {
         self.diagnostics.iter().filter(|d| d.severity == Severity::Error).count()

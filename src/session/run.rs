@@ -127,7 +127,7 @@ impl Session {
     pub fn new(spec: &SimSpec) -> Result<Session, Failed> {
         let split = spec.split_params();
         let controller = match &spec.controller {
-            Some(path) => Some(Arc::new(Controller::load(path, &spec.defines, &split.1)?)),
+            Some(path) => Some(Arc::new(Controller::load_within(path, &spec.defines, &split.1, spec.limits)?)),
             None => None,
         };
         Session::start(spec, controller, split)

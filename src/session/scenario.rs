@@ -446,6 +446,7 @@ impl Scenario {
             title: self.title.clone(),
             record: super::record::Record::default(),
             check_requires: true,
+            limits: crate::model::Limits::default(),
         }
     }
 }

@@ -55,6 +55,8 @@ pub struct SimSpec {
     /// golden traces, which pin a controller's run on the reference model whatever it needs,
     /// turn it off.
     pub check_requires: bool,
+    /// The loading budgets of the controller network (`--limit NAME=VALUE`).
+    pub limits: crate::model::Limits,
 }
 
 /// The files a run asks for beyond the trace, summary and manifest.
@@ -86,6 +88,7 @@ impl Default for SimSpec {
             record: super::record::Record::default(),
             engine: crate::integrate::Engine::default(),
             check_requires: true,
+            limits: crate::model::Limits::default(),
         }
     }
 }
@@ -121,6 +124,8 @@ pub struct Overlay {
     pub record_every: Option<u32>,
     /// Replaces the engine.
     pub engine: Option<crate::integrate::Engine>,
+    /// Replaces the loading budgets.
+    pub limits: Option<crate::model::Limits>,
 }
 
 impl SimSpec {
@@ -164,6 +169,7 @@ impl SimSpec {
             self.record.every = every.max(1);
         }
         self.engine = o.engine.unwrap_or(self.engine);
+        self.limits = o.limits.unwrap_or(self.limits);
         self
     }
 

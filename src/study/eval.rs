@@ -15,7 +15,7 @@ use crate::session::{Controller, Failed, Overlay, Session, SimSpec};
 use crate::trace::Trace;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{mpsc, Arc, Mutex};
 
 /// How a run ended.
@@ -27,6 +27,8 @@ pub enum Status {
     Failed,
     /// It could not start (a candidate value the model or controller rejects).
     Error,
+    /// A signal stopped it: not a result (never written to a table or a journal).
+    Interrupted,
 }
 
 impl Status {
@@ -36,6 +38,7 @@ impl Status {
             Status::Ok => "ok",
             Status::Failed => "failed",
             Status::Error => "error",
+            Status::Interrupted => "interrupted",
         }
     }
 
@@ -82,6 +85,8 @@ pub struct Evaluator<'a> {
     controllers: Mutex<BTreeMap<(Vec<(String, String)>, Vec<String>), Arc<Controller>>>,
     /// Where traces go (None: no trace is recorded).
     pub traces: Option<PathBuf>,
+    /// Once set, every run in progress stops after its current step (as [`Status::Interrupted`]).
+    stop: Option<Arc<AtomicBool>>,
 }
 
 /// Most controllers kept loaded at once (a study over controller overrides loads one per candidate).
@@ -93,12 +98,24 @@ impl<'a> Evaluator<'a> {
         let mut base = study.base.spec();
         base.outputs = Default::default();
         base.record = crate::session::Record::none();
-        Evaluator { study, base, controllers: Mutex::new(BTreeMap::new()), traces: None }
+        Evaluator { study, base, controllers: Mutex::new(BTreeMap::new()), traces: None, stop: None }
     }
 
     /// The evaluator with every run on `engine`.
     pub fn with_engine(mut self, engine: crate::integrate::Engine) -> Evaluator<'a> {
         self.base.engine = engine;
+        self
+    }
+
+    /// The evaluator whose runs stop after their current step once `stop` is set.
+    pub fn with_stop(mut self, stop: Option<Arc<AtomicBool>>) -> Evaluator<'a> {
+        self.stop = stop;
+        self
+    }
+
+    /// The evaluator with every controller loaded under the budgets `limits`.
+    pub fn with_limits(mut self, limits: crate::model::Limits) -> Evaluator<'a> {
+        self.base.limits = limits;
         self
     }
 
@@ -126,7 +143,7 @@ impl<'a> Evaluator<'a> {
         let c = match cached {
             Some(c) => c,
             None => {
-                let c = Arc::new(Controller::load(path, &spec.defines, &params)?);
+                let c = Arc::new(Controller::load_within(path, &spec.defines, &params, spec.limits)?);
                 let mut cache = self.controllers.lock().unwrap_or_else(|e| e.into_inner());
                 if cache.len() >= CACHE {
                     cache.clear();
@@ -173,6 +190,9 @@ impl<'a> Evaluator<'a> {
         };
         let outcome = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
             self.session(&spec).map(|mut s| {
+                if let Some(flag) = &self.stop {
+                    s.stop_when(flag.clone());
+                }
                 s.run();
                 s.finish()
             })
@@ -189,6 +209,11 @@ impl<'a> Evaluator<'a> {
                     rec.code = d.code.to_string();
                     rec.message = d.message.clone();
                 }
+            }
+            Ok(Ok(out)) if out.interrupted.is_some() => {
+                rec.status = Status::Interrupted;
+                rec.code = "E130".into();
+                rec.message = "interrupted".into();
             }
             Ok(Ok(out)) => {
                 let mut fields = summary_fields(&out.summary);
@@ -257,7 +282,20 @@ pub fn spec_of(base: &SimSpec, dims: &[Dimension], values: &[String], cond: &Con
 /// Runs `f` on `jobs` threads for every index in `items`, calling `done` on the calling
 /// thread as each finishes (in completion order), and returns the results in the order of
 /// `items`.
-pub fn map<R: Send>(jobs: usize, items: &[usize], f: impl Fn(usize) -> R + Sync, mut done: impl FnMut(&R)) -> Vec<R> {
+pub fn map<R: Send>(jobs: usize, items: &[usize], f: impl Fn(usize) -> R + Sync, done: impl FnMut(&R)) -> Vec<R> {
+    map_until(jobs, items, None, f, done)
+}
+
+/// [`map`] that starts no new item once `stop` is set: the items in progress finish, and
+/// the results of those that ran are returned in the order of `items` (fewer than `items`
+/// when it stopped early).
+pub fn map_until<R: Send>(
+    jobs: usize,
+    items: &[usize],
+    stop: Option<&AtomicBool>,
+    f: impl Fn(usize) -> R + Sync,
+    mut done: impl FnMut(&R),
+) -> Vec<R> {
     let jobs = jobs.clamp(1, items.len().max(1));
     let next = AtomicUsize::new(0);
     let mut out: Vec<Option<R>> = (0..items.len()).map(|_| None).collect();
@@ -267,6 +305,9 @@ pub fn map<R: Send>(jobs: usize, items: &[usize], f: impl Fn(usize) -> R + Sync,
             let tx = tx.clone();
             let (next, f) = (&next, &f);
             s.spawn(move || loop {
+                if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                    break;
+                }
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 if k >= items.len() {
                     break;
@@ -282,7 +323,7 @@ pub fn map<R: Send>(jobs: usize, items: &[usize], f: impl Fn(usize) -> R + Sync,
             out[k] = Some(r);
         }
     });
-    out.into_iter().map(|r| r.expect("every item ran")).collect()
+    out.into_iter().flatten().collect()
 }
 
 /// The number of jobs when none is given: every core.

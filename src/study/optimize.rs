@@ -12,7 +12,7 @@
 //! the held-out conditions) and `manifest.json`.
 
 use super::cmaes::Cmaes;
-use super::eval::{map, spec_of, Evaluator, Record, Status};
+use super::eval::{map, map_until, spec_of, Evaluator, Record, Status};
 use super::file::{Start, Study};
 use super::results::{self, bad_folder, num};
 use super::space::Rng;
@@ -39,6 +39,11 @@ pub struct OptimizeOptions {
     pub command_line: Vec<String>,
     /// The engine of every run.
     pub engine: crate::integrate::Engine,
+    /// The loading budgets of the controller.
+    pub limits: crate::model::Limits,
+    /// Once set (by a signal), no new run starts: the runs in progress finish, what is done
+    /// is kept, and the report says it was interrupted.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// One candidate of the history.
@@ -95,6 +100,9 @@ pub struct OptimizeReport {
     pub holdout: Option<f64>,
     /// Whether it continued a checkpoint.
     pub resumed: bool,
+    /// Whether a signal stopped it: the generation in progress is dropped, and the files
+    /// are those of the last whole generation (`--resume` continues from its checkpoint).
+    pub interrupted: bool,
 }
 
 const CHECKPOINT: &str = "checkpoint.json";
@@ -131,7 +139,7 @@ pub fn optimize(
 ) -> Result<OptimizeReport, Failed> {
     let seed = opts.seed.unwrap_or(study.optimize.seed);
     let budget = opts.budget.unwrap_or(study.optimize.budget);
-    let ev = Evaluator::new(study).with_engine(opts.engine);
+    let ev = Evaluator::new(study).with_engine(opts.engine).with_limits(opts.limits).with_stop(opts.stop.clone());
     let x0 = start(study, seed);
     ev.preflight(&ev.values(&x0), &study.conditions[0])?;
     std::fs::create_dir_all(&opts.out).map_err(|e| bad_folder(&opts.out, e))?;
@@ -144,6 +152,7 @@ pub fn optimize(
         }
     };
     let per = study.conditions.len();
+    let mut interrupted = false;
     while cp.history.len() + cp.es.lambda <= budget && !cp.es.converged(1e-12) {
         let g = cp.es.generation;
         let points: Vec<Vec<f64>> =
@@ -153,9 +162,10 @@ pub fn optimize(
         let items: Vec<usize> = (0..points.len() * per).collect();
         let mut finished = 0;
         let best_before = best_of(study, &cp.history).cloned();
-        let records = map(
+        let records = map_until(
             opts.jobs,
             &items,
+            opts.stop.as_deref(),
             |k| ev.run(first + k / per, k % per, &values[k / per]),
             |_| {
                 finished += 1;
@@ -164,6 +174,10 @@ pub fn optimize(
                 }
             },
         );
+        if records.len() < items.len() || records.iter().any(|r| r.status == Status::Interrupted) {
+            interrupted = true;
+            break;
+        }
         let gen: Vec<Evaluated> = records
             .chunks(per)
             .zip(points.iter().zip(&values))
@@ -177,6 +191,9 @@ pub fn optimize(
         let best = best_of(study, &cp.history).expect("a generation was evaluated");
         progress(&Progress { evaluations: cp.history.len(), budget, best, runs: (items.len(), items.len()) });
     }
+    if interrupted {
+        return interrupted_report(study, opts, &cp, resumed);
+    }
     if cp.history.is_empty() {
         return Err(Failed::message(
             "E723",
@@ -186,6 +203,9 @@ pub fn optimize(
     write_generation(study, &opts.out, &cp)?;
     let best = best_of(study, &cp.history).expect("not empty").clone();
     let holdout = holdout(study, &ev, &best, &opts.out, opts.jobs)?;
+    if opts.stop.as_ref().is_some_and(|s| s.load(std::sync::atomic::Ordering::SeqCst)) {
+        return interrupted_report(study, opts, &cp, resumed);
+    }
     write_best(study, &opts.out, &best, holdout)?;
     write_manifest(study, opts, &cp, &best, holdout, seed, budget)?;
     Ok(OptimizeReport {
@@ -195,6 +215,28 @@ pub fn optimize(
         best,
         holdout,
         resumed,
+        interrupted: false,
+    })
+}
+
+/// The report of an optimisation a signal stopped (E728 before any generation finished).
+fn interrupted_report(
+    study: &Study,
+    opts: &OptimizeOptions,
+    cp: &Checkpoint,
+    resumed: bool,
+) -> Result<OptimizeReport, Failed> {
+    let Some(best) = best_of(study, &cp.history) else {
+        return Err(Failed::message("E728", "interrupted before the first generation finished; nothing to keep"));
+    };
+    Ok(OptimizeReport {
+        out: opts.out.clone(),
+        generations: cp.es.generation,
+        evaluations: cp.history.len(),
+        best: best.clone(),
+        holdout: None,
+        resumed,
+        interrupted: true,
     })
 }
 
@@ -297,6 +339,9 @@ fn holdout(study: &Study, ev: &Evaluator, best: &Evaluated, out: &Path, jobs: us
     let per = study.holdout.len();
     let items: Vec<usize> = (0..per).collect();
     let rs: Vec<Record> = map(jobs, &items, |j| ev.run_under(0, j, &study.holdout[j], per, &best.values), |_| {});
+    if rs.iter().any(|r| r.status == Status::Interrupted) {
+        return Ok(None);
+    }
     let names: Vec<String> = study.holdout.iter().map(|c| c.name.clone()).collect();
     let text = results::csv_text(&results::header(study), rs.iter().map(|r| results::row(r, &names)));
     write_atomic(&out.join("holdout.csv"), &text).map_err(|e| bad_folder(out, e))?;

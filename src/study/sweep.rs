@@ -7,7 +7,7 @@
 //! (rows in run order: the same bytes for any number of jobs, and a merge of all shards is
 //! the unsharded sweep), and merging shard folders.
 
-use super::eval::{map, Evaluator, Record};
+use super::eval::{map_until, Evaluator, Record};
 use super::file::{Design, Study};
 use super::results::{self, bad_folder, CandidateRow, Journal};
 use super::space;
@@ -33,6 +33,11 @@ pub struct SweepOptions {
     pub command_line: Vec<String>,
     /// The engine of every run.
     pub engine: crate::integrate::Engine,
+    /// The loading budgets of the controller.
+    pub limits: crate::model::Limits,
+    /// Once set (by a signal), no new run starts: the runs in progress finish, what is done
+    /// is kept, and the report says it was interrupted.
+    pub stop: Option<std::sync::Arc<std::sync::atomic::AtomicBool>>,
 }
 
 /// What a sweep did.
@@ -50,6 +55,9 @@ pub struct SweepReport {
     pub candidates: usize,
     /// The best candidate: values and score.
     pub best: Option<(Vec<String>, f64)>,
+    /// Whether a signal stopped it before every run was done (the journal keeps the runs
+    /// done; `--resume` continues).
+    pub interrupted: bool,
 }
 
 /// A run finished.
@@ -84,7 +92,7 @@ pub fn sweep(study: &Study, opts: &SweepOptions, mut progress: impl FnMut(&Progr
     let mine: Vec<usize> = (0..points.len()).filter(|i| i % n == k - 1).collect();
     let names: Vec<String> = study.conditions.iter().map(|c| c.name.clone()).collect();
     let per = names.len();
-    let mut ev = Evaluator::new(study).with_engine(opts.engine);
+    let mut ev = Evaluator::new(study).with_engine(opts.engine).with_limits(opts.limits).with_stop(opts.stop.clone());
     let values: Vec<Vec<String>> = points.iter().map(|p| ev.values(p)).collect();
     if let Some(&first) = mine.first() {
         ev.preflight(&values[first], &study.conditions[0])?;
@@ -113,11 +121,15 @@ pub fn sweep(study: &Study, opts: &SweepOptions, mut progress: impl FnMut(&Progr
     let total = mine.len() * per;
     let mut count = resumed;
     let mut write_error = None;
-    let fresh = map(
+    let fresh = map_until(
         opts.jobs,
         &todo,
+        opts.stop.as_deref(),
         |run| ev.run(run / per, run % per, &values[run / per]),
         |r| {
+            if r.status == super::eval::Status::Interrupted {
+                return;
+            }
             count += 1;
             if let Err(e) = journal.append(r, &names) {
                 write_error.get_or_insert(e);
@@ -128,7 +140,16 @@ pub fn sweep(study: &Study, opts: &SweepOptions, mut progress: impl FnMut(&Progr
     if let Some(e) = write_error {
         return Err(bad_folder(&jpath, e));
     }
+    let fresh: Vec<Record> = fresh.into_iter().filter(|r| r.status != super::eval::Status::Interrupted).collect();
+    let interrupted = fresh.len() < todo.len();
     done.extend(fresh.into_iter().map(|r| (r.run, r)));
+    if interrupted {
+        // The journal stays for `--resume`; no table claims to be the sweep's.
+        let runs = done.len();
+        let failed = done.values().filter(|r| r.status != super::eval::Status::Ok).count();
+        let candidates = points.len();
+        return Ok(SweepReport { out: opts.out.clone(), runs, resumed, failed, candidates, best: None, interrupted });
+    }
     let report = finish(study, opts, &opts.out, &done, points.len(), resumed)?;
     let _ = std::fs::remove_file(&jpath);
     Ok(report)
@@ -177,6 +198,7 @@ fn finish(
         failed: done.values().filter(|r| r.status != super::eval::Status::Ok).count(),
         candidates: rows.len(),
         best: best.map(|b| (b.values.clone(), b.score)),
+        interrupted: false,
     })
 }
 
