@@ -48,7 +48,7 @@ pub struct Builder<'m> {
     pub(super) includes: Vec<PathBuf>,
     pub(super) include_names: Vec<String>,
     pub(super) required: Vec<PathBuf>,
-    pub(super) errors: Vec<Diagnostic>,
+    pub(super) errors: super::errors::Errors,
     pub(super) method: Option<Method>,
     pub(super) net_doc: Vec<String>,
     pub(super) inputs: Vec<crate::model::network::FileInput>,
@@ -69,6 +69,8 @@ pub struct Builder<'m> {
     pub limits: super::limits::Limits,
     /// Template applications so far (the `instances` budget) and include pastes (`includes`).
     pub(super) instances: u64,
+    /// Statements replayed so far (the `statements` budget).
+    pub(super) statements: u64,
     pub(super) pastes: u64,
 }
 
@@ -126,7 +128,7 @@ impl<'m> Builder<'m> {
             includes: Vec::new(),
             include_names: Vec::new(),
             required: Vec::new(),
-            errors: Vec::new(),
+            errors: super::errors::Errors::default(),
             method: None,
             net_doc: Vec::new(),
             inputs: Vec::new(),
@@ -138,6 +140,7 @@ impl<'m> Builder<'m> {
             template_prefix: Vec::new(),
             limits: Default::default(),
             instances: 0,
+            statements: 0,
             pastes: 0,
         }
     }
@@ -183,13 +186,29 @@ impl<'m> Builder<'m> {
     /// Replays statements into a node body or an edge body.
     pub fn items(&mut self, items: &[Item], t: Target) {
         self.frames.push(Vec::new());
+        self.errors.enter(t);
         for item in items {
             self.item(item, t);
         }
+        self.errors.leave();
         self.frames.pop();
     }
 
+    /// Counts one statement against the `statements` budget; E286 (once) when over.
+    fn statement_budget(&mut self, span: crate::source::Span) -> bool {
+        self.statements += 1;
+        let limit = self.limits.statements;
+        if self.statements == limit + 1 {
+            let d = super::limits::exceeded("statements", "statements replayed", self.statements, limit, span);
+            self.errors.push(d);
+        }
+        self.statements <= limit
+    }
+
     pub(super) fn item(&mut self, item: &Item, t: Target) {
+        if !self.statement_budget(item.span) {
+            return;
+        }
         match (&item.kind, t) {
             (ItemKind::Node(d), Target::Node(n)) => self.node(d, n, &item.doc),
             (ItemKind::Object(d), _) => self.object(d, t),

@@ -14,6 +14,26 @@ use crate::syntax::ast::{ExprAst, ExprKind, Text};
 /// Most names one generator may produce.
 pub const MAX_EXPANSION: usize = 100_000;
 
+/// Most bytes the names of one expansion may hold together (their texts and groups), so a
+/// generator in a long text cannot exhaust memory before its names are counted.
+pub const MAX_EXPANSION_BYTES: usize = 64 << 20;
+
+/// E204 for an expansion whose names would hold more than [`MAX_EXPANSION_BYTES`].
+fn too_large(bytes: usize, span: Span) -> Diagnostic {
+    Diagnostic::error(
+        "E204",
+        format!("generator expands to {bytes} bytes of names (limit {MAX_EXPANSION_BYTES})"),
+        span,
+    )
+    .label("too much text")
+    .hint("a generator in a long text repeats the whole text once per name")
+}
+
+/// The bytes a piece holds.
+fn piece_bytes(p: &Piece) -> usize {
+    p.0.len() + p.1.iter().map(String::len).sum::<usize>() + 8 * p.2.len()
+}
+
 /// One result of expanding a text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expansion {
@@ -446,6 +466,11 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
         if chars[i] != '{' {
             let lit_end = chars[i..].iter().position(|&c| c == '{' || c == '}').map_or(chars.len(), |p| i + p);
             let lit: String = chars[i..lit_end].iter().collect();
+            let now: usize = results.iter().map(piece_bytes).sum();
+            let after = now.saturating_add(results.len().saturating_mul(lit.len()));
+            if after > MAX_EXPANSION_BYTES {
+                return Err(too_large(after, span));
+            }
             results.iter_mut().for_each(|r| r.0.push_str(&lit));
             i = lit_end;
             continue;
@@ -466,6 +491,12 @@ fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
             )
             .label("too many names")
             .hint("a generator this large is almost certainly a typo in a range bound"));
+        }
+        let now: usize = results.iter().map(piece_bytes).sum();
+        let item_bytes: usize = items.iter().map(|s| 2 * s.len() + 8).sum();
+        let bytes = now.saturating_mul(items.len()).saturating_add(results.len().saturating_mul(item_bytes));
+        if bytes > MAX_EXPANSION_BYTES {
+            return Err(too_large(bytes, span));
         }
         let mut next = Vec::with_capacity(total);
         for (text, groups, idx) in &results {

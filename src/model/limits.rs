@@ -16,6 +16,9 @@
 //! - `E283` `edges`: edges one edge statement generates (its from × to product).
 //! - `E284` `instances`: template instances of the whole network.
 //! - `E285` `includes`: files pasted by `include` (each paste counts).
+//! - `E286` `statements`: statements replayed while building (a template's body counts once
+//!   per instance, a generated header's once per name), so a long body in many instances
+//!   cannot run for hours.
 //! - `E320` `instructions`: instructions of the compiled program (reported by compile).
 
 use crate::diagnostic::Diagnostic;
@@ -38,6 +41,8 @@ pub struct Limits {
     pub instances: u64,
     /// Include pastes.
     pub includes: u64,
+    /// Statements replayed.
+    pub statements: u64,
 }
 
 impl Default for Limits {
@@ -48,20 +53,22 @@ impl Default for Limits {
             expr_nodes: 5_000_000,
             instructions: 10_000_000,
             edges: 1_000_000,
-            instances: 200_000,
+            instances: 100_000,
             includes: 10_000,
+            statements: 2_000_000,
         }
     }
 }
 
 /// The budget names, as `--limit` takes them, with their codes.
-pub const NAMES: [(&str, &str); 7] = [
+pub const NAMES: [(&str, &str); 8] = [
     ("matrix_elements", "E280"),
     ("variables", "E281"),
     ("expr_nodes", "E282"),
     ("edges", "E283"),
     ("instances", "E284"),
     ("includes", "E285"),
+    ("statements", "E286"),
     ("instructions", "E320"),
 ];
 
@@ -76,6 +83,7 @@ impl Limits {
             "edges" => self.edges,
             "instances" => self.instances,
             "includes" => self.includes,
+            "statements" => self.statements,
             _ => return None,
         })
     }
@@ -95,6 +103,7 @@ impl Limits {
             "edges" => &mut self.edges,
             "instances" => &mut self.instances,
             "includes" => &mut self.includes,
+            "statements" => &mut self.statements,
             _ => {
                 let names: Vec<&str> = NAMES.iter().map(|n| n.0).collect();
                 return Err(format!("unknown limit `{name}` (the limits: {})", names.join(", ")));

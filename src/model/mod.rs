@@ -20,6 +20,7 @@ mod assemble;
 pub(crate) mod build;
 mod calls;
 mod diff;
+mod errors;
 pub(crate) mod expand;
 mod headers;
 pub mod limits;
@@ -74,17 +75,13 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     b.library = opts.library.clone();
     b.limits = opts.limits;
     b.file(&file, &path);
-    let mut errors = std::mem::take(&mut b.errors);
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
+    let mut errors = std::mem::take(&mut b.errors).into_diagnostics(|t| errors::place(&tree, t));
     let inputs = std::mem::take(&mut b.inputs);
     let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
     let unused_defines = unused_defines(&b);
     apply_params(map, &mut tree, &opts.params, &mut errors);
-    // A template or a generated statement replayed per instance repeats the same diagnostic
-    // at the same place: each is reported once.
-    // (Keyed by code, place and message, so thousands of errors cost linear time.)
-    let mut seen = std::collections::HashSet::new();
-    errors.retain(|d| seen.insert((d.code, d.span(), d.message.clone())));
+    // The builder reported each error once (`errors`); the overrides' errors are distinct.
     if !errors.is_empty() {
         return Err(errors);
     }

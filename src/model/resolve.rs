@@ -72,7 +72,7 @@ pub(super) struct Resolver<'t> {
     /// slot `refs[i].0` until [`Resolver::remap`] gives final ids.
     pub refs: Vec<(usize, usize)>,
     pub rand_count: u32,
-    pub errors: Vec<Diagnostic>,
+    pub errors: super::errors::Errors,
     pub blocks: Vec<Block>,
     pub delays: Vec<Delay>,
     /// Parameters of the user functions being inlined, innermost last.
@@ -119,7 +119,7 @@ pub fn network(
         edge_vars: vec![Vec::new(); tree.edges.len()],
         refs: Vec::new(),
         rand_count: 0,
-        errors: vec![],
+        errors: Default::default(),
         blocks: vec![],
         delays: vec![],
         locals: vec![],
@@ -141,12 +141,12 @@ pub fn network(
         r.resolve_slot(s);
     }
     if !r.errors.is_empty() {
-        return Err(r.errors);
+        return Err(std::mem::take(&mut r.errors).into_diagnostics(|t| super::errors::place(tree, t)));
     }
     let mut net = Network { nodes, method, method_declared: declared, doc, limits, ..Network::default() };
     r.assemble(&order, &mut net);
     if !r.errors.is_empty() {
-        return Err(r.errors);
+        return Err(std::mem::take(&mut r.errors).into_diagnostics(|t| super::errors::place(tree, t)));
     }
     Ok(net)
 }
@@ -225,6 +225,10 @@ impl<'t> Resolver<'t> {
         }
         self.slots[s].status = Status::Busy;
         let (scope, var) = (self.slots[s].scope, self.slots[s].var);
+        self.errors.enter(match scope {
+            Scope::Node(n) => super::tree::Target::Node(n),
+            Scope::Edge(e) => super::tree::Target::Edge(e),
+        });
         let saved = std::mem::take(&mut self.locals);
         let value = match (var.and_then(|v| v.fixed.clone()), var.and_then(|v| v.value.as_ref())) {
             (Some(fixed), _) => Mat::scalar(fixed),
@@ -235,6 +239,7 @@ impl<'t> Resolver<'t> {
         self.slots[s].value = Some(value);
         self.slots[s].status = Status::Done;
         self.count_variables(s);
+        self.errors.leave();
     }
 
     /// Charges `n` expression nodes about to be built at `span`; None (with E282, once) when
@@ -394,13 +399,16 @@ impl<'t> Resolver<'t> {
 
     /// An "unknown name" error with hints.
     pub fn unknown_name(&mut self, written: &str, span: Span, scope: Scope) {
-        let visible = self.visible(scope);
-        let mut d =
-            Diagnostic::error("E220", format!("unknown name `{written}`"), span).label("not defined in this scope");
-        d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
-        if d.hint.is_none() && crate::ir::Func::lookup(written).is_some() {
-            d.hint = Some(format!("`{written}` is a function: call it as `{written}(...)`"));
-        }
-        self.errors.push(d);
+        let mut errors = std::mem::take(&mut self.errors);
+        errors.push_new("E220", format!("unknown name `{written}`"), span, |message| {
+            let visible = self.visible(scope);
+            let mut d = Diagnostic::error("E220", message, span).label("not defined in this scope");
+            d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
+            if d.hint.is_none() && crate::ir::Func::lookup(written).is_some() {
+                d.hint = Some(format!("`{written}` is a function: call it as `{written}(...)`"));
+            }
+            d
+        });
+        self.errors = errors;
     }
 }

@@ -145,11 +145,13 @@ impl Builder<'_> {
             }
             None => {}
         }
-        let mut d = Diagnostic::error("E231", format!("unknown template `{name}`"), span).label("no such template");
-        let names: Vec<String> = self.templates.keys().cloned().collect();
-        d.hint = did_you_mean(&name, names.iter().map(|s| s.as_str()))
-            .or(Some("templates are declared in a `templates { ... }` block before use".into()));
-        self.errors.push(d);
+        let templates = &self.templates;
+        self.errors.push_new("E231", format!("unknown template `{name}`"), span, |message| {
+            let mut d = Diagnostic::error("E231", message, span).label("no such template");
+            d.hint = did_you_mean(&name, templates.keys().map(|s| s.as_str()))
+                .or(Some("templates are declared in a `templates { ... }` block before use".into()));
+            d
+        });
         None
     }
 

@@ -327,11 +327,12 @@ fn golden_csv(
             )
         }
         _ => (
-            annotated.ok_or_else(|| GoldenError(format!("{}: golden needs at least two rows", path.display())))?,
+            annotated
+                .ok_or_else(|| GoldenError(format!("E803: {}: golden needs at least two rows", path.display())))?,
             vec![],
         ),
     };
-    let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("{}: {m}", path.display())))?;
+    let cols = super::select::columns(net, &sels).map_err(|m| GoldenError(format!("E806: {}: {m}", path.display())))?;
     let trace = match simulate(
         net,
         program.clone(),
@@ -426,7 +427,7 @@ fn bless(
         }
     };
     crate::trace::write_atomic(path, &trace.to_csv())
-        .map_err(|e| GoldenError(format!("cannot write {}: {e}", path.display())))?;
+        .map_err(|e| GoldenError(format!("E714: cannot write {}: {e}", path.display())))?;
     notes.push(msg);
     Ok(())
 }

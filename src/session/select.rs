@@ -32,9 +32,10 @@ pub fn columns(net: &Network, sels: &[String]) -> Result<Vec<VarId>, String> {
         return Ok(default_columns(net));
     }
     let mut out = Vec::new();
+    let mut seen = vec![false; net.variables.len()];
     for s in sels {
         for id in select(net, s)? {
-            if !out.contains(&id) {
+            if !std::mem::replace(&mut seen[id.0 as usize], true) {
                 out.push(id);
             }
         }
@@ -47,6 +48,7 @@ pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
     let cleaned: String = sel.chars().filter(|&c| c != '"').collect();
     let patterns = expand_braces(&cleaned)?;
     let mut out = Vec::new();
+    let mut seen = vec![false; net.variables.len()];
     for p in &patterns {
         let before = out.len();
         let matrix_prefix = format!("{p}[");
@@ -56,7 +58,7 @@ pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
             let whole = glob(p, &v.path)
                 || (v.element.is_some()
                     && (v.path.starts_with(&matrix_prefix) || glob(p, v.path.split('[').next().unwrap_or(""))));
-            if whole && !out.contains(&id) {
+            if whole && !std::mem::replace(&mut seen[i], true) {
                 out.push(id);
             }
         }
