@@ -379,3 +379,24 @@ fn limits_apply_to_every_command_that_loads_a_network() {
     let r = tensile(&["sim", "--duration", "0.1", "-o", o, "-q", "--limit", "variables=1000"]);
     assert!(r.status.success(), "{}", stderr(&r));
 }
+
+/// An `| out` that is NaN from t = 0 is flagged once (W403, at its definition), and an
+/// output that is fine is not; E401's hint for a NaN state names the domain, not the step.
+#[test]
+fn a_nan_output_from_the_start_is_flagged() {
+    let dir = scratch("robust-nan-out");
+    let p = dir.join("n.cdn");
+    std::fs::write(&p, "node \"a\" {\n  y = \"sqrt(-1 - t)\" | out\n  z = \"sqrt(1 + t)\" | out\n}\n").unwrap();
+    let out = dir.join("o.csv");
+    let o = tensile(&["run", p.to_str().unwrap(), "-t", "0:0.1:1", "-o", out.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.matches("W403").count(), 1, "{e}");
+    assert!(e.contains("output `a.y` is NaN from t = 0") && e.contains("n.cdn:2:8"), "{e}");
+    assert!(!e.contains("`a.z`"), "{e}");
+    let nan = dir.join("nan.cdn");
+    std::fs::write(&nan, "node \"a\" {\n  x' = \"ln(0.503 - t)\"\n  x = 0\n}\n").unwrap();
+    let o = tensile(&["run", nan.to_str().unwrap(), "-t", "0:0.01:1", "-o", out.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("outside its domain") && !stderr(&o).contains("reduce the step"), "{}", stderr(&o));
+}

@@ -55,7 +55,14 @@ pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
     let how = RunWith { method, seed: a.seed, engine: a.engine.engine(r) };
     let mut out = RowOut::open(&a.output, &header(&net, &cols))?;
     let stop = super::signal::interrupt_flag();
-    let ended = simulate_rows(program, how, range, &cols, Some(&stop), |row| out.push(row));
+    let mut first: Option<Vec<f64>> = None;
+    let ended = simulate_rows(program, how, range, &cols, Some(&stop), |row| {
+        first.get_or_insert_with(|| row.to_vec());
+        out.push(row)
+    });
+    if let Some(first) = &first {
+        r.diagnostics(&map, &crate::session::simulate::nan_at_start(&net, &cols, first));
+    }
     let to_file = a.output.as_os_str() != "-";
     match ended {
         Ok(Ended::Complete) => {

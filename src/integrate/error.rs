@@ -13,11 +13,20 @@
 use crate::diagnostic::Diagnostic;
 use crate::source::Span;
 
-/// E401.
+/// E401, with a hint for the cause: NaN comes from an operation outside its domain, an
+/// infinity from growth without bound or a division by zero.
 pub fn non_finite(path: &str, value: f64, t: f64, span: Span) -> Diagnostic {
+    let hint = if value.is_nan() {
+        "NaN comes from an operation outside its domain (`ln` or `sqrt` of a negative number, \
+         `0/0`, `inf - inf`, `asin` beyond ±1) or from an input that was already NaN; check what \
+         the equation reads at this time"
+    } else {
+        "the state grew without bound, or an operation gave an infinity (a division by zero, \
+         `ln(0)`, `exp` of a large number); check the equation (a stiff one may need a smaller step)"
+    };
     Diagnostic::error("E401", format!("state `{path}` became {value} at t = {t}"), span)
         .label(format!("the equation of `{path}`"))
-        .hint("the state diverged; check the equation or reduce the step")
+        .hint(hint)
 }
 
 /// E402.

@@ -108,6 +108,30 @@ pub fn simulate_rows(
     Ok(Ended::Complete)
 }
 
+/// W403 for each recorded `| out` variable that is NaN in the first row: its value cannot be
+/// computed at all (a NaN state is E401; an output is only a formula and would run on
+/// silently), located at its definition.
+pub fn nan_at_start(net: &Network, cols: &[VarId], first: &[f64]) -> Vec<Diagnostic> {
+    cols.iter()
+        .zip(first.iter().skip(1))
+        .filter(|(&v, x)| x.is_nan() && net.var(v).flags.output)
+        .map(|(&v, _)| {
+            let var = net.var(v);
+            let mut d = Diagnostic::error(
+                "W403",
+                format!("output `{}` is NaN from t = {}", var.path, first[0]),
+                var.span,
+            )
+            .label("this value is not a number")
+            .hint(
+                "an operation outside its domain (`ln` or `sqrt` of a negative number, `0/0`) or an input that is NaN",
+            );
+            d.severity = crate::diagnostic::Severity::Warning;
+            d
+        })
+        .collect()
+}
+
 /// The column names of a run's rows: `time`, then the paths of `cols`.
 pub fn header(net: &Network, cols: &[VarId]) -> Vec<String> {
     std::iter::once("time".to_string()).chain(cols.iter().map(|&v| net.var(v).path.clone())).collect()
