@@ -8,6 +8,7 @@ mod engines;
 mod examples;
 mod fuzz;
 mod fuzz_fixes;
+mod golden_summary;
 mod house;
 mod lang_budget;
 mod lang_builtins;

@@ -151,6 +151,7 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
     if !(a.bless && named) && !carries_expectations(f) {
         return Ok(Verdict::Skip);
     }
+    let bless_summary = a.bless && (named || super::golden_summary::summary_path(f).exists());
     let a = &Options { bless: a.bless && (named || golden_path(f).exists()), model: a.model.clone(), ..*a };
     let mut map = SourceMap::new();
     let (net, program) = match load_and_compile(&mut map, f, a.limits) {
@@ -163,6 +164,7 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
     let mut fails = Vec::new();
     if is_controller(&net) {
         coupled_golden(f, a, &mut fails, &mut notes)?;
+        super::golden_summary::check(f, a, bless_summary, &mut fails, &mut notes)?;
         if notes.is_empty() && fails.is_empty() {
             return Ok(Verdict::Skip);
         }
@@ -194,7 +196,7 @@ pub fn golden_path(f: &Path) -> PathBuf {
 /// Codyn test range `## a:b:c`. Files without (include libraries such as `cdn/lib/*.cdn`)
 /// are skipped rather than built on their own.
 fn carries_expectations(f: &Path) -> bool {
-    if golden_path(f).exists() {
+    if golden_path(f).exists() || super::golden_summary::summary_path(f).exists() {
         return true;
     }
     let text = crate::source::read_text(f, crate::source::MAX_SOURCE_BYTES).unwrap_or_default();

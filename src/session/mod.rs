@@ -29,6 +29,7 @@
 pub mod controller;
 pub mod data;
 pub mod golden;
+pub mod golden_summary;
 pub mod manifest;
 pub mod output;
 pub mod plots;

@@ -214,7 +214,55 @@ pub fn after_switch(trace: &crate::trace::Trace, t0: f64) -> Option<(f64, f64)> 
     Some((dx.hypot(dz), angle))
 }
 
+/// The names of a run's summary numbers, as studies and summary goldens read them.
+pub const FIELDS: &[&str] = &[
+    "duration",
+    "distance",
+    "path_length",
+    "mean_speed",
+    "heading_error_deg",
+    "motor_energy_j",
+    "com_start_x",
+    "com_start_y",
+    "com_start_z",
+    "com_end_x",
+    "com_end_y",
+    "com_end_z",
+    "pp_transitions",
+    "transitions_from_planar",
+    "pp_share",
+    "progress",
+    "climb",
+];
+
 impl Summary {
+    /// The summary's numbers by [`FIELDS`] name (`progress` is the distance along the
+    /// heading, `climb` the rise of the centre of mass).
+    pub fn fields(&self) -> Vec<(&'static str, f64)> {
+        let s = self;
+        let he = if s.heading_error_deg.is_finite() { s.heading_error_deg } else { 90.0 };
+        let vals = [
+            s.duration,
+            s.distance,
+            s.path_length,
+            s.mean_speed,
+            s.heading_error_deg,
+            s.motor_energy_j,
+            s.com_start[0],
+            s.com_start[1],
+            s.com_start[2],
+            s.com_end[0],
+            s.com_end[1],
+            s.com_end[2],
+            s.pp_transitions as f64,
+            s.transitions_from_planar as f64,
+            s.pp_share,
+            s.distance * libm::cos(he.to_radians()),
+            s.com_end[1] - s.com_start[1],
+        ];
+        FIELDS.iter().copied().zip(vals).collect()
+    }
+
     /// W602, said once at the end of a run whose commands the motors could not follow: the
     /// share of motor substeps whose target was clamped into the motor's range, and of those
     /// at the speed limit. None when neither happened.

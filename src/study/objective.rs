@@ -17,52 +17,14 @@ use crate::syntax::ast::{ExprAst, ExprKind};
 use std::collections::BTreeMap;
 
 /// The summary fields an objective may name (besides the searched values).
-pub const SUMMARY_FIELDS: &[&str] = &[
-    "duration",
-    "distance",
-    "path_length",
-    "mean_speed",
-    "heading_error_deg",
-    "motor_energy_j",
-    "com_start_x",
-    "com_start_y",
-    "com_start_z",
-    "com_end_x",
-    "com_end_y",
-    "com_end_z",
-    "pp_transitions",
-    "transitions_from_planar",
-    "pp_share",
-    "progress",
-    "climb",
-];
+pub use crate::sim::summary::FIELDS as SUMMARY_FIELDS;
 
 /// The named numbers of one run.
 pub type Fields = BTreeMap<String, f64>;
 
 /// The fields of a run's summary.
 pub fn summary_fields(s: &Summary) -> Fields {
-    let he = if s.heading_error_deg.is_finite() { s.heading_error_deg } else { 90.0 };
-    let vals = [
-        s.duration,
-        s.distance,
-        s.path_length,
-        s.mean_speed,
-        s.heading_error_deg,
-        s.motor_energy_j,
-        s.com_start[0],
-        s.com_start[1],
-        s.com_start[2],
-        s.com_end[0],
-        s.com_end[1],
-        s.com_end[2],
-        s.pp_transitions as f64,
-        s.transitions_from_planar as f64,
-        s.pp_share,
-        s.distance * libm::cos(he.to_radians()),
-        s.com_end[1] - s.com_start[1],
-    ];
-    SUMMARY_FIELDS.iter().map(|k| k.to_string()).zip(vals).collect()
+    s.fields().into_iter().map(|(k, v)| (k.to_string(), v)).collect()
 }
 
 /// An expression over a run's fields.
