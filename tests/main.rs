@@ -13,6 +13,7 @@ mod house;
 mod lang_budget;
 mod lang_builtins;
 mod lang_full;
+mod lang_matmul;
 mod lang_model;
 mod lang_objects;
 mod lang_runtime;

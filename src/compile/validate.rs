@@ -134,6 +134,8 @@ fn block_shape(b: &crate::model::network::Block) -> Result<(u32, u32), String> {
         (BlockOp::Inv, [(r, c)]) => Err(format!("`inv` needs a square matrix, not {r}x{c}")),
         (BlockOp::Pinv, [(r, c)]) => Ok((*c, *r)),
         (BlockOp::Qr, [(r, c)]) => Ok((*r, r + c)),
+        (BlockOp::MatMul, [(r, k), (kb, c)]) if k == kb => Ok((*r, *c)),
+        (BlockOp::MatMul, [(r, k), (kb, c)]) => Err(format!("a product of {r}x{k} and {kb}x{c}")),
         (BlockOp::Linsolve, [(r, c), (br, bc)]) if r == c && r == br => Ok((*r, *bc)),
         (BlockOp::Linsolve, [(r, c), (br, bc)]) => {
             Err(format!("`linsolve(A, B)` needs A square and B with as many rows, not {r}x{c} and {br}x{bc}"))

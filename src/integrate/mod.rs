@@ -376,6 +376,7 @@ impl Runner {
             BlockOp::Pinv => "pinv",
             BlockOp::Linsolve => "linsolve",
             BlockOp::Qr => "qr",
+            BlockOp::MatMul => "*",
         };
         self.failed = Some(match e {
             MatError::Singular => error::singular(op, t, mc.span),

@@ -286,6 +286,10 @@ pub enum BlockOp {
     Linsolve,
     /// `qr(A)`: the m x (m + n) matrix [Q, R] of A = Q R (Q orthogonal m x m, R upper m x n).
     Qr,
+    /// `A * B` of large matrices (at least `model::lower::BLOCK_PRODUCT` multiply-adds):
+    /// computed whole, each element summed in the order the scalarised product sums it, so
+    /// the result is the same bits either way.
+    MatMul,
 }
 
 /// What a run of instructions computes.

@@ -236,13 +236,14 @@ impl Resolver<'_> {
         Some((r, c))
     }
 
-    fn block(&mut self, op: BlockOp, args: &[(Mat, Span)], span: Span) -> Option<Mat> {
+    pub(super) fn block(&mut self, op: BlockOp, args: &[(Mat, Span)], span: Span) -> Option<Mat> {
         let a = &args[0].0;
         let (rows, cols) = match op {
             BlockOp::Inv if a.rows == a.cols => (a.rows, a.cols),
             BlockOp::Pinv => (a.cols, a.rows),
             BlockOp::Linsolve if a.rows == a.cols && args[1].0.rows == a.rows => (a.rows, args[1].0.cols),
             BlockOp::Qr => (a.rows, a.rows + a.cols),
+            BlockOp::MatMul if a.cols == args[1].0.rows => (a.rows, args[1].0.cols),
             BlockOp::Linsolve if a.rows == a.cols => {
                 self.mismatch(
                     "linsolve(A, B) needs as many rows in B as in A",

@@ -112,7 +112,7 @@ impl Resolver<'_> {
             Term::Var(id) => return self.d_var(*id, span, depth),
             Term::Deriv(_) => return self.unsupported("a derivative (second derivatives of states)", span),
             Term::Rand(_) | Term::Delayed(_) | Term::BlockOut(..) | Term::Input(..) => {
-                return self.unsupported("a random draw, delay, block or file input", span)
+                return self.unsupported("a random draw, delay, file input or whole-matrix operation (`inv`, `pinv`, `linsolve`, `qr`, a product of 4 096 or more multiply-adds)", span)
             }
             Term::Unary(UnOp::Neg, a) => neg(self.d(a, span, depth)?),
             Term::Unary(UnOp::Plus, a) => self.d(a, span, depth)?,

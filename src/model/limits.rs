@@ -11,8 +11,9 @@
 //! - `E281` `variables`: scalar variables of the whole network.
 //! - `E282` `expr_nodes`: expression nodes built while lowering (shared nodes count once
 //!   where they are made; a derivative or an inlined call counts what it adds; a matrix
-//!   product also counts its operands' code once per use, as the product is scalarised
-//!   and each element of the result is compiled on its own).
+//!   product of fewer than `lower::BLOCK_PRODUCT` multiply-adds also counts its operands'
+//!   code once per use, as it is scalarised and each element of the result is compiled on
+//!   its own; a larger product is a whole-matrix block and counts its operands once).
 //! - `E283` `edges`: edges one edge statement generates (its from × to product).
 //! - `E284` `instances`: template instances of the whole network.
 //! - `E285` `includes`: files pasted by `include` (each paste counts).

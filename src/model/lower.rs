@@ -125,6 +125,11 @@ impl Resolver<'_> {
             if ma.cols == mb.rows {
                 let span = sa.to(b.span);
                 self.fits(ma.rows, mb.cols, span)?;
+                if (ma.rows * ma.cols).saturating_mul(mb.cols) >= BLOCK_PRODUCT {
+                    // Computed whole at run time: its operands once, not once per element.
+                    self.charge((ma.e.len() + mb.e.len() + ma.rows * mb.cols) as u64, span)?;
+                    return self.block(crate::ir::BlockOp::MatMul, &[(ma, sa), (mb, b.span)], span);
+                }
                 self.charge(product_cost(&ma, &mb), span)?;
             }
             return match matrix::matmul(&ma, &mb) {
@@ -414,6 +419,11 @@ fn with_dt(e: &Expr, dt: &[bool], x: f64) -> Option<Expr> {
         _ => None,
     })
 }
+
+/// Matrix products of at least this many multiply-adds (16 x 16 by 16 x 16) are whole-matrix
+/// blocks (`BlockOp::MatMul`), computed at run time with the same bits; smaller ones are
+/// scalarised, so each element is one expression the compiler can fold and fuse.
+pub const BLOCK_PRODUCT: usize = 4096;
 
 /// What the scalarised product `a * b` costs: its own products and sums, and, as each
 /// element of a is read by every column of the result (each of b by every row) and every

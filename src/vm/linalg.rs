@@ -1,4 +1,5 @@
-//! Whole-matrix operations over slots: `inv`, `pinv`, `linsolve`, `qr`.
+//! Whole-matrix operations over slots: `inv`, `pinv`, `linsolve`, `qr`, and the product of
+//! large matrices.
 //!
 //! Owns the numerical kernels of [`MatCode`]s. Arguments are read from their slots and
 //! results written to theirs, all column-major. `inv` and `linsolve` use an LU factorisation
@@ -27,13 +28,15 @@ pub enum MatError {
 pub struct MatScratch {
     a: DMatrix<f64>,
     piv: Vec<usize>,
+    /// The products of one element of a whole-matrix product.
+    terms: Vec<f64>,
 }
 
 impl MatScratch {
     /// Buffers for `m`.
     pub fn new(m: &MatCode) -> MatScratch {
         let (r, c) = m.args.first().map(|a| (a.1 as usize, a.2 as usize)).unwrap_or((0, 0));
-        MatScratch { a: DMatrix::zeros(r, c), piv: vec![0; r] }
+        MatScratch { a: DMatrix::zeros(r, c), piv: vec![0; r], terms: Vec::with_capacity(c) }
     }
 }
 
@@ -60,8 +63,32 @@ pub fn apply(m: &MatCode, s: &mut [f64], sc: &mut MatScratch) -> Result<(), MatE
         }
         BlockOp::Pinv => pinv(&sc.a, &mut s[out..out + r * c])?,
         BlockOp::Qr => qr(&sc.a, &mut s[out..out + r * (r + c)]),
+        BlockOp::MatMul => {
+            let Some(&(b0, _, n)) = m.args.get(1) else { return Ok(()) };
+            let (b0, n) = (b0 as usize, n as usize);
+            for j in 0..n {
+                for i in 0..r {
+                    sc.terms.clear();
+                    sc.terms.extend((0..c).map(|k| sc.a[(i, k)] * s[b0 + j * c + k]));
+                    s[out + j * r + i] = tree_sum(&sc.terms);
+                }
+            }
+        }
     }
     Ok(())
+}
+
+/// The terms summed as `model::matrix::sum` sums them: up to 64 left to right, longer ones
+/// as a balanced tree of left-to-right chunks (so a whole-matrix product gives the bits of
+/// the scalarised one).
+fn tree_sum(v: &[f64]) -> f64 {
+    const LINEAR: usize = 64;
+    if v.len() <= LINEAR {
+        return v.iter().copied().reduce(|a, b| a + b).unwrap_or(0.0);
+    }
+    let chunk = v.len().div_ceil(LINEAR).max(LINEAR);
+    let parts: Vec<f64> = v.chunks(chunk).map(tree_sum).collect();
+    tree_sum(&parts)
 }
 
 /// In-place LU with partial pivoting (row swaps recorded in `piv`).
