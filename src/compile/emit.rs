@@ -138,9 +138,10 @@ impl<'a> Emitter<'a> {
         TEMP_TAG | t
     }
 
-    /// `e` with its constant subtrees folded (see [`fold_with`]).
+    /// `e` with its constant subtrees folded (see [`fold_with`]) and its structurally equal
+    /// subtrees merged (`dag::hashcons`), so a subexpression written twice is computed once.
     pub fn fold(&mut self, e: &Expr) -> Expr {
-        fold_with(e, &mut self.folded)
+        crate::ir::dag::hashcons(&fold_with(e, &mut self.folded))
     }
 
     /// Emits code leaving the (folded) value of `e` in `dst`.
@@ -381,12 +382,15 @@ mod tests {
         assert_eq!(emitted(&sq).len(), 40);
     }
 
-    /// Equal but distinct nodes are computed each time (identity, not structure, is shared),
-    /// so nothing is reordered.
+    /// Equal but distinct nodes are merged (hash-consing) and computed once: `sin(x) +
+    /// sin(x)` is one sine and one sum; equal-looking constants of other bits stay apart.
     #[test]
-    fn distinct_equal_nodes_are_computed_each() {
+    fn distinct_equal_nodes_are_computed_once() {
         let s = || Expr::Call(Func::Sin, vec![Expr::Var(VarId(0))]);
         let code = emitted(&Expr::Binary(BinOp::Add, s(), s()));
-        assert_eq!(code.len(), 3);
+        assert_eq!(code.len(), 2, "{code:?}");
+        let t = |c: f64| Expr::Call(Func::Sin, vec![Expr::Binary(BinOp::Add, Expr::Var(VarId(0)), Expr::Const(c))]);
+        let code = emitted(&Expr::Binary(BinOp::Add, t(0.0), t(-0.0)));
+        assert_eq!(code.iter().filter(|i| matches!(i, Instr::Call1 { .. })).count(), 2, "{code:?}");
     }
 }

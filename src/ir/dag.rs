@@ -238,3 +238,79 @@ mod tests {
         drop(e);
     }
 }
+
+/// What makes two nodes the same: the operation and its children's identities.
+#[derive(PartialEq, Eq, Hash)]
+enum Key {
+    Const(u64),
+    Var(u32),
+    Deriv(u32),
+    Rand(u32),
+    Delayed(u32),
+    Block(u32, u32),
+    Input(u32, u32),
+    Unary(super::expr::UnOp, usize),
+    Binary(super::expr::BinOp, usize, usize),
+    Cond(usize, usize, usize),
+    Call(super::builtins::Func, Vec<usize>),
+}
+
+/// Hash-consing: `root` with structurally equal nodes merged into one node, so a
+/// subexpression written twice (`sin(x) * 2 + sin(x) * 3`) is one shared node that is
+/// computed once. Values do not change: the merged nodes are the same pure operations on the
+/// same operands (a constant is matched by its bits, a draw by its number). Linear in the
+/// distinct nodes of `root`.
+pub fn hashcons(root: &Expr) -> Expr {
+    use super::expr::Term;
+    let mut table: HashMap<Key, Expr> = HashMap::new();
+    let mut memo = Memo::new();
+    let r = rewrite(root, &mut memo, |e, kids| {
+        let id = |i: usize| kids[i].id();
+        let key = match e.term() {
+            Term::Const(v) => Key::Const(v.to_bits()),
+            Term::Var(v) => Key::Var(v.0),
+            Term::Deriv(v) => Key::Deriv(v.0),
+            Term::Rand(k) => Key::Rand(*k),
+            Term::Delayed(k) => Key::Delayed(*k),
+            Term::BlockOut(b, k) => Key::Block(*b, *k),
+            Term::Input(k, c) => Key::Input(*k, *c),
+            Term::Unary(op, _) => Key::Unary(*op, id(0)),
+            Term::Binary(op, ..) => Key::Binary(*op, id(0), id(1)),
+            Term::Cond(..) => Key::Cond(id(0), id(1), id(2)),
+            Term::Call(f, _) => Key::Call(*f, kids.iter().map(Expr::id).collect()),
+        };
+        Some(
+            table.entry(key).or_insert_with(|| if kids.is_empty() { e.clone() } else { e.with_children(kids) }).clone(),
+        )
+    });
+    r.unwrap_or_else(|| root.clone())
+}
+
+#[cfg(test)]
+mod hashcons_tests {
+    use super::*;
+    use crate::ir::expr::BinOp;
+    use crate::ir::{Func, VarId};
+
+    #[test]
+    fn equal_subtrees_become_one_node() {
+        let x = || Expr::Var(VarId(0));
+        let s = || Expr::Call(Func::lookup("sin").unwrap().0, vec![x()]);
+        let e = Expr::Binary(
+            BinOp::Add,
+            Expr::Binary(BinOp::Mul, s(), Expr::Const(2.0)),
+            Expr::Binary(BinOp::Mul, s(), Expr::Const(3.0)),
+        );
+        assert_eq!(count(std::slice::from_ref(&e)), 9);
+        let h = hashcons(&e);
+        // x, sin(x), 2, 3, the two products and the sum: sin(x) and x once each.
+        assert_eq!(count(std::slice::from_ref(&h)), 7);
+        assert!(h == e, "the same structure");
+        let (a, b) = (h.child(0).unwrap(), h.child(1).unwrap());
+        assert!(a.child(0).unwrap().same(b.child(0).unwrap()));
+        // Constants match by their bits: 0.0 and -0.0 stay apart.
+        let z = Expr::Binary(BinOp::Add, Expr::Const(0.0), Expr::Const(-0.0));
+        let hz = hashcons(&z);
+        assert!(!hz.child(0).unwrap().same(hz.child(1).unwrap()));
+    }
+}
