@@ -262,7 +262,10 @@ enum Key {
 /// distinct nodes of `root`.
 pub fn hashcons(root: &Expr) -> Expr {
     use super::expr::Term;
-    let mut table: HashMap<Key, Expr> = HashMap::new();
+    if root.arity() == 0 {
+        return root.clone();
+    }
+    let mut table: HashMap<Key, Expr, BuildHasherDefault<IdHasher>> = HashMap::default();
     let mut memo = Memo::new();
     let r = rewrite(root, &mut memo, |e, kids| {
         let id = |i: usize| kids[i].id();
