@@ -102,11 +102,22 @@ struct Network {
 impl Network {
     /// Loads and compiles `path` with define overrides and `node.var=value` overrides.
     #[new]
-    #[pyo3(signature = (path, defines = Vec::new(), params = Vec::new()))]
-    fn new(py: Python<'_>, path: PathBuf, defines: Vec<(String, String)>, params: Vec<String>) -> PyResult<Network> {
+    #[pyo3(signature = (path, defines = Vec::new(), params = Vec::new(), limits = Vec::new()))]
+    fn new(
+        py: Python<'_>,
+        path: PathBuf,
+        defines: Vec<(String, String)>,
+        params: Vec<String>,
+        limits: Vec<String>,
+    ) -> PyResult<Network> {
+        let mut budgets = tensile::model::Limits::default();
+        for l in &limits {
+            budgets.set(l).map_err(|why| PyValueError::new_err(format!("limits: {why}")))?;
+        }
         let loaded = py.detach(|| -> Result<_, Failed> {
             let mut map = SourceMap::new();
-            let opts = tensile::session::controller::load_options(&defines, &params).map_err(Failed::usage)?;
+            let mut opts = tensile::session::controller::load_options(&defines, &params).map_err(Failed::usage)?;
+            opts.limits = budgets;
             let net = match tensile::model::load_file(&mut map, &tensile::session::data::locate(&path), &opts) {
                 Ok(n) => n,
                 Err(ds) => return Err(Failed::new(map, ds)),

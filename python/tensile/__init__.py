@@ -176,11 +176,18 @@ class Network:
         path: PathLike,
         defines: Optional[Mapping[str, Any]] = None,
         params: Optional[Mapping[str, Any]] = None,
+        limits: Optional[Mapping[str, int]] = None,
     ):
         self.path = os.fspath(path)
         self._defines = dict(defines or {})
         self._params = dict(params or {})
-        self._net = _tensile.Network(self.path, _pairs(self._defines), [f"{k}={v}" for k, v in _pairs(self._params)])
+        self._limits = dict(limits or {})
+        self._net = _tensile.Network(
+            self.path,
+            _pairs(self._defines),
+            [f"{k}={v}" for k, v in _pairs(self._params)],
+            [f"{k}={v}" for k, v in self._limits.items()],
+        )
         _warn(self._net.warnings)
 
     def run(
@@ -228,10 +235,10 @@ class Network:
         return dict(self._net.defines)
 
     def __getstate__(self) -> Dict[str, Any]:
-        return {"path": self.path, "defines": self._defines, "params": self._params}
+        return {"path": self.path, "defines": self._defines, "params": self._params, "limits": self._limits}
 
     def __setstate__(self, state: Dict[str, Any]) -> None:
-        self.__init__(state["path"], state["defines"], state["params"])  # type: ignore[misc]
+        self.__init__(state["path"], state["defines"], state["params"], state.get("limits"))  # type: ignore[misc]
 
     def __repr__(self) -> str:
         return f"tensile.Network({self.path!r}, {len(self.variables)} variables)"
@@ -241,11 +248,13 @@ def load(
     path: PathLike,
     defines: Optional[Mapping[str, Any]] = None,
     params: Optional[Mapping[str, Any]] = None,
+    limits: Optional[Mapping[str, int]] = None,
 ) -> Network:
     """Loads and compiles the network in ``path`` (``-D`` ``defines`` and ``-p``
-    ``node.var=value`` ``params`` overrides, as ``tensile run``); raises
+    ``node.var=value`` ``params`` overrides, as ``tensile run``; ``limits`` the loading
+    budgets, as ``--limit NAME=VALUE``: ``{"expr_nodes": 10**7}``); raises
     :class:`DiagnosticError` when it does not load or compile."""
-    return Network(path, defines, params)
+    return Network(path, defines, params, limits)
 
 
 class Outcome:

@@ -21,7 +21,11 @@ MAX_DURATION: float
 
 class Network:
     def __init__(
-        self, path: _Path, defines: List[Tuple[str, str]] = ..., params: List[str] = ...
+        self,
+        path: _Path,
+        defines: List[Tuple[str, str]] = ...,
+        params: List[str] = ...,
+        limits: List[str] = ...,
     ) -> None: ...
     def run(
         self, range: str, monitor: List[str] = ..., integrator: Optional[str] = ..., seed: int = ...

@@ -85,12 +85,15 @@ def test_every_ui_diagnostic_renders_as_the_command_line_does():
     for cdn in files:
         golden = cdn.with_suffix(".stderr").read_text()
         # A `## from:step:to` first line is the range the golden was made with.
-        first = cdn.read_text().splitlines()[0]
+        lines = cdn.read_text().splitlines()
+        first = lines[0]
         t = first[3:].strip() if first.startswith("## ") else "0:0.01:0.1"
+        # `# --limit NAME=VALUE` lines are the budgets the golden was made with.
+        limits = dict(l.split("--limit", 1)[1].strip().split("=", 1) for l in lines if l.startswith("# --limit "))
         with pytest.raises(tensile.DiagnosticError) as e:
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore", tensile.DiagnosticWarning)
-                tensile.load(cdn.relative_to(ROOT)).run(t=t)
+                tensile.load(cdn.relative_to(ROOT), limits=limits).run(t=t)
         assert e.value.rendered == golden, cdn.name
 
 
