@@ -126,3 +126,12 @@ def test_to_pandas_when_installed():
     pd = pytest.importorskip("pandas")
     df = tensile.load("cdn/examples/hopf.cdn").run(t=(0, 0.01, 1)).to_pandas()
     assert isinstance(df, pd.DataFrame) and list(df.columns)[0] == "time"
+
+
+def test_limits_are_the_command_lines_budgets():
+    assert tensile.load("tests/ui/budget_statements.cdn").variables
+    with pytest.raises(tensile.DiagnosticError) as e:
+        tensile.load("tests/ui/budget_statements.cdn", limits={"statements": 2000})
+    assert e.value.code == "E286"
+    with pytest.raises(ValueError, match="unknown limit `nope`"):
+        tensile.load("tests/ui/budget_statements.cdn", limits={"nope": 1})
