@@ -182,6 +182,7 @@ fn report_sweep(r: &Reporter, study: &Study, rep: &study::SweepReport, verb: &st
 pub fn optimize(a: &OptimizeArgs, r: &Reporter) -> anyhow::Result<i32> {
     let study = Study::load(&a.study).map_err(|f| r.failed(f))?;
     let out = a.out.clone().unwrap_or_else(|| PathBuf::from(format!("out/{}-optimize", study.name)));
+    let stop = super::signal::interrupt_flag();
     let opts = study::OptimizeOptions {
         jobs: jobs(a.jobs)?,
         out,
@@ -191,9 +192,8 @@ pub fn optimize(a: &OptimizeArgs, r: &Reporter) -> anyhow::Result<i32> {
         command_line: command_line(),
         engine: a.engine.engine(r),
         limits: a.limit.limits()?,
-        stop: Some(super::signal::interrupt_flag()),
+        stop: Some(stop.clone()),
     };
-    let stop = super::signal::interrupt_flag();
     let mut pb: Option<Option<ProgressBar>> = None;
     let rep = study::optimize(&study, &opts, |p| {
         let b = pb.get_or_insert_with(|| bar(r, p.budget));

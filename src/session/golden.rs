@@ -101,16 +101,7 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
         return Ok(());
     }
     let duration = existing.as_ref().and_then(|(_, rows)| rows.last().map(|r| r[0])).unwrap_or(COUPLED_GOLDEN_SECONDS);
-    // The seed drives the controller's `rand()`; the model's terrain keeps its own.
-    let spec = SimSpec {
-        duration,
-        model: a.model.clone(),
-        rand_seed: Some(a.seed),
-        engine: a.engine,
-        limits: a.limits,
-        check_requires: false,
-        ..SimSpec::controller(f)
-    };
+    let spec = coupled_spec(f, a, duration);
     let mut session = match super::Session::new(&spec) {
         Ok(s) => s,
         Err(e) => {
@@ -132,6 +123,22 @@ fn coupled_golden(f: &Path, a: &Options, fails: &mut Vec<String>, notes: &mut Ve
     compare(&path, (&eh, &erows), (&header, &rows), a, fails);
     notes.push(format!("coupled golden {} rows x {} columns on {}", rows.len(), header.len(), a.model.display()));
     Ok(())
+}
+
+/// The coupled run of controller `f` a golden pins: `duration` s on the model of `a`, with
+/// its engine and budgets. The seed drives the controller's `rand()`; the model's terrain
+/// keeps its own. A golden pins the run on the reference model whatever the controller
+/// `requires`.
+pub(super) fn coupled_spec(f: &Path, a: &Options, duration: f64) -> SimSpec {
+    SimSpec {
+        duration,
+        model: a.model.clone(),
+        rand_seed: Some(a.seed),
+        engine: a.engine,
+        limits: a.limits,
+        check_requires: false,
+        ..SimSpec::controller(f)
+    }
 }
 
 /// A trace's rows.

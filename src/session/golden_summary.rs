@@ -125,16 +125,7 @@ pub fn check(
         return Ok(());
     }
     let duration = existing.as_ref().map_or(SUMMARY_GOLDEN_SECONDS, |g| g.duration);
-    let spec = SimSpec {
-        duration,
-        model: a.model.clone(),
-        rand_seed: Some(a.seed),
-        engine: a.engine,
-        limits: a.limits,
-        check_requires: false,
-        record: super::Record::none(),
-        ..SimSpec::controller(f)
-    };
+    let spec = SimSpec { record: super::Record::none(), ..super::golden::coupled_spec(f, a, duration) };
     let out = match super::Session::new(&spec) {
         Ok(mut s) => {
             s.run();

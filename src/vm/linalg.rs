@@ -86,9 +86,9 @@ fn tree_sum(v: &[f64]) -> f64 {
     if v.len() <= LINEAR {
         return v.iter().copied().reduce(|a, b| a + b).unwrap_or(0.0);
     }
+    // At most 64 chunks, so their sums are added left to right (no buffer per call).
     let chunk = v.len().div_ceil(LINEAR).max(LINEAR);
-    let parts: Vec<f64> = v.chunks(chunk).map(tree_sum).collect();
-    tree_sum(&parts)
+    v.chunks(chunk).map(tree_sum).reduce(|a, b| a + b).unwrap_or(0.0)
 }
 
 /// In-place LU with partial pivoting (row swaps recorded in `piv`).
