@@ -52,7 +52,8 @@ fn generators_multiply_out_in_order() {
 
 #[test]
 fn ranges_with_steps_and_relative_ends() {
-    let n = net(r#"node "s{0:2:10}" { x = 1 }  node "r{3:+2}" { y = 1 }"#);
+    // Codyn reads the step without its first character: `{0:2:10}` is empty, `{0:+2:10}` steps by 2.
+    let n = net(r#"node "s{0:+2:10}" { x = 1 }  node "r{3:+2}" { y = 1 }  node "e{0:2:10}" { z = 1 }"#);
     let p = paths(&n);
     assert_eq!(p.len(), 6 + 3);
     assert_eq!(p[0], "s0.x");
@@ -287,7 +288,7 @@ fn several_errors_are_reported_together() {
     let ds = load_str(&mut map, "t.cdn", src, &LoadOptions::default()).expect_err("broken");
     let codes: Vec<&str> = ds.iter().map(|d| d.code).collect();
     assert_eq!(codes, ["E220", "E221", "E222"]);
-    let src = r#"node "b" : "nope" { v = 1 | outt } node "c{1:0:2}" { }"#;
+    let src = r#"node "b" : "nope" { v = 1 | outt } node "c{1:x:2}" { }"#;
     let ds = load_str(&mut map, "u.cdn", src, &LoadOptions::default()).expect_err("broken");
     let codes: Vec<&str> = ds.iter().map(|d| d.code).collect();
     assert_eq!(codes, ["E231", "E213", "E204"]);
@@ -298,8 +299,9 @@ fn generated_variable_names_and_multi_values() {
     let n = net(r#"node "p{1:3}" { m = ["0.6", "0.3", "0.4"] } node "q" { "γ_{x,y}" = ["1", "2"] }"#);
     assert_eq!(expr_of(&n, "p1.m"), "0.6");
     assert_eq!(expr_of(&n, "p3.m"), "0.4");
+    // A multi-value cycles by the scope object, not by the generated name (Codyn 4.4).
     assert_eq!(expr_of(&n, "q.γ_x"), "1");
-    assert_eq!(expr_of(&n, "q.γ_y"), "2");
+    assert_eq!(expr_of(&n, "q.γ_y"), "1");
 }
 
 #[test]
@@ -391,9 +393,10 @@ mod never_panics {
 
 #[test]
 fn repetition_opens_the_same_name_n_times() {
-    // `{2*x}` is Codyn's repeat: the node `ax` is opened twice, so its action is added twice.
+    // `{2*x}` is Codyn's repeat: the node `ax` is opened twice; the second `y' += 1` on its
+    // self-edge replaces the first (same target, index and states), so one action is left.
     let n = net("node \"a{2*x}\" {\n y = 0\n y' += 1\n}\nnode \"b{3*{p,q}}\" { z = 1 }");
-    assert_eq!(actions_on(&n, "ax.y").len(), 2);
+    assert_eq!(actions_on(&n, "ax.y").len(), 1);
     assert_eq!(paths(&n), ["ax.y", "bp.z", "bq.z"]);
     fails(r#"node "c{100001*x}" { z = 1 }"#, "E204");
 }

@@ -473,9 +473,10 @@ fn eval(e: &Expr, vars: &[f64]) -> f64 {
                 BinOp::Pow => libm::pow(a, b),
                 BinOp::Mul => a * b,
                 BinOp::Div => a / b,
+                // codyn-language.md 2.1: fmod, then + y if negative.
                 BinOp::Mod => {
                     let r = libm::fmod(a, b);
-                    if r < 0.0 && b > 0.0 {
+                    if r < 0.0 {
                         r + b
                     } else {
                         r

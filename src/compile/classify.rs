@@ -93,11 +93,9 @@ pub fn classify(net: &Network) -> Result<Classes, Vec<Diagnostic>> {
         })
         .collect();
     (kind[0], kind[1]) = (Kind::Time, Kind::Step);
+    // A state's value is computed once anyway: `x = 0 | integrated once` is a plain state,
+    // as in Codyn (its tests/network.c).
     for (i, v) in states.iter().enumerate() {
-        let var = net.var(*v);
-        if var.flags.once {
-            errs.push(error::once_state(&var.path, var.span));
-        }
         kind[v.0 as usize] = Kind::State(i as u32);
     }
     let mut deriv_actions = vec![Vec::new(); states.len()];

@@ -11,7 +11,7 @@
 //!   `+=`/`<=` action.
 //! - `E304` `x'` read where `x` is not a state.
 //! - `E305` (retired: `discrete` variables are supported now).
-//! - `E306` a state is flagged `once`.
+//! - `E306` (retired: a state may be flagged `once`, as in Codyn; it changes nothing).
 //! - `E307` malformed network (a variable id, draw index or argument count out of range);
 //!   this points at a bug in the model phase, not in the user's file.
 //! - `E308` an action targets `t` or `dt`, which only the integrator sets.
@@ -81,13 +81,6 @@ pub fn deriv_of_non_state(path: &str, use_span: Span) -> Diagnostic {
     Diagnostic::error("E304", format!("`{path}'` is used, but `{path}` is not a state"), use_span)
         .label(format!("`{path}` has no derivative"))
         .hint("only integrated variables (with `x' = ...` or `| integrated`) have a derivative")
-}
-
-/// E306.
-pub fn once_state(path: &str, span: Span) -> Diagnostic {
-    Diagnostic::error("E306", format!("state `{path}` cannot be `once`"), span)
-        .label("a state with the `once` flag")
-        .hint("remove `once`: a state's expression is already evaluated only once, as its initial value")
 }
 
 /// E307.

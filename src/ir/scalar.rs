@@ -44,11 +44,12 @@ pub fn not(a: f64) -> f64 {
     b2f(!truth(a))
 }
 
-/// Floored modulo: `fmod`, then `+ b` when the result is negative and `b` positive.
+/// Codyn's modulo: `fmod`, then `+ b` whenever the result is negative (codyn-language.md 2.1),
+/// so `-7 % 3` is 2 (floored) but `-7 % -3` is -4 and `7 % -3` is 1.
 #[inline]
 pub fn fmod_floored(a: f64, b: f64) -> f64 {
     let r = libm::fmod(a, b);
-    if r < 0.0 && b > 0.0 {
+    if r < 0.0 {
         r + b
     } else {
         r

@@ -149,7 +149,7 @@ impl Resolver<'_> {
         let target = self.slot_mat(slot, false);
         let elems: Vec<usize> = match &a.index {
             None => (0..target.e.len()).collect(),
-            Some(ix) => match self.target_indices(ix, target.e.len()) {
+            Some(ix) => match self.target_indices(ix, target.e.len(), target.rows) {
                 Some(v) => v,
                 None => return,
             },
@@ -182,8 +182,29 @@ impl Resolver<'_> {
         }
     }
 
-    /// `x'[0, 2]`: a list of constant linear indices (column-major), each possibly a matrix.
-    fn target_indices(&mut self, ix: &ValueText, n: usize) -> Option<Vec<usize>> {
+    /// `x'[0, 2]`: a list of constant linear indices (column-major), each possibly a matrix;
+    /// `x[[r0, r1], [c0, c1]]`: pairwise (row, column) picks.
+    fn target_indices(&mut self, ix: &ValueText, n: usize, rows: usize) -> Option<Vec<usize>> {
+        if let Some((r, c)) = pairwise(&ix.text) {
+            let lin = |t: &str, this: &mut Self| {
+                this.target_indices(&ValueText { text: t.to_string(), ..ix.clone() }, usize::MAX, 1)
+            };
+            let (r, c) = (lin(r, self)?, lin(c, self)?);
+            let picks: Vec<usize> = r.iter().zip(&c).map(|(&r, &c)| r.saturating_add(c.saturating_mul(rows))).collect();
+            if r.len() == c.len() && r.iter().all(|&r| r < rows.max(1)) && picks.iter().all(|&p| p < n) {
+                return Some(picks);
+            }
+            self.errors.push(
+                Diagnostic::error(
+                    "E270",
+                    format!("pairwise target index out of range or uneven (the target is {rows} rows, {n} elements)"),
+                    ix.span,
+                )
+                .label("bad index")
+                .hint("`x[[r0, r1], [c0, c1]]` picks (r0, c0) and (r1, c1): two lists of the same length"),
+            );
+            return None;
+        }
         let text = format!("[{}]", ix.text);
         let m = self.lower_text(&ValueText { text, base: None, span: ix.span }, Scope::Node(0))?;
         let mut out = Vec::new();
@@ -455,4 +476,23 @@ fn codyn_eq(e: &Expr, within: Option<f64>) -> Expr {
         },
         _ => e.clone(),
     })
+}
+
+/// `[r...], [c...]`: the row and column lists of a pairwise target index.
+fn pairwise(text: &str) -> Option<(&str, &str)> {
+    let t = text.trim();
+    let mut depth = 0i32;
+    for (i, ch) in t.char_indices() {
+        match ch {
+            '[' => depth += 1,
+            ']' => depth -= 1,
+            ',' if depth == 0 => {
+                let (a, b) = (t[..i].trim(), t[i + 1..].trim());
+                let list = |s: &str| s.starts_with('[') && s.ends_with(']');
+                return (list(a) && list(b)).then(|| (&a[1..a.len() - 1], &b[1..b.len() - 1]));
+            }
+            _ => {}
+        }
+    }
+    None
 }

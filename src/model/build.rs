@@ -72,6 +72,8 @@ pub struct Builder<'m> {
     /// Statements replayed so far (the `statements` budget).
     pub(super) statements: u64,
     pub(super) pastes: u64,
+    /// Build-time warnings (W2xx), each place once.
+    pub(super) warnings: std::cell::RefCell<Vec<crate::diagnostic::Diagnostic>>,
 }
 
 impl Scope for Builder<'_> {
@@ -106,6 +108,13 @@ impl Scope for Builder<'_> {
         self.counters.borrow_mut().insert(name.to_string(), now + k);
         Some(now)
     }
+
+    fn warn(&self, d: crate::diagnostic::Diagnostic) {
+        let mut w = self.warnings.borrow_mut();
+        if w.len() < 100 && !w.iter().any(|o| o.code == d.code && o.span() == d.span() && o.message == d.message) {
+            w.push(d);
+        }
+    }
 }
 
 impl<'m> Builder<'m> {
@@ -138,6 +147,7 @@ impl<'m> Builder<'m> {
             used: Default::default(),
             library: Vec::new(),
             template_prefix: Vec::new(),
+            warnings: Default::default(),
             limits: Default::default(),
             instances: 0,
             statements: 0,
@@ -270,7 +280,7 @@ impl<'m> Builder<'m> {
             },
         };
         self.declared.insert(name.text.clone());
-        let exists = self.define(&name.text).is_some();
+        let exists = self.define(&name.text).is_some_and(|v| !v.is_empty());
         let default = matches!(d.op, DefineOp::Default | DefineOp::EnvDefault);
         if self.locked.iter().any(|(n, _)| *n == name.text) || (default && exists) {
             return;
@@ -281,30 +291,88 @@ impl<'m> Builder<'m> {
 
     fn var_stmt(&mut self, s: &VarStmt, t: Target, doc: &[String], span: Span) {
         let Some(names) = self.expand(&s.target) else { return };
-        let generated = names.len() > 1;
+        let count = names.len();
+        // A `[v1, v2]` list cycles by the scope object's index, not by name (Codyn 4.4).
+        let idx = self.multi.last().copied().unwrap_or(0);
         for (k, e) in names.into_iter().enumerate() {
-            let idx = if generated { k } else { self.multi.last().copied().unwrap_or(0) };
+            let split = split_target(s, &e.text);
+            let (s, e) = match &split {
+                Some((s2, base)) => (s2, Expansion { text: base.clone(), ..e }),
+                None => (s, e),
+            };
             // A generated name's expansion is pushed before its value is expanded (Codyn
             // 4.4): `"x_{1:3}" = "@1 * 2"`, the scope's groups one `@` further out.
             let pushed = e.groups.len() > 1;
             if pushed {
                 self.groups.push(e.clone());
             }
-            let value = match &s.assign {
-                Some((_, v)) => self.value_text(v.pick(idx)).map(Some),
-                None => Some(None),
+            let pairs = match &s.assign {
+                Some((_, v)) if s.params.is_empty() => self.value_pairs(v.pick(idx), &e, k, count),
+                Some((_, v)) => self.value_text(v.pick(idx)).map(|v| vec![(e.clone(), Some(v))]),
+                None => Some(vec![(e.clone(), None)]),
             };
-            let extra = self.extra(s, &e, value.as_ref().and_then(|v| v.as_ref()));
+            let pairs: Vec<_> = pairs
+                .unwrap_or_default()
+                .into_iter()
+                .map(|(e, value)| {
+                    let extra = self.extra(s, &e, value.as_ref());
+                    (e, value, extra)
+                })
+                .collect();
             if pushed {
                 self.groups.pop();
             }
-            let (Some(value), Some(extra)) = (value, extra) else { continue };
-            if !s.params.is_empty() {
-                self.function(s, &e.text, value, t, span);
-                continue;
+            for (e, value, extra) in pairs {
+                let Some(extra) = extra else { continue };
+                if !s.params.is_empty() {
+                    self.function(s, &e.text, value, t, span);
+                    continue;
+                }
+                self.one_var_stmt(s, &e.text, value, t, doc, span, &extra);
             }
-            self.one_var_stmt(s, &e.text, value, t, doc, span, &extra);
         }
+    }
+
+    /// The value of name `k` of `count`: one value for every name; several values pair with
+    /// the names when the counts match (`"{x,y}" = "{1,2}"`); one name with several values
+    /// makes `u1`, `u2`, ... (Codyn 4.4; the `u` that Codyn fills with the unexpanded text is
+    /// not made, that text is no expression).
+    fn value_pairs(
+        &mut self,
+        t: &Text,
+        name: &Expansion,
+        k: usize,
+        count: usize,
+    ) -> Option<Vec<(Expansion, Option<ValueText>)>> {
+        let values = match expand::expand(t, self) {
+            Ok(v) => v,
+            Err(d) => {
+                self.errors.push(d);
+                return None;
+            }
+        };
+        let text =
+            |e: Expansion| ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span };
+        let m = values.len();
+        if m == 1 || (m == count && m > 1) {
+            let v = values.into_iter().nth(if m == 1 { 0 } else { k }).expect("in range");
+            return Some(vec![(name.clone(), Some(text(v)))]);
+        }
+        if count == 1 && m > 1 {
+            let named = |i: usize| {
+                let mut n = name.clone();
+                n.text = format!("{}{i}", name.text);
+                n.groups[0] = n.text.clone();
+                n
+            };
+            return Some(values.into_iter().enumerate().map(|(i, v)| (named(i + 1), Some(text(v)))).collect());
+        }
+        self.errors.push(
+            Diagnostic::error("E205", format!("{count} names and {m} values: several values pair with the names only when the counts match"), t.span)
+                .label(format!("expands to {m} values"))
+                .hint("give one value, as many values as names, or a multi-value `[a, b]` (which cycles over the scope's objects)"),
+        );
+        None
     }
 
     /// Index, state tags and constraints of a statement, macro-expanded. A constraint is
@@ -381,10 +449,11 @@ impl<'m> Builder<'m> {
         match (s.order, op, value) {
             (0, None, _) => self.flags_only(name, s, t),
             (0, Some(AssignOp::Set | AssignOp::Default), Some(v)) if x.index.is_none() => self.set_var(name, v, op == Some(AssignOp::Default), s, t, doc, x),
-            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, false, x),
+            (0, Some(AssignOp::AddAssign), Some(v)) => self.action(t, name, ActionKind::Add, v, span, true, x),
             (0, Some(AssignOp::Transmit), Some(v)) => self.action(t, name, ActionKind::Assign, v, span, true, x),
             (n, Some(AssignOp::Set | AssignOp::AddAssign), Some(v)) if n > 0 => {
-                let replaceable = matches!(t, Target::Edge(_)) || op == Some(AssignOp::Set);
+                // Actions with the same target, index and states replace each other (Codyn 2).
+                let replaceable = true;
                 self.equation(name, n, v, t, span, replaceable, doc, x);
                 if !s.flags.is_empty() {
                     self.flags_only(name, s, t);
@@ -584,4 +653,29 @@ pub fn valid_name(n: &str) -> bool {
 
 fn is_mark(c: char) -> bool {
     ('\u{0300}'..='\u{036F}').contains(&c)
+}
+
+/// A quoted target whose expansion ends in primes or an index (`"{a,a'}" = ...`,
+/// `"d[[0, 1], [1, 0]]" <= ...`): the statement as if they had been written unquoted, and
+/// the bare name. None for a plain name.
+fn split_target(s: &VarStmt, name: &str) -> Option<(VarStmt, String)> {
+    if !s.target.quoted || !(name.ends_with('\'') || name.ends_with(']')) {
+        return None;
+    }
+    let (mut base, mut index) = (name, None);
+    if let Some(open) = name.find('[').filter(|_| name.ends_with(']') && s.index.is_none()) {
+        base = &name[..open];
+        index = Some(name[open + 1..name.len() - 1].to_string());
+    }
+    let trimmed = base.trim_end_matches('\'');
+    let primes = (base.len() - trimmed.len()) as u8;
+    if trimmed.is_empty() || (primes == 0 && index.is_none()) {
+        return None;
+    }
+    let mut s2 = s.clone();
+    s2.order += primes;
+    if let Some(i) = index {
+        s2.index = Some(Text { raw: i, quoted: true, span: s.target.span });
+    }
+    Some((s2, trimmed.to_string()))
 }

@@ -18,22 +18,6 @@ pub const MAX_EXPANSION: usize = 100_000;
 /// generator in a long text cannot exhaust memory before its names are counted.
 pub const MAX_EXPANSION_BYTES: usize = 64 << 20;
 
-/// E204 for an expansion whose names would hold more than [`MAX_EXPANSION_BYTES`].
-fn too_large(bytes: usize, span: Span) -> Diagnostic {
-    Diagnostic::error(
-        "E204",
-        format!("generator expands to {bytes} bytes of names (limit {MAX_EXPANSION_BYTES})"),
-        span,
-    )
-    .label("too much text")
-    .hint("a generator in a long text repeats the whole text once per name")
-}
-
-/// The bytes a piece holds.
-fn piece_bytes(p: &Piece) -> usize {
-    p.0.len() + p.1.iter().map(String::len).sum::<usize>() + 8 * p.2.len()
-}
-
 /// One result of expanding a text.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Expansion {
@@ -64,12 +48,17 @@ pub trait Scope {
     fn bump(&self, _name: &str, _k: i64) -> Option<i64> {
         None
     }
+    /// Records a build-time warning (a Codyn quirk that changes what a text means).
+    fn warn(&self, _d: Diagnostic) {}
 }
 
 const LBRACE: char = '\u{E000}';
 const RBRACE: char = '\u{E001}';
 const COMMA: char = '\u{E002}';
 const COLON: char = '\u{E003}';
+/// Marks where substitution set aside a brace's `|t` operations: `DEFER k DEFER_END`.
+pub(super) const DEFER: char = '\u{E004}';
+pub(super) const DEFER_END: char = '\u{E005}';
 
 /// Expands a text into one or more results.
 pub fn expand(t: &Text, scope: &dyn Scope) -> Result<Vec<Expansion>, Diagnostic> {
@@ -82,9 +71,11 @@ pub fn expand(t: &Text, scope: &dyn Scope) -> Result<Vec<Expansion>, Diagnostic>
             index: vec![0],
         }]);
     }
-    let substituted = substitute(&t.raw, scope, t.span)?;
+    let (substituted, deferred) = substitute_deferred(&t.raw, scope, t.span)?;
     let mut out = Vec::new();
-    for (k, (text, groups, idx)) in braces(&substituted, t.span)?.into_iter().enumerate() {
+    for (k, (text, groups, idx)) in
+        super::generate::braces(&substituted, &deferred, scope, t.span)?.into_iter().enumerate()
+    {
         let text = unprotect(&text);
         let mut gs = vec![text.clone()];
         gs.extend(groups.iter().map(|g| unprotect(g)));
@@ -122,7 +113,7 @@ pub fn substitute_keep(t: &Text, scope: &dyn Scope) -> Result<String, Diagnostic
         .collect())
 }
 
-fn unprotect(s: &str) -> String {
+pub(super) fn unprotect(s: &str) -> String {
     s.chars()
         .map(|c| match c {
             LBRACE => '{',
@@ -136,43 +127,165 @@ fn unprotect(s: &str) -> String {
 
 /// Replaces escapes, `@` references and `$(...)` by text; live braces stay.
 fn substitute(raw: &str, scope: &dyn Scope, span: Span) -> Result<String, Diagnostic> {
+    substitute_with(raw, scope, span, None)
+}
+
+/// [`substitute`], setting aside the raw text of each brace's `|t` / `||t` operations (they
+/// are expanded per item later, [`super::generate`]).
+pub(super) fn substitute_deferred(
+    raw: &str,
+    scope: &dyn Scope,
+    span: Span,
+) -> Result<(String, Vec<String>), Diagnostic> {
+    let mut deferred = Vec::new();
+    let s = substitute_with(raw, scope, span, Some(&mut deferred))?;
+    Ok((s, deferred))
+}
+
+/// A piece of a text between substitutions.
+enum Seg {
+    Lit(String),
+    Ref(usize),
+    Calc(String),
+    Cond(String),
+}
+
+/// Splits a text into literal text, references and `$(...)`, then evaluates them right to
+/// left, as Codyn does (4.1: `"@c[+] @c[+]"` gives `1 0`).
+fn substitute_with(
+    raw: &str,
+    scope: &dyn Scope,
+    span: Span,
+    mut defer: Option<&mut Vec<String>>,
+) -> Result<String, Diagnostic> {
     let chars: Vec<char> = raw.chars().collect();
-    let mut out = String::new();
+    let (mut segs, mut lit, mut open) = (Vec::new(), String::new(), Vec::new());
     let mut i = 0;
     while i < chars.len() {
-        match chars[i] {
-            '\\' if i + 1 < chars.len() => {
-                out.push(protect(chars[i + 1]));
-                i += 2;
+        let c = chars[i];
+        let next = chars.get(i + 1).copied();
+        if c == '\\' {
+            let (text, used) = escape(next, chars.get(i + 2).copied());
+            lit.push_str(&text);
+            i += used;
+            continue;
+        }
+        if c == '@' || (c == '$' && (next == Some('(') || (next == Some('$') && chars.get(i + 2) == Some(&'(')))) {
+            segs.push(Seg::Lit(std::mem::take(&mut lit)));
+            let (seg, end) = special(&chars, i, span)?;
+            segs.push(seg);
+            i = end;
+            continue;
+        }
+        match c {
+            '{' => open.push(i),
+            '}' => {
+                open.pop();
             }
-            '@' => {
-                let (text, next) = reference(&chars, i, scope, span)?;
-                out.push_str(&text);
-                i = next;
+            '|' => {
+                if let (Some(d), Some(&o)) = (defer.as_deref_mut(), open.last()) {
+                    if let Some(close) = closing_raw(&chars, o) {
+                        d.push(chars[i..close].iter().collect());
+                        lit.push(DEFER);
+                        lit.push_str(&(d.len() - 1).to_string());
+                        lit.push(DEFER_END);
+                        i = close;
+                        continue;
+                    }
+                }
             }
-            '$' if chars.get(i + 1) == Some(&'$') && chars.get(i + 2) == Some(&'(') => {
-                let close = closing(&chars, i + 2, ('(', ')'))
-                    .ok_or_else(|| Diagnostic::error("E202", "unclosed `$$(`", span).label("`$$(` without `)`"))?;
-                let inner: String = chars[i + 3..close].iter().collect();
-                let inner = substitute(&inner, scope, span)?;
-                out.push_str(&conditional(&inner, span)?);
-                i = close + 1;
-            }
-            '$' if chars.get(i + 1) == Some(&'(') => {
-                let close = closing(&chars, i + 1, ('(', ')'))
-                    .ok_or_else(|| Diagnostic::error("E202", "unclosed `$(`", span).label("`$(` without `)`"))?;
-                let inner: String = chars[i + 2..close].iter().collect();
-                let inner = substitute(&inner, scope, span)?;
-                out.push_str(&calc(&unprotect(&inner), span)?);
-                i = close + 1;
-            }
-            c => {
-                out.push(c);
-                i += 1;
-            }
+            _ => {}
+        }
+        lit.push(c);
+        i += 1;
+    }
+    segs.push(Seg::Lit(lit));
+    let mut texts = vec![String::new(); segs.len()];
+    for (k, seg) in segs.iter().enumerate().rev() {
+        texts[k] = match seg {
+            Seg::Lit(s) => s.clone(),
+            Seg::Ref(at) => reference(&chars, *at, scope, span)?.0,
+            Seg::Calc(inner) => calc(&unprotect(&substitute(inner, scope, span)?), span)?,
+            Seg::Cond(inner) => conditional(&substitute(inner, scope, span)?, span)?,
+        };
+    }
+    Ok(texts.concat())
+}
+
+/// The reference or `$(...)` / `$$(...)` starting at `i`, and the index after it.
+fn special(chars: &[char], i: usize, span: Span) -> Result<(Seg, usize), Diagnostic> {
+    if chars[i] == '@' {
+        return Ok((Seg::Ref(i), ref_end(chars, i, span)?));
+    }
+    let cond = chars[i + 1] == '$';
+    let open = i + 1 + usize::from(cond);
+    let what = if cond { "$$(" } else { "$(" };
+    let close = closing(chars, open, ('(', ')')).ok_or_else(|| {
+        Diagnostic::error("E202", format!("unclosed `{what}`"), span).label(format!("`{what}` without `)`"))
+    })?;
+    let inner: String = chars[open + 1..close].iter().collect();
+    Ok((if cond { Seg::Cond(inner) } else { Seg::Calc(inner) }, close + 1))
+}
+
+/// The index after the reference at `at` (its name and optional `[...]` suffix).
+fn ref_end(chars: &[char], at: usize, span: Span) -> Result<usize, Diagnostic> {
+    let mut i = at;
+    while i < chars.len() && chars[i] == '@' {
+        i += 1;
+    }
+    if chars.get(i) == Some(&'[') {
+        let close = closing(chars, i, ('[', ']'))
+            .ok_or_else(|| Diagnostic::error("E201", "unclosed `@[`", span).label("`@[` without `]`"))?;
+        i = close + 1;
+    } else if i < chars.len() && chars[i].is_ascii_digit() {
+        while i < chars.len() && chars[i].is_ascii_digit() {
+            i += 1;
+        }
+    } else {
+        while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
+            i += 1;
         }
     }
-    Ok(out)
+    if chars.get(i) == Some(&'[') {
+        if let Some(close) = closing(chars, i, ('[', ']')) {
+            i = close + 1;
+        }
+    }
+    Ok(i)
+}
+
+/// The `}` closing the live `{` at `open`, skipping escaped characters.
+fn closing_raw(chars: &[char], open: usize) -> Option<usize> {
+    let (mut depth, mut j) = (0, open);
+    while j < chars.len() {
+        match chars[j] {
+            '\\' => j += 1,
+            '{' => depth += 1,
+            '}' => {
+                depth -= 1;
+                if depth == 0 {
+                    return Some(j);
+                }
+            }
+            _ => {}
+        }
+        j += 1;
+    }
+    None
+}
+
+/// A backslash as Codyn reads one (codyn-selectors.md 0): it escapes only `" @ $ \ | { }`
+/// and any other backslash is dropped (`"{a\,b}"` is the two items a and b); `\\` leaves a
+/// backslash for the generator, where it escapes `,` `:` `{` `}` (`"{a\\,b}"` is one item
+/// `a,b`). Returns the text and the characters used.
+fn escape(next: Option<char>, after: Option<char>) -> (String, usize) {
+    match (next, after) {
+        (Some('"' | '@' | '$' | '|' | '{' | '}'), _) => (protect(next.expect("some")).to_string(), 2),
+        (Some('\\'), Some(c @ (',' | ':' | '{' | '}'))) => (protect(c).to_string(), 3),
+        (Some('\\'), _) => ("\\".to_string(), 2),
+        (Some(_), _) => (String::new(), 1),
+        (None, _) => ("\\".to_string(), 1),
+    }
 }
 
 fn protect(c: char) -> char {
@@ -186,7 +299,7 @@ fn protect(c: char) -> char {
 }
 
 /// The index of the bracket closing the one at `open` (`(`/`)` or `{`/`}`).
-fn closing(chars: &[char], open: usize, pair: (char, char)) -> Option<usize> {
+pub(super) fn closing(chars: &[char], open: usize, pair: (char, char)) -> Option<usize> {
     let mut depth = 0;
     for (j, &c) in chars.iter().enumerate().skip(open) {
         if c == pair.0 {
@@ -287,7 +400,7 @@ fn lookup(scope: &dyn Scope, name: &str, suffix: Option<&str>) -> Option<String>
     let list = |v: &str| -> Vec<String> {
         let mut out = vec![v.to_string()];
         if v.contains('{') {
-            if let Ok(items) = braces(v, Span::DUMMY) {
+            if let Ok(items) = super::generate::braces(v, &[], scope, Span::DUMMY) {
                 out.extend(items.into_iter().map(|(t, _, _)| unprotect(&t)));
             }
         }
@@ -298,6 +411,8 @@ fn lookup(scope: &dyn Scope, name: &str, suffix: Option<&str>) -> Option<String>
         "?" => Some(u8::from(value.is_some_and(|v| !v.is_empty())).to_string()),
         "," => Some(value.map(|v| list(&v)[1..].join(",")).unwrap_or_default()),
         "-" => value,
+        // Codyn's broken decrement (4.1): `@x[--]` post-decrements a define called `x-`.
+        "--" => Some(scope.bump(&format!("{name}-"), -1).unwrap_or(0).to_string()),
         s if s.starts_with('!') => {
             let l = list(&value?);
             Some(l.iter().position(|x| *x == s[1..]).map_or(-1, |p| p as i64).to_string())
@@ -372,7 +487,7 @@ pub fn const_eval(e: &ExprAst) -> Option<f64> {
 }
 
 fn const_eval_here(e: &ExprAst) -> Option<f64> {
-    use crate::ir::{BinOp::*, UnOp};
+    use crate::ir::scalar;
     Some(match &e.kind {
         ExprKind::Num(v) => *v,
         ExprKind::Name(p) if p.len() == 1 => super::resolve::constant(&p[0])?,
@@ -387,224 +502,24 @@ fn const_eval_here(e: &ExprAst) -> Option<f64> {
             let a = const_eval(a)?;
             a * a
         }
-        ExprKind::Unary(op, a) => {
-            let a = const_eval(a)?;
-            match op {
-                UnOp::Neg => -a,
-                UnOp::Plus => a,
-                UnOp::Not => f64::from(a == 0.0),
-            }
-        }
-        ExprKind::Binary(op, a, b) => {
-            let (a, b) = (const_eval(a)?, const_eval(b)?);
-            match op {
-                Pow => libm::pow(a, b),
-                Mul => a * b,
-                Div => a / b,
-                Mod => {
-                    let r = libm::fmod(a, b);
-                    if r != 0.0 && (r < 0.0) != (b < 0.0) {
-                        r + b
-                    } else {
-                        r
-                    }
-                }
-                Add => a + b,
-                Sub => a - b,
-                Lt => f64::from(a < b),
-                Gt => f64::from(a > b),
-                Le => f64::from(a <= b),
-                Ge => f64::from(a >= b),
-                Eq => f64::from((a - b).abs() < 1e-11),
-                Ne => f64::from((a - b).abs() >= 1e-11),
-                And => f64::from(a != 0.0 && b != 0.0),
-                Or => f64::from(a != 0.0 || b != 0.0),
-            }
-        }
+        ExprKind::Unary(op, a) => scalar::unop(*op, const_eval(a)?),
+        ExprKind::Binary(op, a, b) => scalar::binop(*op, const_eval(a)?, const_eval(b)?),
         ExprKind::Cond(c, a, b) => {
-            if const_eval(c)? != 0.0 {
+            if scalar::truth(const_eval(c)?) {
                 const_eval(a)?
             } else {
                 const_eval(b)?
             }
         }
+        // The built-ins of the language, exactly as a run computes them (no `rand`).
         ExprKind::Call(f, args) => {
             let v: Option<Vec<f64>> = args.iter().map(const_eval).collect();
             let v = v?;
-            match (f.as_str(), v.as_slice()) {
-                ("floor", [a]) => libm::floor(*a),
-                ("ceil", [a]) => libm::ceil(*a),
-                ("round", [a]) => libm::round(*a),
-                ("abs", [a]) => a.abs(),
-                ("sqrt", [a]) => libm::sqrt(*a),
-                ("sin", [a]) => libm::sin(*a),
-                ("cos", [a]) => libm::cos(*a),
-                ("exp", [a]) => libm::exp(*a),
-                ("ln", [a]) => libm::log(*a),
-                ("pow", [a, b]) => libm::pow(*a, *b),
-                ("min", [a, b]) => a.min(*b),
-                ("max", [a, b]) => a.max(*b),
-                _ => return None,
+            let (func, lo, hi) = crate::ir::builtins::Func::lookup(f)?;
+            if v.len() < lo || v.len() > hi {
+                return None;
             }
+            crate::ir::builtins::call(func, &v)
         }
     })
-}
-
-type Piece = (String, Vec<String>, Vec<usize>);
-
-/// Expands live braces: the cartesian product, leftmost generator slowest.
-fn braces(s: &str, span: Span) -> Result<Vec<Piece>, Diagnostic> {
-    let chars: Vec<char> = s.chars().collect();
-    let mut results: Vec<Piece> = vec![(String::new(), Vec::new(), Vec::new())];
-    let mut i = 0;
-    while i < chars.len() {
-        if chars[i] == '}' {
-            return Err(Diagnostic::error("E203", "unmatched `}` in a name or value", span)
-                .label("`}` without `{`")
-                .hint("write `\\}` for a literal brace"));
-        }
-        if chars[i] != '{' {
-            let lit_end = chars[i..].iter().position(|&c| c == '{' || c == '}').map_or(chars.len(), |p| i + p);
-            let lit: String = chars[i..lit_end].iter().collect();
-            let now: usize = results.iter().map(piece_bytes).sum();
-            let after = now.saturating_add(results.len().saturating_mul(lit.len()));
-            if after > MAX_EXPANSION_BYTES {
-                return Err(too_large(after, span));
-            }
-            results.iter_mut().for_each(|r| r.0.push_str(&lit));
-            i = lit_end;
-            continue;
-        }
-        let close = closing(&chars, i, ('{', '}')).ok_or_else(|| {
-            Diagnostic::error("E203", "unclosed `{` in a name or value", span)
-                .label("`{` without `}`")
-                .hint("write `\\{` for a literal brace")
-        })?;
-        let inner: String = chars[i + 1..close].iter().collect();
-        let items = brace_items(&inner, span)?;
-        let total = results.len().saturating_mul(items.len());
-        if total > MAX_EXPANSION {
-            return Err(Diagnostic::error(
-                "E204",
-                format!("generator expands to more than {MAX_EXPANSION} names"),
-                span,
-            )
-            .label("too many names")
-            .hint("a generator this large is almost certainly a typo in a range bound"));
-        }
-        let now: usize = results.iter().map(piece_bytes).sum();
-        let item_bytes: usize = items.iter().map(|s| 2 * s.len() + 8).sum();
-        let bytes = now.saturating_mul(items.len()).saturating_add(results.len().saturating_mul(item_bytes));
-        if bytes > MAX_EXPANSION_BYTES {
-            return Err(too_large(bytes, span));
-        }
-        let mut next = Vec::with_capacity(total);
-        for (text, groups, idx) in &results {
-            for (k, item) in items.iter().enumerate() {
-                let mut g = groups.clone();
-                g.push(item.clone());
-                let mut x = idx.clone();
-                x.push(k);
-                next.push((format!("{text}{item}"), g, x));
-            }
-        }
-        results = next;
-        i = close + 1;
-    }
-    Ok(results)
-}
-
-/// The items of one brace: alternatives `a,b{c,d}` or a numeric range.
-fn brace_items(inner: &str, span: Span) -> Result<Vec<String>, Diagnostic> {
-    let alts = split_top(inner);
-    if alts.len() == 1 {
-        if let Some(r) = range(inner, span)? {
-            return Ok(r);
-        }
-        if let Some(r) = repeat(inner, span)? {
-            return Ok(r);
-        }
-    }
-    let mut out = Vec::new();
-    for a in alts {
-        for (text, _, _) in braces(&a, span)? {
-            out.push(text);
-        }
-        if out.len() > MAX_EXPANSION {
-            return Err(Diagnostic::error(
-                "E204",
-                format!("generator expands to more than {MAX_EXPANSION} names"),
-                span,
-            )
-            .label("too many names"));
-        }
-    }
-    Ok(out)
-}
-
-fn split_top(s: &str) -> Vec<String> {
-    let mut parts = vec![String::new()];
-    let mut depth = 0;
-    for c in s.chars() {
-        match c {
-            '{' => depth += 1,
-            '}' => depth -= 1,
-            ',' if depth == 0 => {
-                parts.push(String::new());
-                continue;
-            }
-            _ => {}
-        }
-        parts.last_mut().expect("non-empty").push(c);
-    }
-    parts
-}
-
-/// `N*x`: Codyn's repetition, the items of `x` N times over; None when the text is not one.
-fn repeat(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
-    let Some((n, item)) = s.split_once('*') else { return Ok(None) };
-    let Ok(n) = n.trim().parse::<usize>() else { return Ok(None) };
-    let once: Vec<String> = braces(item, span)?.into_iter().map(|(text, _, _)| text).collect();
-    if n.saturating_mul(once.len()) > MAX_EXPANSION {
-        return Err(Diagnostic::error(
-            "E204",
-            format!("repetition {{{s}}} expands to more than {MAX_EXPANSION} names"),
-            span,
-        )
-        .label("too many names"));
-    }
-    Ok(Some((0..n).flat_map(|_| once.iter().cloned()).collect()))
-}
-
-/// `a:b`, `a:step:b`, `a:+n`: inclusive numeric ranges; None when the text is not a range.
-fn range(s: &str, span: Span) -> Result<Option<Vec<String>>, Diagnostic> {
-    let parts: Vec<&str> = s.split(':').map(str::trim).collect();
-    if parts.len() < 2 || parts.len() > 3 {
-        return Ok(None);
-    }
-    let num = |p: &str| p.parse::<f64>().ok();
-    let (first, last_raw) = (parts[0], parts[parts.len() - 1]);
-    let (Some(a), Some(bv)) = (num(first), num(last_raw.trim_start_matches('+'))) else { return Ok(None) };
-    let b = if last_raw.starts_with('+') { a + bv } else { bv };
-    let step = if parts.len() == 3 { num(parts[1]).ok_or_else(|| bad_range(s, span))? } else { 1.0 };
-    if step <= 0.0 || !step.is_finite() || !a.is_finite() || !b.is_finite() {
-        return Err(bad_range(s, span));
-    }
-    let count = ((b - a).abs() / step + 1e-9).floor() + 1.0;
-    if count > MAX_EXPANSION as f64 {
-        return Err(Diagnostic::error(
-            "E204",
-            format!("range {{{s}}} has {count} items (limit {MAX_EXPANSION})"),
-            span,
-        )
-        .label("too many names"));
-    }
-    let dir = if b >= a { 1.0 } else { -1.0 };
-    Ok(Some((0..count as usize).map(|k| format_number(a + dir * step * k as f64)).collect()))
-}
-
-fn bad_range(s: &str, span: Span) -> Diagnostic {
-    Diagnostic::error("E204", format!("bad range `{{{s}}}`"), span)
-        .label("not a valid range")
-        .hint("ranges are {from:to} or {from:step:to} with a positive step, e.g. {0:2:10}")
 }

@@ -79,7 +79,7 @@ impl Builder<'_> {
     }
 
     /// `apply T, ... [to SEL]`.
-    pub(super) fn apply(&mut self, templates: &[Vec<Text>], to: Option<&Selector>, t: Target) {
+    pub(super) fn apply(&mut self, templates: &[TemplateRef], to: Option<&Selector>, t: Target) {
         let list = match to {
             Some(sel) => self.run_selector(sel, obj_of(t)),
             None => vec![Elem::bare(obj_of(t))],
@@ -165,16 +165,18 @@ impl Builder<'_> {
                 }
             }
             EdgeHead::On(name, m) => {
-                for (id, ki) in self.edge_ids(name.as_ref()) {
+                for (id, ki, idx) in self.edge_ids(name.as_ref()) {
                     let (nodes, _) = self.pick_nodes(m, ki, scope);
                     for (k, e) in nodes.into_iter().enumerate() {
                         let Obj::Node(n) = e.obj else { continue };
-                        self.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span));
+                        self.in_id(idx.clone(), ki, |b| {
+                            b.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span))
+                        });
                     }
                 }
             }
             EdgeHead::All(name, m) => {
-                for (id, ki) in self.edge_ids(name.as_ref()) {
+                for (id, ki, idx) in self.edge_ids(name.as_ref()) {
                     let (nodes, _) = self.pick_nodes(m, ki, scope);
                     if !self.edge_budget(nodes.len().saturating_mul(nodes.len()), span) {
                         break;
@@ -188,46 +190,53 @@ impl Builder<'_> {
                             let (Obj::Node(a), Obj::Node(z)) = (f.obj, t.obj) else { continue };
                             let mut cx = f.clone();
                             cx.ctx.extend(t.ctx.iter().cloned());
-                            self.with_elem(&cx, k, |b| {
-                                b.make_edge(d, name.as_ref(), id.as_deref(), scope, (a, z), span);
-                                if bidirectional {
-                                    *b.multi.last_mut().expect("context pushed") = 1;
-                                    b.make_edge(d, name.as_ref(), id.as_deref(), scope, (z, a), span);
-                                }
+                            self.in_id(idx.clone(), ki, |b| {
+                                b.with_elem(&cx, k, |b| {
+                                    b.make_edge(d, name.as_ref(), id.as_deref(), scope, (a, z), span);
+                                    if bidirectional {
+                                        *b.multi.last_mut().expect("context pushed") = k + 1;
+                                        b.make_edge(d, name.as_ref(), id.as_deref(), scope, (z, a), span);
+                                    }
+                                })
                             });
-                            k += 1;
+                            k += 1 + usize::from(bidirectional);
                         }
                     }
                 }
             }
             EdgeHead::FromTo { name, from, to } => {
-                for (id, ki) in self.edge_ids(name.as_ref()) {
+                for (id, ki, idx) in self.edge_ids(name.as_ref()) {
                     let (froms, plain_from) = self.pick_nodes(from, ki, scope);
                     let saved = std::mem::replace(&mut self.from_set, froms.clone());
+                    let mut made = 0usize;
+                    let made = &mut made;
                     for (fi, f) in froms.iter().enumerate() {
                         let Obj::Node(fnode) = f.obj else { continue };
                         let mut within = true;
-                        self.with_elem(f, fi, |b| {
+                        self.in_id(idx.clone(), ki, |b| b.with_elem(f, fi, |b| {
                             let (tos, plain_to) = b.pick_nodes(to, fi, scope);
                             within = fi > 0 || b.edge_budget(froms.len().saturating_mul(tos.len()), span);
                             if !within {
                                 return;
                             }
-                            for (ti, t) in tos.iter().enumerate() {
+                            for t in tos.iter() {
                                 let Obj::Node(tnode) = t.obj else { continue };
                                 let same = b.tree.nodes[fnode].parent == b.tree.nodes[tnode].parent;
                                 if (!(plain_from && plain_to) && !same) || (no_self && fnode == tnode) {
                                     continue;
                                 }
-                                b.with_elem(t, if bidirectional { 0 } else { ti }, |b| {
+                                // Multi-values cycle over the edges made, reverse edges
+                                // included (Codyn 2: forward, reverse, next forward, ...).
+                                b.with_elem(t, *made, |b| {
                                     b.make_edge(d, name.as_ref(), id.as_deref(), scope, (fnode, tnode), span);
                                     if bidirectional {
-                                        *b.multi.last_mut().expect("context pushed") = 1;
+                                        *b.multi.last_mut().expect("context pushed") = *made + 1;
                                         b.make_edge(d, name.as_ref(), id.as_deref(), scope, (tnode, fnode), span);
                                     }
                                 });
+                                *made += 1 + usize::from(bidirectional);
                             }
-                        });
+                        }));
                         if !within {
                             break;
                         }
@@ -256,11 +265,24 @@ impl Builder<'_> {
 
     /// A generated edge id (`edge "d{1:3}" on "s"`) gives one edge per id, each with its own
     /// index into a `from [a, b]` list; a single id is expanded per edge, in its context.
-    fn edge_ids(&mut self, name: Option<&Text>) -> Vec<(Option<String>, usize)> {
-        let Some(n) = name else { return vec![(None, 0)] };
+    /// The id's expansion, when known up front, is the context `@@@` reads in the edge body
+    /// (under the from and to matches, Codyn 2).
+    fn edge_ids(&mut self, name: Option<&Text>) -> Vec<(Option<String>, usize, Option<Expansion>)> {
+        let Some(n) = name else { return vec![(None, 0, None)] };
         match self.expand(n) {
-            Some(v) if v.len() > 1 => v.into_iter().enumerate().map(|(k, e)| (Some(e.text), k)).collect(),
-            _ => vec![(None, 0)],
+            Some(v) if v.len() > 1 => {
+                v.into_iter().enumerate().map(|(k, e)| (Some(e.text.clone()), k, Some(e))).collect()
+            }
+            Some(mut v) if v.len() == 1 && !n.raw.contains('@') => vec![(None, 0, Some(v.remove(0)))],
+            _ => vec![(None, 0, None)],
+        }
+    }
+
+    /// Runs `f` with an edge id's expansion pushed, when there is one.
+    fn in_id<R>(&mut self, x: Option<Expansion>, k: usize, f: impl FnOnce(&mut Self) -> R) -> R {
+        match x {
+            Some(e) => self.with_context(e, k, f),
+            None => f(self),
         }
     }
 

@@ -22,6 +22,7 @@ mod calls;
 mod diff;
 mod errors;
 pub(crate) mod expand;
+mod generate;
 mod headers;
 pub mod limits;
 mod lower;
@@ -80,6 +81,7 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     let inputs = std::mem::take(&mut b.inputs);
     let defines: Vec<(String, String)> = std::mem::take(&mut b.resolved).into_iter().collect();
     let unused_defines = unused_defines(&b);
+    let warnings = b.warnings.take();
     apply_params(map, &mut tree, &opts.params, &mut errors);
     // The builder reported each error once (`errors`); the overrides' errors are distinct.
     if !errors.is_empty() {
@@ -89,10 +91,23 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
         tree.nodes.iter().enumerate().filter_map(|(i, n)| n.layout.map(|(x, y)| (tree.path(i), x, y))).collect();
     let mut net = resolve::network(&tree, method.unwrap_or(Method::RungeKutta), method.is_some(), doc, opts.limits)?;
     net.layout = layout;
+    clear_integrated_by_actions(&mut net);
     net.inputs = inputs;
     net.defines = defines;
     net.unused_defines = unused_defines;
+    net.warnings = warnings;
     Ok(net)
+}
+
+/// A plain `x += ...` or `x <= ...` action clears the `integrated` flag on its target
+/// (codyn-language.md 1.4); a derivative equation still makes it a state (then E303).
+fn clear_integrated_by_actions(net: &mut Network) {
+    use network::ActionKind;
+    let targets: Vec<usize> =
+        net.actions.iter().filter(|a| a.kind != ActionKind::Derivative).map(|a| a.target.0 as usize).collect();
+    for t in targets {
+        net.variables[t].flags.integrated = false;
+    }
 }
 
 /// The command-line defines that no file declares and nothing refers to (likely typos).

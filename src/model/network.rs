@@ -236,6 +236,8 @@ pub struct Network {
     pub defines: Vec<(String, String)>,
     /// `-D` names that no file declares and nothing refers to (likely typos; the CLI warns).
     pub unused_defines: Vec<String>,
+    /// Build-time warnings (W2xx: a Codyn quirk that changes what a text means).
+    pub warnings: Vec<crate::diagnostic::Diagnostic>,
     /// `layout` positions (display only): node path, x, y, in node order.
     pub layout: Vec<(String, i64, i64)>,
     /// The budgets it was loaded with (compile checks `instructions`).

@@ -267,13 +267,10 @@ impl Builder<'_> {
         }
     }
 
-    /// Runs an argument selector on a whole list (`xor`), without the implicit children.
+    /// Runs an argument selector on the whole list at once (`xor`, codyn-selectors.md 1.4),
+    /// without the implicit children: `xor(first, last)` sees the list's two ends.
     fn run_steps_on(&mut self, s: &Selector, list: Vec<Elem>, this: Obj) -> Vec<Elem> {
-        let mut out = Vec::new();
-        for e in &list {
-            out.extend(self.run_arg(s, e, this));
-        }
-        out
+        self.run_steps(&s.steps, list, this)
     }
 
     /// `subset`/`siblings` arguments: (begin, max, step).

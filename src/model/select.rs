@@ -56,7 +56,7 @@ impl Builder<'_> {
         self.run_steps(&sel.steps, vec![start.clone()], this)
     }
 
-    fn run_steps(&mut self, steps: &[SelStep], mut list: Vec<Elem>, this: Obj) -> Vec<Elem> {
+    pub(super) fn run_steps(&mut self, steps: &[SelStep], mut list: Vec<Elem>, this: Obj) -> Vec<Elem> {
         for step in steps {
             list = match &step.kind {
                 StepKind::Name(t) => self.name_step(t, list),

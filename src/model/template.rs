@@ -194,7 +194,7 @@ impl Builder<'_> {
     }
 
     /// Applies node templates, left to right, to a node.
-    pub(super) fn apply_templates(&mut self, list: &[Vec<Text>], t: Target) {
+    pub(super) fn apply_templates(&mut self, list: &[TemplateRef], t: Target) {
         self.apply_node_list(list, t, true);
     }
 
@@ -203,9 +203,11 @@ impl Builder<'_> {
     /// an earlier one is applied again, so `"d" : "t2", "t1"` with `"t2" : "t1"` ends with
     /// t1's values, as in Codyn (5), where a template is an object already holding its own
     /// templates' values.
-    fn apply_node_list(&mut self, list: &[Vec<Text>], t: Target, direct: bool) {
+    fn apply_node_list(&mut self, list: &[TemplateRef], t: Target, direct: bool) {
         let mut here: Vec<String> = Vec::new();
-        for parts in list {
+        let index = self.multi.last().copied().unwrap_or(0);
+        for r in list {
+            let parts = r.pick(index);
             let Some((name, TemplateDef::Node(decl, doc))) = self.lookup(parts, false) else { continue };
             if !self.instance_budget(parts) {
                 return;
@@ -263,13 +265,15 @@ impl Builder<'_> {
     }
 
     /// Applies edge templates, left to right, to an edge (the same rule as for nodes).
-    pub(super) fn apply_edge_templates(&mut self, list: &[Vec<Text>], edge: usize) {
+    pub(super) fn apply_edge_templates(&mut self, list: &[TemplateRef], edge: usize) {
         self.apply_edge_list(list, edge, true);
     }
 
-    fn apply_edge_list(&mut self, list: &[Vec<Text>], edge: usize, direct: bool) {
+    fn apply_edge_list(&mut self, list: &[TemplateRef], edge: usize, direct: bool) {
         let mut here: Vec<String> = Vec::new();
-        for parts in list {
+        let index = self.multi.last().copied().unwrap_or(0);
+        for r in list {
+            let parts = r.pick(index);
             let Some((name, TemplateDef::Edge(decl))) = self.lookup(parts, true) else { continue };
             if !self.instance_budget(parts) {
                 return;

@@ -102,24 +102,23 @@ pub fn library_dirs() -> Vec<PathBuf> {
     robot.parent().filter(|_| robot.is_file()).map(|p| vec![p.to_path_buf()]).unwrap_or_default()
 }
 
-/// A warning for each `-D` that the network neither declares nor uses (a likely typo that
-/// would silently run the defaults), suggesting the nearest define.
+/// The load's build-time warnings (W2xx), then a warning for each `-D` that the network
+/// neither declares nor uses (a likely typo that would silently run the defaults),
+/// suggesting the nearest define.
 pub fn unused_defines(net: &Network) -> Vec<Diagnostic> {
-    net.unused_defines
-        .iter()
-        .map(|name| {
-            let known =
-                net.defines.iter().map(|(n, _)| n.as_str()).filter(|n| !net.unused_defines.iter().any(|u| u == n));
-            let mut d = Diagnostic::error(
-                "W201",
-                format!("-D {name} is not a define of this network (nothing declares or uses it)"),
-                Span::DUMMY,
-            );
-            d.severity = Severity::Warning;
-            d.hint = did_you_mean(name, known);
-            d
-        })
-        .collect()
+    let mut out = net.warnings.clone();
+    out.extend(net.unused_defines.iter().map(|name| {
+        let known = net.defines.iter().map(|(n, _)| n.as_str()).filter(|n| !net.unused_defines.iter().any(|u| u == n));
+        let mut d = Diagnostic::error(
+            "W201",
+            format!("-D {name} is not a define of this network (nothing declares or uses it)"),
+            Span::DUMMY,
+        );
+        d.severity = Severity::Warning;
+        d.hint = did_you_mean(name, known);
+        d
+    }));
+    out
 }
 
 /// The define in which a controller states the model settings it needs (`;`-separated

@@ -20,6 +20,18 @@ pub struct Text {
     pub span: Span,
 }
 
+/// One entry of a template list: a dotted path (`"lib"."osc"`), or `["a", "b"]`, which
+/// cycles over the objects being filled by their index (codyn-selectors.md 5).
+#[derive(Clone, Debug, PartialEq)]
+pub struct TemplateRef(pub Vec<Vec<Text>>);
+
+impl TemplateRef {
+    /// The path for the object number `index`.
+    pub fn pick(&self, index: usize) -> &[Text] {
+        &self.0[index % self.0.len()]
+    }
+}
+
 /// A right-hand side: one value or a multi-value `[v1, v2, ...]`.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Value {
@@ -191,7 +203,7 @@ pub struct NodeDecl {
     /// A selector header (`node | nodes { }`, `node /re/ { }`): reopens what it selects.
     pub sel: Option<Selector>,
     /// Templates applied in order (each a dotted path of raw parts).
-    pub templates: Vec<Vec<Text>>,
+    pub templates: Vec<TemplateRef>,
     /// The body.
     pub body: Vec<Item>,
 }
@@ -231,7 +243,7 @@ pub struct EdgeDecl {
     /// `state "s"` on the header: every action is active only in these states.
     pub state: Option<Text>,
     /// Templates applied in order.
-    pub templates: Vec<Vec<Text>>,
+    pub templates: Vec<TemplateRef>,
     /// The body: actions and edge-local variables.
     pub body: Vec<Item>,
 }
@@ -395,7 +407,7 @@ pub enum ItemKind {
     /// `apply T, ... [to SEL]`: applies templates to existing objects.
     Apply {
         /// The templates.
-        templates: Vec<Vec<Text>>,
+        templates: Vec<TemplateRef>,
         /// The objects (None: the scope).
         to: Option<Selector>,
     },

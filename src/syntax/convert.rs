@@ -164,7 +164,7 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
             let mut to = None;
             for q in p.into_inner() {
                 match q.as_rule() {
-                    Rule::template_ref => templates.push(q.into_inner().map(|part| text(cx, part)).collect()),
+                    Rule::template_ref => templates.push(template_ref(cx, q)),
                     Rule::selector => to = Some(super::select::selector(cx, q)),
                     _ => {}
                 }
@@ -357,8 +357,17 @@ fn edge_head(cx: &mut Cx, p: Pair<Rule>) -> EdgeHead {
     }
 }
 
-fn template_list(cx: &mut Cx, p: Pair<Rule>) -> Vec<Vec<Text>> {
-    p.into_inner().map(|r| r.into_inner().map(|part| text(cx, part)).collect()).collect()
+fn template_list(cx: &mut Cx, p: Pair<Rule>) -> Vec<TemplateRef> {
+    p.into_inner().map(|r| template_ref(cx, r)).collect()
+}
+
+fn template_ref(cx: &mut Cx, p: Pair<Rule>) -> TemplateRef {
+    let inner = p.into_inner().next().expect("a path or a list");
+    let path = |cx: &mut Cx, q: Pair<Rule>| q.into_inner().map(|part| text(cx, part)).collect();
+    match inner.as_rule() {
+        Rule::template_multi => TemplateRef(inner.into_inner().map(|q| path(cx, q)).collect()),
+        _ => TemplateRef(vec![path(cx, inner)]),
+    }
 }
 
 fn define(cx: &mut Cx, p: Pair<Rule>) -> Define {

@@ -272,7 +272,7 @@ fn rule_word(r: Rule) -> &'static str {
         Rule::value | Rule::single_value | Rule::multi_value => "a value",
         Rule::assign_op => "`=`, `?=`, `+=` or `<=`",
         Rule::flags | Rule::flag => "a flag",
-        Rule::template_list | Rule::template_ref => "a template name",
+        Rule::template_list | Rule::template_ref | Rule::template_path | Rule::template_multi => "a template name",
         Rule::edge_head | Rule::edge_from_to => "an edge header",
         Rule::define_item | Rule::define_op => "a define",
         Rule::setting => "a setting",
