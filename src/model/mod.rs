@@ -35,6 +35,7 @@ pub(crate) mod select;
 mod sources;
 mod template;
 pub(crate) mod tree;
+mod vars;
 
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::{FileId, SourceMap, Span};
