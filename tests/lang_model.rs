@@ -273,12 +273,13 @@ fn binary_runs_deep_expressions() {
 
 #[test]
 fn groups_inside_edges_see_both_ends() {
-    // @1 is the `to` side's group inside the body, @@1 the `from` side's.
-    let n = net(r#"node "a{1:2}" { x = 0 } node "b{1:2}" { y = 0 }
-        edge from "a{1:2}" to "b{@1,9}" { tag = "@@1 * 10 + @1"  y <= "input.x" }"#);
+    // In a body value the name's expansion is newest (Codyn 4.4): @@1 is the `to` side's
+    // group, @@@1 the `from` side's.
+    let n = net(r#"node "a{1:2}" { x = 0 } node "b{3:4}" { y = 0 }
+        edge from "a{1:2}" to "b{$(@1 + 2),9}" { tag = "@@@1 * 10 + @@1"  y <= "input.x" }"#);
     let tags: Vec<String> =
         n.variables.iter().filter(|v| v.name == "tag").map(|v| v.expr.display(&|_| String::new())).collect();
-    assert_eq!(tags, ["1 * 10 + 1", "2 * 10 + 2"]);
+    assert_eq!(tags, ["1 * 10 + 3", "2 * 10 + 4"]);
 }
 
 #[test]

@@ -432,9 +432,11 @@ fn event_sets_are_computed_before_any_is_assigned() {
     let m = machine(&mut b, &["only"], 0);
     let p = b.flagged("p", c(1.0), Flags { integrated: true, ..Flags::default() });
     let q = b.flagged("q", c(2.0), Flags { integrated: true, ..Flags::default() });
-    // Fires at the end of the step where t passes 0.25 (no within): t = 0.3.
+    // Euler checks `t` at the step's start (Codyn 7): t > 0.25 first holds in the step
+    // from 0.3, so the event fires at its end, t = 0.4.
     event(&mut b, m, None, EventTarget::Stay, gt(v(T), c(0.25)), None, vec![(p, v(q)), (q, v(p))]);
     let mut r = b.run(Method::Euler, 0);
+    r.step(0.1).unwrap();
     r.step(0.1).unwrap();
     r.step(0.1).unwrap();
     assert_eq!((r.value(p), r.value(q)), (1.0, 2.0));
@@ -551,9 +553,11 @@ fn gated_direct_actions_in_order_with_fallback() {
     event(&mut b, m, Some(vec![0]), EventTarget::State(1), gt(v(T), c(0.25)), None, vec![]);
     let mut r = b.run(Method::Euler, 0);
     assert_eq!((r.value(d), r.value(e)), (1.0, 7.0));
+    // Euler checks `t` at the step's start (Codyn 7): still "a" at t = 0.3.
     r.step(0.1).unwrap();
     r.step(0.1).unwrap();
-    assert!((r.value(d) - 1.2).abs() < 1e-15 && (r.value(e) - 7.2).abs() < 1e-15);
+    r.step(0.1).unwrap();
+    assert!((r.value(d) - 1.3).abs() < 1e-15 && (r.value(e) - 7.3).abs() < 1e-15);
     r.step(0.1).unwrap();
     assert_eq!(r.machine_state_name(0), Some("b"));
     assert_eq!((r.value(d), r.value(e)), (110.0, 2.0));

@@ -5,17 +5,19 @@
 //! crossing location for `within` events, and firing (every `set` value computed before any
 //! is assigned, then the state switch or termination).
 //!
-//! Timing differs from Codyn on purpose. Codyn (Euler) checks events with `t` still at the
-//! step's start and, for `within`, redoes the step with a shorter time step, emitting an
-//! irregular output time. Here events are checked with the new state and the new time (the
-//! step's end); a `within ε` event locates its crossing inside the step by regula falsi on
-//! the signed distance of its condition (linear estimate first, alternating with bisection,
-//! at most 40 trials from the step's saved start state) until `|distance| <= ε`, fires
-//! there, and integrates the rest of the step, so the output grid stays regular. Events
-//! that become true in the same interval all fire, in declaration order; at most 8
-//! crossings are located per step. A fired `Terminate` makes later steps no-ops; a located
-//! one leaves the run at the crossing (so `Runner::time` is then the crossing time, off the
-//! grid).
+//! Timing follows Codyn (codyn-selectors.md 7) except for `within`: conditions are checked on
+//! the new states with `t` at the step's start under Euler and at its end under RK4 (the
+//! runner settles the values at that time first); a batch's condition values, before its
+//! `set`s, are the reference of the next step; an event whose node left its state during the
+//! batch is skipped. Codyn, for `within`, redoes the step with a shorter time step, emitting
+//! an irregular output time. Here a `within ε` event locates its crossing inside the step by
+//! regula falsi on the signed distance of its condition (linear estimate first, alternating
+//! with bisection, at most 40 trials from the step's saved start state) until
+//! `|distance| <= ε`, fires there, and integrates the rest of the step, so the output grid
+//! stays regular. Events that become true in the same interval all fire, in declaration
+//! order; at most 8 crossings are located per step. A fired `Terminate` makes later steps
+//! no-ops; a located one leaves the run at the crossing (so `Runner::time` is then the
+//! crossing time, off the grid).
 
 use super::rk::Part;
 use super::Runner;
@@ -43,12 +45,18 @@ impl Runner {
         }
     }
 
+    /// Whether event `i` is active in its node's current state.
+    fn armed(&self, i: usize) -> bool {
+        let e = &self.program.events[i];
+        e.from.as_ref().is_none_or(|f| f.contains(&self.machine[e.machine as usize]))
+    }
+
     /// Marks the events that fire now; returns whether any does.
     fn detect(&mut self) -> bool {
         let mut any = false;
-        for (i, e) in self.program.events.iter().enumerate() {
-            let armed = e.from.as_ref().is_none_or(|f| f.contains(&self.machine[e.machine as usize]));
-            let fire = armed && !self.ev_ref[i].0 && truth(self.slots[e.cond as usize]);
+        for i in 0..self.program.events.len() {
+            let e = &self.program.events[i];
+            let fire = self.armed(i) && !self.ev_ref[i].0 && truth(self.slots[e.cond as usize]);
             self.ev_fire[i] = fire;
             any |= fire;
         }
@@ -97,8 +105,12 @@ impl Runner {
                     self.settle(t_end, h);
                 }
                 _ => {
+                    // Codyn 7: the values the batch fired on, before its sets, are the
+                    // reference of the next step (so a condition a `set` makes true fires
+                    // at the next step).
+                    self.store_refs();
                     self.fire(t_end, h);
-                    break;
+                    return;
                 }
             }
         }
@@ -135,7 +147,9 @@ impl Runner {
     /// Fires the marked events at time `t`, in order.
     fn fire(&mut self, t: f64, h: f64) {
         for i in 0..self.program.events.len() {
-            if !self.ev_fire[i] {
+            // An event whose node left its state (an earlier event of the batch switched
+            // it) is skipped (Codyn 7: the switch is immediate).
+            if !self.ev_fire[i] || !self.armed(i) {
                 continue;
             }
             self.run_fire(i);

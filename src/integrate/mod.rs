@@ -239,7 +239,16 @@ impl Runner {
         self.sample_inputs();
         self.settle(self.t, h);
         if has_events {
+            // Codyn 7: Euler checks the conditions on the new states with `t` still at the
+            // step's start (RK4 with `t` at its end); the values are then those of the end.
+            let euler = self.method == Method::Euler;
+            if euler {
+                self.settle(tn, h);
+            }
             self.process_events(tn, h);
+            if euler {
+                self.settle(self.t, h);
+            }
         }
         self.record_delays();
         self.check_finite()

@@ -356,8 +356,15 @@ fn reference(chars: &[char], at: usize, scope: &dyn Scope, span: Span) -> Result
             .hint("write `\\@` for a literal `@`"));
     }
     if let Ok(k) = name.parse::<usize>() {
-        let up = ats - 1;
-        let Some(groups) = scope.groups(up) else { return Ok((String::new(), i)) };
+        let mut up = ats - 1;
+        let Some(mut groups) = scope.groups(up) else { return Ok((String::new(), i)) };
+        // A plain name's expansion has only `@0`; `@1` there (an error in Codyn) reads the
+        // enclosing scope's group, as a tensile file written before the push expects.
+        if up == 0 && k >= 1 && groups.len() == 1 && suffix.as_deref() != Some("~") {
+            if let Some(outer) = scope.groups(1).filter(|g| k < g.len()) {
+                (up, groups) = (1, outer);
+            }
+        }
         let missing = || {
             Diagnostic::error("E201", format!("no expansion group {}{k} here", "@".repeat(ats)), span)
                 .label("unknown expansion group")

@@ -35,9 +35,10 @@ impl Builder<'_> {
                 Some((s2, base)) => (s2, Expansion { text: base.clone(), ..e }),
                 None => (s, e),
             };
-            // A generated name's expansion is pushed before its value is expanded (Codyn
-            // 4.4): `"x_{1:3}" = "@1 * 2"`, the scope's groups one `@` further out.
-            let pushed = e.groups.len() > 1;
+            // The name's expansion is pushed before its value is expanded (Codyn 4.4):
+            // `"x_{1:3}" = "@1 * 2"`, `k = "@0"` is `k`, the scope's groups one `@` further
+            // out (`@@1`); `@1` past a plain name's one element reads the scope's group.
+            let pushed = true;
             if pushed {
                 self.groups.push(e.clone());
             }
