@@ -6,7 +6,7 @@
 //! comparison `a < b` becomes `b - a`, `&&` the minimum, `||` the maximum).
 
 use super::emit::Emitter;
-use crate::ir::program::{Block, DelayCode, EventCode, GateCode, InputCode, MatCode, Slot, SpanEntry, Target};
+use crate::ir::program::{Block, DelayCode, EventCode, GateCode, InputCode, Logic, MatCode, Slot, SpanEntry, Target};
 use crate::ir::stack::deep;
 use crate::ir::{BinOp, Expr, Func, Term, UnOp};
 use crate::model::network::{Gate, Network};
@@ -82,6 +82,11 @@ pub fn layout(net: &Network, var_slot: &[Slot], next: &mut Slot) -> Tables {
             within: e.within,
             cond: take(next, 1),
             dist: take(next, 1),
+            logic: {
+                let mut out = Vec::new();
+                logic(&e.condition, &mut |_| take(next, 1), &mut out);
+                out
+            },
             fire: Block::default(),
             sets: e.sets.iter().map(|(v, _)| (take(next, 1), var_slot[v.0 as usize])).collect(),
             span: e.span,
@@ -118,8 +123,34 @@ pub fn probe(em: &mut Emitter, net: &Network, t: &Tables) -> Block {
     for (k, (e, ec)) in net.events.iter().zip(&t.events).enumerate() {
         emit_one(em, &e.condition, ec.cond, Target::Event(k as u32), e.span, &mut b);
         emit_one(em, &distance(&e.condition), ec.dist, Target::Event(k as u32), e.span, &mut b);
+        let mut leaves = Vec::new();
+        logic(
+            &e.condition,
+            &mut |x| {
+                leaves.push(x.clone());
+                0
+            },
+            &mut Vec::new(),
+        );
+        let slots = ec.logic.iter().filter_map(|l| if let Logic::Leaf(s) = l { Some(*s) } else { None });
+        for (x, slot) in leaves.iter().zip(slots) {
+            emit_one(em, x, slot, Target::Event(k as u32), e.span, &mut b);
+        }
     }
     b
+}
+
+/// The postfix `&&` / `||` structure of a condition; `leaf` is called on every other part,
+/// left to right, and gives its slot.
+fn logic(e: &Expr, leaf: &mut dyn FnMut(&Expr) -> Slot, out: &mut Vec<Logic>) {
+    deep(|| match e.term() {
+        Term::Binary(op @ (BinOp::And | BinOp::Or), a, b) => {
+            logic(a, leaf, out);
+            logic(b, leaf, out);
+            out.push(if *op == BinOp::And { Logic::And } else { Logic::Or });
+        }
+        _ => out.push(Logic::Leaf(leaf(e))),
+    })
 }
 
 /// Fills every event's fire block: each set value into its source slot.

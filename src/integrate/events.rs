@@ -21,6 +21,7 @@
 
 use super::rk::Part;
 use super::Runner;
+use crate::ir::program::Logic;
 use crate::ir::scalar::{b2f, truth};
 use crate::ir::EventTarget;
 
@@ -42,6 +43,11 @@ impl Runner {
     pub(super) fn store_refs(&mut self) {
         for (i, e) in self.program.events.iter().enumerate() {
             self.ev_ref[i] = (truth(self.slots[e.cond as usize]), self.slots[e.dist as usize]);
+            for (k, l) in e.logic.iter().enumerate() {
+                if let Logic::Leaf(s) = l {
+                    self.leaf_ref[i][k] = truth(self.slots[*s as usize]);
+                }
+            }
         }
     }
 
@@ -56,11 +62,36 @@ impl Runner {
         let mut any = false;
         for i in 0..self.program.events.len() {
             let e = &self.program.events[i];
-            let fire = self.armed(i) && !self.ev_ref[i].0 && truth(self.slots[e.cond as usize]);
+            let fire = self.armed(i) && truth(self.slots[e.cond as usize]) && self.happened(i);
             self.ev_fire[i] = fire;
             any |= fire;
         }
         any
+    }
+
+    /// Whether event `i`'s condition happened since the previous check (Codyn 7): a
+    /// comparison when it holds now and did not before, `a && b` when both did or one did
+    /// and the other holds, `a || b` when either did.
+    fn happened(&self, i: usize) -> bool {
+        let e = &self.program.events[i];
+        let mut stack: Vec<(bool, bool)> = Vec::with_capacity(4);
+        for (k, l) in e.logic.iter().enumerate() {
+            let v = match l {
+                Logic::Leaf(s) => {
+                    let now = truth(self.slots[*s as usize]);
+                    (now, now && !self.leaf_ref[i][k])
+                }
+                op => {
+                    let (b, a) = (stack.pop().unwrap_or_default(), stack.pop().unwrap_or_default());
+                    match op {
+                        Logic::And => (a.0 && b.0, (a.1 && b.1) || (a.1 && b.0) || (a.0 && b.1)),
+                        _ => (a.0 || b.0, a.1 || b.1),
+                    }
+                }
+            };
+            stack.push(v);
+        }
+        stack.pop().is_some_and(|(_, h)| h)
     }
 
     /// The firing `within` event with the earliest estimated crossing fraction.

@@ -76,6 +76,8 @@ pub struct Runner {
     machine: Vec<u32>,
     /// Per event: condition and distance after the last step (or firing).
     ev_ref: Vec<(bool, f64)>,
+    /// Each event's comparisons' truths after the previous check (Codyn's "previous").
+    leaf_ref: Vec<Vec<bool>>,
     /// Per event: fires now.
     ev_fire: Vec<bool>,
     /// The states at the start of the interval being integrated (events only).
@@ -157,6 +159,7 @@ impl Runner {
             terminated: false,
             machine: program.machines.iter().map(|m| m.initial).collect(),
             ev_ref: vec![(false, 0.0); ne],
+            leaf_ref: program.events.iter().map(|e| vec![false; e.logic.len()]).collect(),
             ev_fire: vec![false; ne],
             y_save: vec![0.0; l.n_states as usize],
             rings: vec![history::Ring::default(); program.delays.len()],

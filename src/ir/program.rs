@@ -460,12 +460,28 @@ pub struct EventCode {
     pub cond: Slot,
     /// Slot of the condition's signed distance (positive when true), computed by `probe`.
     pub dist: Slot,
+    /// The condition's `&&` / `||` structure over its comparisons, in postfix order; each
+    /// leaf's truth is computed by `probe` into its slot. Codyn 7: a comparison happened when
+    /// it holds now and did not before; `a && b` happened when both did, or one did and the
+    /// other holds; `a || b` when either did.
+    pub logic: Vec<Logic>,
     /// Computes every `set` value into its source slot.
     pub fire: Block,
     /// `(source, target)` slots of the sets, assigned after all are computed.
     pub sets: Vec<(Slot, Slot)>,
     /// Where it was written.
     pub span: Span,
+}
+
+/// One element of an event condition's postfix structure ([`EventCode::logic`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Logic {
+    /// A comparison (or any other non-`&&`/`||` part) whose truth is in this slot.
+    Leaf(Slot),
+    /// Both of the two operands before it.
+    And,
+    /// Either of the two operands before it.
+    Or,
 }
 
 /// A compiled `delayed[...]` buffer.
