@@ -38,7 +38,10 @@ impl Builder<'_> {
             }
             return;
         }
-        let Some(names) = self.expand(&d.name) else { return };
+        let Some(mut names) = self.expand(&d.name) else { return };
+        if d.name.raw.is_empty() && !d.name.quoted {
+            names[0].text = self.anonymous_name(parent);
+        }
         for (k, e) in names.into_iter().enumerate() {
             if e.text.is_empty() || e.text.contains(['.', ' ']) {
                 self.errors.push(
@@ -54,6 +57,18 @@ impl Builder<'_> {
                 b.items(&d.body, Target::Node(child));
             });
         }
+    }
+
+    /// The name of an anonymous `node { }`: `object`, then `object_1`, `object_2`, ...
+    fn anonymous_name(&self, parent: usize) -> String {
+        let taken = |n: &str| self.tree.nodes[parent].children.iter().any(|&c| self.tree.nodes[c].name == n);
+        let mut name = "object".to_string();
+        let mut k = 1;
+        while taken(&name) {
+            name = format!("object_{k}");
+            k += 1;
+        }
+        name
     }
 
     /// `object SEL { }`: a body for every selected node or edge.
@@ -121,12 +136,18 @@ impl Builder<'_> {
     /// The nodes of selector `k` of a multi-selector (plain names as `select`, selectors
     /// through the selector engine).
     fn pick_nodes(&mut self, m: &MultiSel, k: usize, scope: usize) -> (Vec<Elem>, bool) {
+        self.pick(m, k, scope, false)
+    }
+
+    /// [`Self::pick_nodes`]; with `root`, the network itself may be selected (`edge on self`
+    /// at the top level makes a self-loop on the network, Codyn 2).
+    fn pick(&mut self, m: &MultiSel, k: usize, scope: usize, root: bool) -> (Vec<Elem>, bool) {
         let sel = &m.items[k % m.items.len()];
         match sel.plain_name() {
             Some(t) => (self.select(t, scope).into_iter().map(|(n, x)| elem(n, x)).collect(), true),
             None => {
                 let list = self.run_selector(sel, Obj::Node(scope));
-                (list.into_iter().filter(|e| matches!(e.obj, Obj::Node(n) if n != 0)).collect(), false)
+                (list.into_iter().filter(|e| matches!(e.obj, Obj::Node(n) if n != 0 || root)).collect(), false)
             }
         }
     }
@@ -166,7 +187,7 @@ impl Builder<'_> {
             }
             EdgeHead::On(name, m) => {
                 for (id, ki, idx) in self.edge_ids(name.as_ref()) {
-                    let (nodes, _) = self.pick_nodes(m, ki, scope);
+                    let (nodes, _) = self.pick(m, ki, scope, true);
                     for (k, e) in nodes.into_iter().enumerate() {
                         let Obj::Node(n) = e.obj else { continue };
                         self.in_id(idx.clone(), ki, |b| {

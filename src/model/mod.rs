@@ -4,7 +4,7 @@
 //! their override order, includes, node and edge wiring, parameter overrides (`-p`), and name
 //! resolution. Errors are E2xx:
 //! E201 unknown define/group, E202 bad `$(...)`, E203 unbalanced braces, E204 runaway or bad
-//! generator, E205 several values where one is expected, E207 a pseudo-selector tensile leaves out, E208 an
+//! generator, E205 several values where one is expected, E206 a value that expands to empty text, E207 a pseudo-selector tensile leaves out, E208 an
 //! unsupported edge attribute, E209 a constraint on an action or a flag change (never dropped),
 //! E210 unknown node in a selector,
 //! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad

@@ -348,11 +348,18 @@ impl Builder<'_> {
                 "method" => match v.raw.to_ascii_lowercase().as_str() {
                     "runge-kutta" | "rk4" | "runge_kutta" => self.method = Some(Method::RungeKutta),
                     "euler" => self.method = Some(Method::Euler),
-                    other => self.errors.push(
-                        Diagnostic::error("E250", format!("unknown integrator method `{other}`"), v.span)
-                            .label("unknown method")
+                    m @ ("leap-frog" | "predict-correct" | "stub") => self.errors.push(
+                        Diagnostic::error("E250", format!("the Codyn integrator `{m}` is not supported"), v.span)
+                            .label("not supported")
                             .hint("tensile has `runge-kutta` (RK4, the default) and `euler`"),
                     ),
+                    other => {
+                        let mut d = Diagnostic::error("E250", format!("unknown integrator method `{other}`"), v.span)
+                            .label("unknown method");
+                        d.hint = did_you_mean(other, ["runge-kutta", "euler"])
+                            .or_else(|| Some("tensile has `runge-kutta` (RK4, the default) and `euler`".into()));
+                        self.errors.push(d);
+                    }
                 },
                 "default-timestep" | "minimum-timestep" | "real-time" => {}
                 other => {

@@ -87,6 +87,14 @@ impl Builder<'_> {
                 return None;
             }
         };
+        if t.raw.contains(['@', '$']) && values.iter().any(|v| v.text.trim().is_empty()) {
+            self.errors.push(
+                Diagnostic::error("E206", format!("the value `{}` expands to empty text", t.raw), t.span)
+                    .label("nothing left after expansion")
+                    .hint("a define or group it reads is empty here; give it a value (`?=` sets an empty define)"),
+            );
+            return None;
+        }
         let text =
             |e: Expansion| ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span };
         let m = values.len();

@@ -214,6 +214,7 @@ fn layout(cx: &mut Cx, p: Pair<Rule>) -> Vec<Item> {
 }
 
 fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
+    let start = p.as_span().start();
     let mut name_t = None;
     let mut sel = None;
     let mut templates = Vec::new();
@@ -222,7 +223,9 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
         match q.as_rule() {
             Rule::selector => {
                 let s = super::select::selector(cx, q);
-                match s.plain_name() {
+                // A selector starting with `|` is non-ambiguous: it only reopens (Codyn 2).
+                let piped = cx.text[s.span.start as usize..].trim_start().starts_with('|');
+                match s.plain_name().filter(|_| !piped) {
                     Some(t) => name_t = Some(t.clone()),
                     None => {
                         name_t = Some(Text {
@@ -245,7 +248,9 @@ fn node_decl(cx: &mut Cx, p: Pair<Rule>) -> NodeDecl {
             _ => {}
         }
     }
-    NodeDecl { name: name_t.expect("node name"), sel, templates, body }
+    // `node { }`: an anonymous node, named `object`, `object_1`, ... by the builder (Codyn 2).
+    let name = name_t.unwrap_or(Text { raw: String::new(), quoted: false, span: Span::new(cx.file, start, start + 4) });
+    NodeDecl { name, sel, templates, body }
 }
 
 fn interface_item(cx: &mut Cx, p: Pair<Rule>) -> InterfaceItem {
