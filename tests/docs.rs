@@ -102,7 +102,10 @@ fn check_example(dir: &Path, b: &Block, console: Option<&Block>) -> Option<Strin
     }
     // Every `##` block of numbers must have reached a variable (a matrix counts its elements).
     let want = expected_elements(&b.body);
-    if !err.contains(&format!("({want} annotated variables)")) {
+    // (`N annotated variables at t=0` when the example has no time range.)
+    if !err.contains(&format!("({want} annotated variables)"))
+        && !err.contains(&format!("({want} annotated variables at t=0)"))
+    {
         return Some(format!("{at}: {want} annotated elements expected, `tensile test` says:\n{err}"));
     }
     let c = console?;

@@ -1,4 +1,5 @@
 //! The one integration-test binary: declares the test modules.
+mod annotations;
 mod cli;
 mod codyn;
 mod common;

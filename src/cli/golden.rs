@@ -75,7 +75,12 @@ pub fn test(a: &TestArgs, r: &Reporter) -> anyhow::Result<i32> {
                 r.diagnostics(&broken.sources, &broken.diagnostics);
                 let n = broken.errors();
                 eprintln!("error: {n} error{} found", if n == 1 { "" } else { "s" });
-                failed_files(f, &["does not compile (diagnostics above)".into()]);
+                let why = if broken.code() == Some(crate::session::annotations::E_RANGE) {
+                    "its test time range is wrong (diagnostics above)"
+                } else {
+                    "does not compile (diagnostics above)"
+                };
+                failed_files(f, &[why.into()]);
                 failed += 1;
             }
             Verdict::Fail(lines) => {

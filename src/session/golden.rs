@@ -1,10 +1,12 @@
 //! session/golden: golden-output regression tests, as a library.
 //!
-//! Two kinds of expectations, both optional per network:
-//! - Codyn annotations: a network annotation `## from:step:to`, and on a variable a block of
-//!   `##` rows of numbers, one row per time point (matrices column-major); a single numeric row
-//!   is compared once after the run. As in Codyn, these run with the file's integrator, Euler
-//!   when the file declares none.
+//! Three kinds of expectations, each optional per network:
+//! - Codyn annotations (`session::annotations`): a network annotation `## from:step:to`, and
+//!   on a variable a block of `##` rows of numbers, one row per time point (matrices
+//!   column-major); a single numeric row is compared once after the run, or right after
+//!   compile (the values at t = 0) when the file has no range. As in Codyn, these run with the
+//!   file's integrator, Euler when the file declares none. A `##` line that reads as a range
+//!   but is not a valid network range is E718.
 //! - A sibling golden CSV `NAME.golden.csv` (a trace with a header row, `time` first): the run
 //!   range comes from its time column, the columns from its header; it runs with the file's
 //!   integrator (RK4 unless declared). Blessing writes or updates it.
@@ -14,10 +16,11 @@
 //!
 //! [`check`] judges one file into a [`Verdict`]; `tensile test` walks folders and prints.
 
+pub use super::annotations::annotation_range;
 use super::simulate::{simulate, Range, RunWith};
 use super::{Failed, SimSpec};
 use crate::ir::Program;
-use crate::model::network::{Method, Network, VarId};
+use crate::model::network::Network;
 use crate::source::SourceMap;
 use crate::trace::Trace;
 use std::path::{Path, PathBuf};
@@ -165,7 +168,10 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
         Ok(x) => x,
         Err(ds) => return Ok(Verdict::Broken(Failed::new(map, ds))),
     };
-    let annotated = annotation_range(&net);
+    let annotated = match super::annotations::test_range(&map, f, &net) {
+        Ok(r) => r,
+        Err(d) => return Ok(Verdict::Broken(Failed::new(map, vec![d]))),
+    };
     let golden = golden_path(f);
     let mut notes = Vec::new();
     let mut fails = Vec::new();
@@ -177,13 +183,11 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
         }
         return Ok(if fails.is_empty() { Verdict::Pass(notes.join(", ")) } else { Verdict::Fail(fails) });
     }
-    if let Some(range) = annotated {
-        let expected = expectations(&net);
-        if !expected.is_empty() {
-            let method = if net.method_declared { net.method } else { Method::Euler };
-            check_annotations(&mut map, f, (&net, &program), method, range, &expected, a, &mut fails)?;
-            notes.push(format!("{} annotated variables", expected.len()));
-        }
+    let expected = super::annotations::expectations(&net);
+    if !expected.is_empty() {
+        super::annotations::check(&mut map, f, (&net, &program), annotated, &expected, a, &mut fails);
+        let when = if annotated.is_some() { "" } else { " at t=0" };
+        notes.push(format!("{} annotated variables{when}", expected.len()));
     }
     if golden.exists() || (a.bless && annotated.is_some()) {
         golden_csv(&mut map, f, (&net, &program), annotated, a, &mut fails, &mut notes)?;
@@ -199,116 +203,21 @@ pub fn golden_path(f: &Path) -> PathBuf {
     f.with_extension("golden.csv")
 }
 
-/// Whether a file carries expectations, judged from its text: a golden beside it, or a
-/// Codyn test range `## a:b:c`. Files without (include libraries such as `cdn/lib/*.cdn`)
+/// Whether a file carries expectations, judged from its text: a golden beside it, or Codyn
+/// annotations (a `##` row of numbers, or a `##` line that reads as a test range `a:b:c`). Files without (include libraries such as `cdn/lib/*.cdn`)
 /// are skipped rather than built on their own.
 fn carries_expectations(f: &Path) -> bool {
     if golden_path(f).exists() || super::golden_summary::summary_path(f).exists() {
         return true;
     }
     let text = crate::source::read_text(f, crate::source::MAX_SOURCE_BYTES).unwrap_or_default();
-    text.lines().any(|l| {
-        let l = l.trim();
-        l.strip_prefix("##").is_some_and(|r| {
-            let parts: Vec<&str> = r.trim().split(':').collect();
-            parts.len() == 3 && parts.iter().all(|p| p.trim().parse::<f64>().is_ok())
-        })
-    })
+    super::annotations::carries_annotations(&text)
 }
 
-/// The network annotation `from:step:to`, if any.
-pub fn annotation_range(net: &Network) -> Option<Range> {
-    net.doc.iter().find_map(|l| {
-        let l = l.trim();
-        (l.matches(':').count() == 2 && !l.contains(' ')).then(|| Range::parse(l, 0.001).ok()).flatten()
-    })
-}
-
-/// Variables whose doc lines are all rows of numbers, with the expected value of each row.
-/// A matrix's rows list its elements column-major; each element variable takes its own.
-fn expectations(net: &Network) -> Vec<(VarId, Vec<f64>)> {
-    let mut out = Vec::new();
-    for (i, v) in net.variables.iter().enumerate() {
-        if v.doc.is_empty() {
-            continue;
-        }
-        let k = v.element.map(|e| (e.col * e.rows + e.row) as usize).unwrap_or(0);
-        let rows: Option<Vec<f64>> = v
-            .doc
-            .iter()
-            .map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied()))
-            .collect();
-        if let Some(rows) = rows.filter(|r| !r.is_empty()) {
-            out.push((VarId(i as u32), rows));
-        }
-    }
-    out
-}
-
-fn parse_num(s: &str) -> Option<f64> {
-    match s {
-        "nan" | "NaN" => Some(f64::NAN),
-        "inf" => Some(f64::INFINITY),
-        "-inf" => Some(f64::NEG_INFINITY),
-        _ => s.parse().ok(),
-    }
-}
-
-fn close(actual: f64, expected: f64, a: &Options) -> bool {
+pub(super) fn close(actual: f64, expected: f64, a: &Options) -> bool {
     (actual.is_nan() && expected.is_nan())
         || actual == expected
         || (actual - expected).abs() <= a.atol + a.rtol * expected.abs()
-}
-
-#[allow(clippy::too_many_arguments)]
-fn check_annotations(
-    map: &mut SourceMap,
-    f: &Path,
-    (net, program): (&Network, &Program),
-    method: Method,
-    range: Range,
-    expected: &[(VarId, Vec<f64>)],
-    a: &Options,
-    fails: &mut Vec<String>,
-) -> Result<(), GoldenError> {
-    let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
-    let trace = match simulate(net, program.clone(), RunWith { method, seed: a.seed, engine: a.engine }, range, &cols) {
-        Ok(t) => t,
-        Err((d, _)) => {
-            fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));
-            return Ok(());
-        }
-    };
-    let rows = row_major(&trace);
-    for (c, (v, exp)) in expected.iter().enumerate() {
-        let name = &net.var(*v).path;
-        let pick: Vec<usize> = if exp.len() == 1 { vec![rows.len() - 1] } else { (0..rows.len()).collect() };
-        if exp.len() != 1 && exp.len() != rows.len() {
-            fails.push(format!(
-                "{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}",
-                f.display(),
-                exp.len(),
-                range.from,
-                range.step,
-                range.from + range.step * range.steps as f64,
-                rows.len()
-            ));
-            continue;
-        }
-        for (k, &r) in pick.iter().enumerate() {
-            let (e, got) = (exp[k], rows[r][c + 1]);
-            if !close(got, e, a) {
-                fails.push(format!(
-                    "{}: `{name}` at t={}: expected {e}, got {got} (diff {:e})",
-                    f.display(),
-                    rows[r][0],
-                    (got - e).abs()
-                ));
-                break;
-            }
-        }
-    }
-    Ok(())
 }
 
 type Table = (Vec<String>, Vec<Vec<f64>>);

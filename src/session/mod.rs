@@ -9,7 +9,7 @@
 //!   once serves any number of sessions;
 //! - [`OutputDir`] (`output`): an output folder whose tensile files are replaced whole, and
 //!   [`Manifest`] (`manifest`): what a folder was made from;
-//! - `golden`: golden traces and Codyn `##` annotations; `select`: variable selectors;
+//! - `golden`: golden traces and Codyn `##` annotations (judged in `annotations`); `select`: variable selectors;
 //!   `simulate`: plain networks over a time range; `data`: where shipped files are found.
 //!
 //! Every error is a [`Failed`]: coded diagnostics with the sources to render them against.
@@ -26,6 +26,7 @@
 //! assert!(outcome.failure.is_none());
 //! ```
 
+pub mod annotations;
 pub mod controller;
 pub mod data;
 pub mod golden;

@@ -16,7 +16,9 @@
 //! output folder that is a file, cannot be made or cannot be written, E714 (library) a run of
 //! a loaded controller asked for overrides it was not loaded with, E715 a manifest input that
 //! cannot be read, E716 an output file that cannot be written or is not a regular file (a
-//! symlink, FIFO, device), E717 a bad `-t` time range.
+//! symlink, FIFO, device), E717 a bad `-t` time range, E718 a `## from:step:to` test range
+//! of a file under `tensile test` that is malformed or not the network's annotation
+//! (`session/annotations.rs`).
 
 use super::data::{locate as shipped, DEFAULT_MODEL};
 use super::spec::{split_params, Outputs, SimSpec, DEFAULT_DURATION, MAX_DURATION};
