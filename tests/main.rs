@@ -24,6 +24,7 @@ mod record;
 mod repro;
 mod robot;
 mod robust;
+mod select;
 mod study;
 mod ui;
 mod view;

@@ -1,9 +1,15 @@
-//! session/select: selectors of `-m` and `--display`: variable paths with generators and globs.
+//! session/select: selectors of `-m` and `--display`.
 //!
-//! `h1.x` names one variable; `"h{1:5}".x` or `h{1:5}.x` expands braces (quotes are dropped);
-//! `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved `t`/`dt` may be named;
-//! a matrix's name selects all its elements (`n.A` gives `n.A[0,0]`, `n.A[1,0]`, ...,
-//! column-major, as cdn-monitor flattens matrices), and `n.A[1,0]` one of them.
+//! Two forms. A plain path (no `|` and no `/regex/` outside quotes) is matched here against
+//! whole dotted paths: `h1.x` names one variable; `"h{1:5}".x` or `h{1:5}.x` expands braces
+//! (quotes are dropped); `*` and `?` glob over whole dotted paths (`h*.x`, `*`); the reserved
+//! `t`/`dt` may be named; a matrix's name selects all its elements (`n.A` gives `n.A[0,0]`,
+//! `n.A[1,0]`, ..., column-major, as cdn-monitor flattens matrices), and `n.A[1,0]` one of
+//! them. A Codyn selector (`/state_.*/."{x,y}"`, `| nodes . "x"`, `"osc{1:3}" | first . x`)
+//! is read by `parse` and run over the network's object tree by `eval`, as cdn-monitor does.
+
+mod eval;
+mod parse;
 
 use crate::diagnostic::did_you_mean;
 use crate::model::network::{ActionKind, Network, VarId};
@@ -43,8 +49,13 @@ pub fn columns(net: &Network, sels: &[String]) -> Result<Vec<VarId>, String> {
     Ok(out)
 }
 
-/// The variables a selector names, in network order, or an explanation.
+/// The variables a selector names, or an explanation: a plain path's in network order, a
+/// Codyn selector's in selection order.
 pub fn select(net: &Network, sel: &str) -> Result<Vec<VarId>, String> {
+    if parse::is_pipeline(sel) {
+        let parsed = parse::parse(sel)?;
+        return eval::select(net, sel, &parsed);
+    }
     let cleaned: String = sel.chars().filter(|&c| c != '"').collect();
     let patterns = expand_braces(&cleaned)?;
     let mut out = Vec::new();
