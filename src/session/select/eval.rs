@@ -13,6 +13,9 @@ use super::parse::{Parsed, Step};
 use crate::model::network::{Network, VarId};
 use std::collections::{HashMap, HashSet};
 
+/// The most elements a selection may hold after a step.
+const MAX_ELEMENTS: usize = 20_000_000;
+
 /// A selected object: a node, or a variable by its first id (element [0,0] of a matrix).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 enum Obj {
@@ -117,7 +120,7 @@ pub fn select(net: &Network, sel: &str, parsed: &Parsed) -> Result<Vec<VarId>, S
     }
     if out.is_empty() {
         let hint = if nodes > 0 {
-            format!(" (it selects {nodes} node(s); add `.\"x\"` or `| children | variables` to take their variables)")
+            format!(" (it selects {nodes} node(s); add `. x` or `| children | variables` for their variables)")
         } else {
             run.miss.map(|m| format!(" ({m})")).unwrap_or_default()
         };
@@ -190,7 +193,14 @@ impl Run<'_> {
     fn pseudo(&mut self, p: &str, args: &[Vec<Step>], list: Vec<Obj>) -> Result<Vec<Obj>, String> {
         let t = &self.tree;
         Ok(match p {
-            "children" => list.iter().flat_map(|&o| t.children(o).iter().copied()).collect(),
+            "children" => {
+                // `| self | children` repeated multiplies the list: bounded.
+                let n: usize = list.iter().map(|&o| t.children(o).len()).sum();
+                if n > MAX_ELEMENTS {
+                    return Err(format!("the selection grows past {MAX_ELEMENTS} elements at `children`"));
+                }
+                list.iter().flat_map(|&o| t.children(o).iter().copied()).collect()
+            }
             "parent" => list.iter().filter_map(|&o| t.parent(o)).collect(),
             "self" if list.is_empty() => vec![Obj::Node(0)],
             "self" => vec![Obj::Node(0); list.len()],

@@ -112,7 +112,7 @@ pub fn is_pipeline(sel: &str) -> bool {
 pub fn parse(sel: &str) -> Result<Parsed, String> {
     let (body, pick) = split_pick(sel)?;
     let toks = lex(body)?;
-    let mut p = Parser { toks, pos: 0 };
+    let mut p = Parser { toks, pos: 0, depth: 0 };
     let steps = p.pipeline()?;
     match p.toks.get(p.pos) {
         None => Ok(Parsed { steps, pick }),
@@ -245,7 +245,12 @@ fn word(chars: &[char], i: &mut usize) -> String {
 struct Parser {
     toks: Vec<Tok>,
     pos: usize,
+    /// Pseudo-selector arguments open (bounded by [`MAX_NESTING`]).
+    depth: usize,
 }
+
+/// How deep pseudo-selector arguments may nest (`if(if(...))`).
+pub const MAX_NESTING: usize = 32;
 
 impl Parser {
     fn peek(&self) -> Option<&Tok> {
@@ -321,11 +326,16 @@ impl Parser {
     /// `( sel {, sel} )`; empty arguments (a dropped number) are left out.
     fn args(&mut self) -> Result<Vec<Vec<Step>>, String> {
         self.pos += 1; // `(`
+        self.depth += 1;
+        if self.depth > MAX_NESTING {
+            return Err(format!("pseudo-selector arguments nest deeper than {MAX_NESTING}"));
+        }
         let mut args = Vec::new();
         loop {
             match self.peek() {
                 Some(Tok::Close) => {
                     self.pos += 1;
+                    self.depth -= 1;
                     return Ok(args);
                 }
                 Some(Tok::Comma) => self.pos += 1,
@@ -402,6 +412,9 @@ mod tests {
         assert!(parse("/abc").unwrap_err().contains("unterminated regex"));
         assert!(parse("| nodes |").unwrap_err().contains("ends where"));
         assert!(parse("| subset(\"1\"").unwrap_err().contains("not closed"));
+        let deep = format!("| {}x{}", "if(".repeat(40), ")".repeat(40));
+        assert!(parse(&deep).unwrap_err().contains("nest deeper than 32"));
+        assert!(parse(&format!("| {}x{}", "if(".repeat(32), ")".repeat(32))).is_ok());
     }
 
     #[test]
