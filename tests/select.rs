@@ -2,7 +2,7 @@
 //! element picks) over a small network whose column lists are known by hand; plain paths and
 //! globs alongside; the errors of unknown pseudo-selectors, bad regexes and empty selections.
 use crate::common::{scratch, stderr, stdout, tensile};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Top level, in creation order: nodes state_a, state_b, segment_1 (with node inner),
 /// segment_2; then variables g and the 2x2 matrix M.
@@ -28,7 +28,7 @@ fn net(test: &str) -> PathBuf {
 }
 
 /// The header of `tensile run -m SEL...` without `time`, or the failure's stderr.
-fn columns(f: &PathBuf, sels: &[&str]) -> Result<Vec<String>, String> {
+fn columns(f: &Path, sels: &[&str]) -> Result<Vec<String>, String> {
     let mut args = vec!["run", f.to_str().unwrap(), "-t", "0:1:1"];
     for s in sels {
         args.extend(["-m", s]);

@@ -120,8 +120,11 @@ pub fn parse(sel: &str) -> Result<Parsed, String> {
     }
 }
 
+/// A `[row, col]` element pick.
+type Pick = Option<(u32, u32)>;
+
 /// Splits a trailing `[r,c]` element pick off (outside quotes, regexes and parentheses).
-fn split_pick(sel: &str) -> Result<(&str, Option<(u32, u32)>), String> {
+fn split_pick(sel: &str) -> Result<(&str, Pick), String> {
     let s = sel.trim_end();
     if !s.ends_with(']') {
         return Ok((s, None));
@@ -295,9 +298,9 @@ impl Parser {
             }
             Tok::Word(w) => {
                 let call = self.peek() == Some(&Tok::Open);
-                if let Some(name) = SUPPORTED.iter().find(|p| **p == w) {
+                if let Some(&name) = SUPPORTED.iter().find(|p| **p == w) {
                     let args = if call { self.args()? } else { vec![] };
-                    return Ok(Step::Pseudo(*name, args));
+                    return Ok(Step::Pseudo(name, args));
                 }
                 if UNSUPPORTED.contains(&w.as_str()) {
                     return Err(format!(
@@ -348,7 +351,7 @@ impl Parser {
 
 /// The gist of a `regex` error (its last line, without `error: `).
 fn gist(s: &str) -> String {
-    let last = s.lines().filter(|l| !l.trim().is_empty()).last().unwrap_or(s).trim();
+    let last = s.lines().rfind(|l| !l.trim().is_empty()).unwrap_or(s).trim();
     last.strip_prefix("error: ").unwrap_or(last).to_string()
 }
 
