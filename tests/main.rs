@@ -1,4 +1,5 @@
 //! The one integration-test binary: declares the test modules.
+mod annotations;
 mod cli;
 mod codyn;
 mod common;
@@ -23,6 +24,7 @@ mod record;
 mod repro;
 mod robot;
 mod robust;
+mod select;
 mod study;
 mod ui;
 mod view;
