@@ -89,7 +89,12 @@ impl Resolver<'_> {
             if t.states.is_empty() && t.events.is_empty() {
                 continue;
             }
-            let states = if t.states.is_empty() { vec!["default".to_string()] } else { t.states.clone() };
+            // Without `initial-state` the node starts in no state, so every gated term is
+            // inactive until an event switches it (Codyn 7: an unset state is inactive).
+            let mut states = t.states.clone();
+            if !t.has_initial {
+                states.insert(0, UNSET.to_string());
+            }
             out.push((n, StateMachine { node: self.node_id[n], states, initial: 0 }));
         }
         out
@@ -114,7 +119,8 @@ impl Resolver<'_> {
         let m = match self.machine_for(owner, machines) {
             Some(m) => m,
             None => {
-                machines.push((owner, StateMachine { node: self.node_id[owner], states: vec![], initial: 0 }));
+                let states = vec![UNSET.to_string()];
+                machines.push((owner, StateMachine { node: self.node_id[owner], states, initial: 0 }));
                 machines.len() - 1
             }
         };
@@ -438,6 +444,9 @@ impl Resolver<'_> {
         }
     }
 }
+
+/// The state a machine is in when its node has no `initial-state`.
+pub const UNSET: &str = "(unset)";
 
 fn state_id(m: &mut StateMachine, name: &str) -> u32 {
     match m.states.iter().position(|s| s == name) {

@@ -59,6 +59,14 @@ impl Builder<'_> {
         }
     }
 
+    /// The states an edge header's `state "s"` gates its actions to (none: always active).
+    fn header_states(&mut self, d: &EdgeDecl) -> Vec<String> {
+        match &d.state {
+            Some(st) => self.expand(st).map(|v| v.into_iter().map(|e| e.text).collect()).unwrap_or_default(),
+            None => Vec::new(),
+        }
+    }
+
     /// The name of an anonymous `node { }`: `object`, then `object_1`, `object_2`, ...
     fn anonymous_name(&self, parent: usize) -> String {
         let taken = |n: &str| self.tree.nodes[parent].children.iter().any(|&c| self.tree.nodes[c].name == n);
@@ -166,8 +174,12 @@ impl Builder<'_> {
         }
         match &d.head {
             EdgeHead::SelfEdge => {
+                // `edge self state "s" { }` gates every action of the body (Codyn 7).
+                let states = self.header_states(d);
+                self.edge_states.push(states);
                 self.apply_templates(&d.templates, Target::Node(scope));
                 self.items(&d.body, Target::Node(scope));
+                self.edge_states.pop();
             }
             EdgeHead::Select(sel) => {
                 let list = self.run_selector(sel, Obj::Node(scope));
@@ -341,10 +353,7 @@ impl Builder<'_> {
             span,
         });
         self.tree.nodes[scope].objs.push(Obj::Edge(id));
-        let states = match &d.state {
-            Some(st) => self.expand(st).map(|v| v.into_iter().map(|e| e.text).collect()).unwrap_or_default(),
-            None => Vec::new(),
-        };
+        let states = self.header_states(d);
         self.edge_states.push(states);
         self.apply_edge_templates(&d.templates, id);
         self.items(&d.body, Target::Edge(id));

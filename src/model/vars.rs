@@ -223,7 +223,7 @@ impl Builder<'_> {
         x: &Extra,
     ) {
         let mut states = x.states.clone();
-        if states.is_empty() && matches!(t, Target::Edge(_)) {
+        if states.is_empty() {
             states = self.edge_states.last().cloned().unwrap_or_default();
         }
         let a = TAction { target: target.to_string(), kind, value, span, replaceable, index: x.index.clone(), states };
