@@ -252,8 +252,13 @@ fn line_col_of(bytes: &[u8], offset: usize) -> (usize, usize) {
     (line, column)
 }
 
-/// Splits bytes into their text, or the error naming the first invalid byte (its offset).
+/// Splits bytes into their text (without a leading UTF-8 byte-order mark, which editors on
+/// Windows write), or the error naming the first invalid byte (its offset).
 fn utf8(path: &Path, bytes: Vec<u8>) -> Result<String, (ReadError, String, usize)> {
+    let bytes = match bytes.strip_prefix("\u{feff}".as_bytes()) {
+        Some(rest) => rest.to_vec(),
+        None => bytes,
+    };
     String::from_utf8(bytes).map_err(|e| {
         let offset = e.utf8_error().valid_up_to();
         let (line, column) = line_col_of(e.as_bytes(), offset);

@@ -317,6 +317,18 @@ impl Resolver<'_> {
     fn event(&mut self, ev: &super::tree::TEvent, n: usize, m: usize, machine: &mut StateMachine) -> Option<Event> {
         let scope = Scope::Node(n);
         let cond = self.lower_text(&ev.when, scope)?;
+        if let Ok(ast) = crate::syntax::parse_expr(&ev.when.text, None, ev.when.span) {
+            if !comparisons(&ast) {
+                self.errors.push(
+                    Diagnostic::error("E227", "an event condition is made of comparisons", ev.when.span)
+                        .label("not a comparison")
+                        .hint(
+                            "Codyn's conditions compare with < <= > >= == and join with && ||: write e.g. `x > 0.25`",
+                        ),
+                );
+                return None;
+            }
+        }
         if !cond.is_scalar() {
             self.errors.push(
                 Diagnostic::error(
@@ -346,7 +358,9 @@ impl Resolver<'_> {
         };
         let mut sets = Vec::new();
         for (name, value, span) in &ev.sets {
-            let Some(slot) = self.lookup(std::slice::from_ref(name), scope) else {
+            // A dotted target (`set b.y`, `set "a"."x"`) is a path from the event's node.
+            let path: Vec<String> = name.split('.').map(str::to_string).collect();
+            let Some(slot) = self.lookup(&path, scope) else {
                 self.unknown_name(name, *span, scope);
                 continue;
             };
@@ -443,6 +457,17 @@ impl Resolver<'_> {
             }
         }
     }
+}
+
+/// Whether a condition is comparisons joined by `&&` / `||` (Codyn 7; `!=` accepted too).
+fn comparisons(e: &crate::syntax::ast::ExprAst) -> bool {
+    use crate::ir::BinOp::*;
+    use crate::syntax::ast::ExprKind;
+    crate::ir::stack::deep(|| match &e.kind {
+        ExprKind::Binary(And | Or, a, b) => comparisons(a) && comparisons(b),
+        ExprKind::Binary(Lt | Gt | Le | Ge | Eq | Ne, _, _) => true,
+        _ => false,
+    })
 }
 
 /// The state a machine is in when its node has no `initial-state`.

@@ -59,6 +59,29 @@ impl Builder<'_> {
         }
     }
 
+    /// `edge "id" { }` without ends reopens the edges of the scope with that id (Codyn 2);
+    /// false when there is none (an unattached edge, which tensile does not make).
+    fn reopen_edges(&mut self, d: &EdgeDecl, name: &Text, scope: usize) -> bool {
+        let Some(ids) = self.expand(name) else { return true };
+        let found: Vec<usize> = ids
+            .iter()
+            .flat_map(|e| {
+                let tree = &self.tree;
+                tree.nodes[scope].objs.iter().filter_map(move |o| match o {
+                    Obj::Edge(x) if tree.edges[*x].name == e.text => Some(*x),
+                    _ => None,
+                })
+            })
+            .collect();
+        for (k, x) in found.iter().enumerate() {
+            self.with_context(ids[k.min(ids.len() - 1)].clone(), k, |b| {
+                b.apply_edge_templates(&d.templates, *x);
+                b.items(&d.body, Target::Edge(*x));
+            });
+        }
+        !found.is_empty()
+    }
+
     /// The states an edge header's `state "s"` gates its actions to (none: always active).
     fn header_states(&mut self, d: &EdgeDecl) -> Vec<String> {
         match &d.state {
@@ -277,6 +300,7 @@ impl Builder<'_> {
                     self.from_set = saved;
                 }
             }
+            EdgeHead::Named(Some(name)) if self.reopen_edges(d, name, scope) => {}
             EdgeHead::Named(_) => self.errors.push(
                 Diagnostic::error("E211", "this edge has no ends", span)
                     .label("missing `from ... to ...`")
