@@ -71,6 +71,10 @@ pub struct Builder<'m> {
     /// Statements replayed so far (the `statements` budget).
     pub(super) statements: u64,
     pub(super) pastes: u64,
+    /// The template application in progress (a number per template applied to an object),
+    /// None while a body is replayed.
+    pub(super) application: Option<u64>,
+    pub(super) applications: u64,
     /// Build-time warnings (W2xx), each place once.
     pub(super) warnings: std::cell::RefCell<Vec<crate::diagnostic::Diagnostic>>,
 }
@@ -147,6 +151,8 @@ impl<'m> Builder<'m> {
             library: Vec::new(),
             template_prefix: Vec::new(),
             warnings: Default::default(),
+            application: None,
+            applications: 0,
             limits: Default::default(),
             instances: 0,
             statements: 0,

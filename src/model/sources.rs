@@ -89,8 +89,9 @@ impl Builder<'_> {
         }
     }
 
-    /// The including file's directory, then `TENSILE_PATH`, then `CODYN_IMPORT_PATH`
-    /// (colon-separated lists of directories).
+    /// The including file's directory, the working directory, then `TENSILE_PATH`, then
+    /// `CODYN_IMPORT_PATH` (colon-separated lists of directories), Codyn's installed
+    /// library folders and tensile's `cdn/lib` (codyn-selectors.md 8).
     pub(super) fn find_include(&mut self, name: &str, at: Span) -> Option<PathBuf> {
         let here =
             self.map.file(at.file).map(|f| f.path.parent().unwrap_or(Path::new("")).to_path_buf()).unwrap_or_default();
@@ -112,10 +113,15 @@ impl Builder<'_> {
         dirs.extend(self.library.iter().cloned());
         let found = dirs.iter().map(|d| d.join(name)).find(|p| p.exists() && !p.is_dir());
         if found.is_none() {
+            let dir = dirs.iter().map(|d| d.join(name)).find(|p| p.is_dir());
+            let (message, label) = match &dir {
+                Some(d) => (format!("`{name}` is a directory ({}), not a file", d.display()), "a directory"),
+                None => (format!("cannot find `{name}`"), "not found"),
+            };
             self.errors.push(
-                Diagnostic::error("E240", format!("cannot find `{name}`"), at)
-                    .label("not found")
-                    .hint("files are looked up next to the including file, then in the directories of TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated), then in tensile's own cdn/lib"),
+                Diagnostic::error("E240", message, at)
+                    .label(label)
+                    .hint("files are looked up next to the including file, then in the working directory, TENSILE_PATH and CODYN_IMPORT_PATH (colon-separated), Codyn's installed library (XDG data folders, codyn-3.0/library), then tensile's own cdn/lib"),
             );
         }
         found
@@ -327,6 +333,7 @@ impl Builder<'_> {
                 doc: vec![],
                 constraint: None,
                 fixed,
+                applied: None,
             };
             self.tree.nodes[child].vars.push(var);
         }

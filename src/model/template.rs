@@ -237,12 +237,15 @@ impl Builder<'_> {
                     let before = self.children_of(super::tree::Obj::Node(n)).into_iter().collect();
                     self.template_scope.push((n, before));
                     scoped = true;
+                    self.applications += 1;
+                    self.application = Some(self.applications);
                 }
             }
             self.apply_node_list(&decl.templates, t, false);
             self.items(&decl.body, t);
             if scoped {
                 self.template_scope.pop();
+                self.application = None;
             }
             self.template_stack.pop();
         }

@@ -36,6 +36,10 @@ pub struct TVar {
     pub constraint: Option<(crate::syntax::ast::ConstraintKind, ValueText, Option<ValueText>)>,
     /// A value made by the builder rather than written (a file input column).
     pub fixed: Option<crate::ir::Expr>,
+    /// The template application that last gave it its value (None: the body). A later
+    /// template's `?=` replaces a value an earlier template gave (Codyn 5: templates are
+    /// objects, and a copy replaces one that came unmodified from an earlier template).
+    pub applied: Option<u64>,
 }
 
 /// `alias = var in child`: the parent reads and acts on the child's variable as `alias`.

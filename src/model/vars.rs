@@ -268,6 +268,7 @@ impl Builder<'_> {
                     doc: vec![],
                     constraint: None,
                     fixed: None,
+                    applied: None,
                 }),
             }
         }
@@ -310,12 +311,14 @@ impl Builder<'_> {
     }
 
     fn set_var(&mut self, name: &str, v: ValueText, default: bool, s: &VarStmt, t: Target, doc: &[String], x: &Extra) {
+        let app = self.application;
         let vars = self.tree.vars_mut(t);
         match find_var(vars, name) {
-            Some(_) if default => {}
+            Some(var) if default && !(app.is_some() && var.applied.is_some() && var.applied != app) => {}
             Some(var) => {
                 var.span = v.span;
                 var.value = Some(v);
+                var.applied = app;
                 if !doc.is_empty() {
                     var.doc = doc.to_vec();
                 }
@@ -328,6 +331,7 @@ impl Builder<'_> {
                 doc: doc.to_vec(),
                 constraint: None,
                 fixed: None,
+                applied: app,
             }),
         }
         if let Some((_, c)) = x.constraints.first() {
