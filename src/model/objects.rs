@@ -149,9 +149,30 @@ impl Builder<'_> {
     ) {
         let Target::Node(n) = t else { return };
         // No match is never an error in Codyn (1.2): the statement does nothing.
-        for (node, var) in self.select_vars(selector, n) {
-            if let Some(v) = value {
-                let Some(vt) = self.value_text(v.pick(0)) else { return };
+        let targets = self.select_vars(selector, n);
+        // Values pair with the targets when the counts match, else the first is used (as
+        // an event's `set`, Codyn 7): `set "{a,b}" = "{7,8}"`.
+        let values = match value {
+            Some(v) => {
+                let items: Vec<&Text> = match v {
+                    Value::Single(t) => vec![t],
+                    Value::Multi(m) => m.iter().collect(),
+                };
+                let mut out = Vec::new();
+                for item in items {
+                    for e in self.expand(item).unwrap_or_default() {
+                        let base = e.verbatim.then_some(item.span.start as usize);
+                        out.push(ValueText { text: e.text, base, span: item.span });
+                    }
+                }
+                out
+            }
+            None => Vec::new(),
+        };
+        let paired = values.len() == targets.len();
+        for (k, (node, var)) in targets.into_iter().enumerate() {
+            if value.is_some() {
+                let Some(vt) = values.get(if paired { k } else { 0 }).cloned() else { return };
                 if let Some(x) = self.tree.nodes[node].vars.find_mut(&var) {
                     x.value = Some(vt);
                 }
