@@ -14,6 +14,18 @@ use crate::syntax::ast::*;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
+/// Longest variable or node name accepted, in bytes (a longer one is E216: it would be
+/// copied into every instance of its template).
+pub const MAX_NAME_BYTES: usize = 1024;
+
+/// A name for a message: at most 60 characters, then `…`.
+pub fn shown(name: &str) -> String {
+    match name.char_indices().nth(60) {
+        Some((i, _)) => format!("{}…", &name[..i]),
+        None => name.to_string(),
+    }
+}
+
 /// Deepest include nesting accepted.
 pub const MAX_INCLUDE_DEPTH: usize = 32;
 
@@ -301,6 +313,9 @@ pub(super) fn canonical(p: &Path) -> PathBuf {
 
 /// Whether a name is a valid expression identifier (no leading digit, no `-`, no spaces).
 pub fn valid_name(n: &str) -> bool {
+    if n.len() > MAX_NAME_BYTES {
+        return false;
+    }
     let mut chars = n.chars();
     match chars.next() {
         Some(c) if c.is_alphabetic() || c == '_' => {}

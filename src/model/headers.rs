@@ -43,10 +43,15 @@ impl Builder<'_> {
             names[0].text = self.anonymous_name(parent);
         }
         for (k, e) in names.into_iter().enumerate() {
-            if e.text.is_empty() || e.text.contains(['.', ' ']) {
+            if e.text.is_empty() || e.text.contains(['.', ' ']) || e.text.len() > super::build::MAX_NAME_BYTES {
                 self.errors.push(
-                    Diagnostic::error("E216", format!("invalid node name `{}`", e.text), d.name.span)
-                        .label("not a valid name"),
+                    Diagnostic::error(
+                        "E216",
+                        format!("invalid node name `{}`", super::build::shown(&e.text)),
+                        d.name.span,
+                    )
+                    .label("not a valid name")
+                    .hint("a node name holds no `.` or space and is at most 1024 bytes"),
                 );
                 continue;
             }

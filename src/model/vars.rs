@@ -25,6 +25,16 @@ struct Extra {
 
 impl Builder<'_> {
     pub(super) fn var_stmt(&mut self, s: &VarStmt, t: Target, doc: &[String], span: Span) {
+        // Checked before expanding: a template replays its statements into every instance.
+        if s.target.raw.len() > super::build::MAX_NAME_BYTES {
+            let shown = super::build::shown(&s.target.raw);
+            self.errors.push(
+                Diagnostic::error("E216", format!("invalid variable name `{shown}`"), s.target.span)
+                    .label("longer than 1024 bytes")
+                    .hint("names start with a letter or `_` and hold letters, digits and `_`, at most 1024 bytes"),
+            );
+            return;
+        }
         let Some(names) = self.expand(&s.target) else { return };
         let count = names.len();
         // A `[v1, v2]` list cycles by the scope object's index, not by name (Codyn 4.4).
@@ -173,9 +183,13 @@ impl Builder<'_> {
     ) {
         if !valid_name(name) {
             self.errors.push(
-                Diagnostic::error("E216", format!("invalid variable name `{name}`"), s.target.span)
-                    .label("not a valid name")
-                    .hint("names start with a letter or `_` and hold letters, digits and `_`"),
+                Diagnostic::error(
+                    "E216",
+                    format!("invalid variable name `{}`", super::build::shown(name)),
+                    s.target.span,
+                )
+                .label("not a valid name")
+                .hint("names start with a letter or `_` and hold letters, digits and `_`, at most 1024 bytes"),
             );
             return;
         }
