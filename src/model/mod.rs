@@ -41,6 +41,7 @@ use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::{FileId, SourceMap, Span};
 pub use limits::Limits;
 use network::{Method, Network};
+pub(crate) use objects::codyn_regex;
 use std::path::Path;
 
 /// What the command line adds to a load.

@@ -152,23 +152,7 @@ impl Builder<'_> {
         let targets = self.select_vars(selector, n);
         // Values pair with the targets when the counts match, else the first is used (as
         // an event's `set`, Codyn 7): `set "{a,b}" = "{7,8}"`.
-        let values = match value {
-            Some(v) => {
-                let items: Vec<&Text> = match v {
-                    Value::Single(t) => vec![t],
-                    Value::Multi(m) => m.iter().collect(),
-                };
-                let mut out = Vec::new();
-                for item in items {
-                    for e in self.expand(item).unwrap_or_default() {
-                        let base = e.verbatim.then_some(item.span.start as usize);
-                        out.push(ValueText { text: e.text, base, span: item.span });
-                    }
-                }
-                out
-            }
-            None => Vec::new(),
-        };
+        let values = value.map(|v| self.set_values(v)).unwrap_or_default();
         let paired = values.len() == targets.len();
         for (k, (node, var)) in targets.into_iter().enumerate() {
             if value.is_some() {
@@ -191,6 +175,22 @@ impl Builder<'_> {
                 self.flags_only(&var, &stmt, Target::Node(node));
             }
         }
+    }
+
+    /// Every value of a `set` (each item of a multi-value, each generated text), in order.
+    fn set_values(&mut self, value: &Value) -> Vec<ValueText> {
+        let items: Vec<&Text> = match value {
+            Value::Single(t) => vec![t],
+            Value::Multi(m) => m.iter().collect(),
+        };
+        let mut out = Vec::new();
+        for item in items {
+            for e in self.expand(item).unwrap_or_default() {
+                let base = e.verbatim.then_some(item.span.start as usize);
+                out.push(ValueText { text: e.text, base, span: item.span });
+            }
+        }
+        out
     }
 
     /// The variables a `set` selects from node `n`, as (node, variable name).
@@ -281,17 +281,7 @@ impl Builder<'_> {
                 _ => self.select_vars(sel, n).into_iter().map(|(node, var)| self.relative(n, node, &var)).collect(),
             };
             // Values pair with targets when the counts match, else the first is used (Codyn 7).
-            let items: Vec<&Text> = match value {
-                Value::Single(t) => vec![t],
-                Value::Multi(v) => v.iter().collect(),
-            };
-            let mut values = Vec::new();
-            for item in items {
-                for e in self.expand(item).unwrap_or_default() {
-                    let base = e.verbatim.then_some(item.span.start as usize);
-                    values.push(ValueText { text: e.text, base, span: item.span });
-                }
-            }
+            let values = self.set_values(value);
             let paired = values.len() == names.len();
             for (k, name) in names.into_iter().enumerate() {
                 let Some(v) = values.get(if paired { k } else { 0 }) else { continue };
@@ -410,7 +400,7 @@ fn glob(g: &str) -> Option<regex::Regex> {
 
 /// Codyn's regex escapes: `\\` is `\`, `\/ \@ \$` are the characters themselves, any other
 /// backslash is dropped (so `/n\\d/` is PCRE `n\d`), a bare `$` is dropped.
-fn codyn_regex(body: &str) -> String {
+pub(crate) fn codyn_regex(body: &str) -> String {
     let mut out = String::new();
     let mut chars = body.chars();
     while let Some(c) = chars.next() {

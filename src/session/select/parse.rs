@@ -292,7 +292,7 @@ impl Parser {
         match t {
             Tok::Str(s) => Ok(Step::Name(s)),
             Tok::Regex(body) => {
-                let re = regex::Regex::new(&format!("^(?:{})$", codyn_regex(&body)))
+                let re = regex::Regex::new(&format!("^(?:{})$", crate::model::codyn_regex(&body)))
                     .map_err(|e| format!("bad regular expression `/{body}/`: {}", gist(&e.to_string())))?;
                 Ok(Step::Regex(re, body))
             }
@@ -355,27 +355,6 @@ fn gist(s: &str) -> String {
     last.strip_prefix("error: ").unwrap_or(last).to_string()
 }
 
-/// Codyn's regex escapes: `\\` is `\`, `\/ \@ \$` are the characters themselves, any other
-/// backslash is dropped (so `/n\\d/` is PCRE `n\d`), a bare `$` is dropped (as
-/// `model/objects.rs` reads regexes in files).
-fn codyn_regex(body: &str) -> String {
-    let mut out = String::new();
-    let mut chars = body.chars();
-    while let Some(c) = chars.next() {
-        match c {
-            '\\' => match chars.next() {
-                Some(n @ ('/' | '@' | '$')) => out.push_str(&regex::escape(&n.to_string())),
-                Some('\\') => out.push('\\'),
-                Some(n) => out.push(n),
-                None => {}
-            },
-            '$' => {}
-            c => out.push(c),
-        }
-    }
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -429,8 +408,8 @@ mod tests {
 
     #[test]
     fn regex_escapes_follow_codyn() {
-        assert_eq!(codyn_regex(r"n\\d"), r"n\d");
-        assert_eq!(codyn_regex(r"n\d"), "nd");
-        assert_eq!(codyn_regex(r"a\/b$"), "a/b");
+        assert_eq!(crate::model::codyn_regex(r"n\\d"), r"n\d");
+        assert_eq!(crate::model::codyn_regex(r"n\d"), "nd");
+        assert_eq!(crate::model::codyn_regex(r"a\/b$"), "a/b");
     }
 }
