@@ -89,6 +89,13 @@ pub struct Builder<'m> {
     pub(super) applications: u64,
     /// Build-time warnings (W2xx), each place once.
     pub(super) warnings: std::cell::RefCell<Vec<crate::diagnostic::Diagnostic>>,
+    /// Templates applied so far (inherited ones included), by full name.
+    pub(super) used_templates: std::collections::BTreeSet<String>,
+    /// A template was reopened after it had been applied: its instances must see the edit
+    /// (Codyn 5: later template edits propagate), so the file is replayed again.
+    pub(super) rebuild: bool,
+    /// The second replay: the template group is complete and registration does nothing.
+    pub(super) frozen: bool,
 }
 
 impl Scope for Builder<'_> {
@@ -169,6 +176,9 @@ impl<'m> Builder<'m> {
             instances: 0,
             statements: 0,
             pastes: 0,
+            used_templates: Default::default(),
+            rebuild: false,
+            frozen: false,
         }
     }
 

@@ -78,6 +78,15 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     b.library = opts.library.clone();
     b.limits = opts.limits;
     b.file(&file, &path);
+    if b.rebuild && b.errors.is_empty() {
+        // A template was edited after it was applied (Codyn 5: the edit reaches every copy
+        // the instance did not modify): replay the file once more with the complete group.
+        let templates = std::mem::take(&mut b.templates);
+        drop(b);
+        b = build::Builder::new(map, opts.defines.clone());
+        (b.library, b.limits, b.templates, b.frozen) = (opts.library.clone(), opts.limits, templates, true);
+        b.file(&file, &path);
+    }
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));
     let mut errors = std::mem::take(&mut b.errors).into_diagnostics(|t| errors::place(&tree, t));
     let inputs = std::mem::take(&mut b.inputs);

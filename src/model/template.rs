@@ -74,6 +74,10 @@ impl Builder<'_> {
     /// reopens an existing object in Codyn (2): its templates and body are added after the
     /// first ones. A node and an edge of the same name are E230 (Codyn: "Cannot extend type").
     fn register(&mut self, name: String, def: TemplateDef, item: &Item) {
+        if self.frozen {
+            return;
+        }
+        self.rebuild |= self.used_templates.contains(&name);
         let Some((old, first)) = self.templates.get_mut(&name) else {
             self.templates.insert(name, (def, item.span));
             return;
@@ -190,6 +194,9 @@ impl Builder<'_> {
             return false;
         }
         self.template_stack.push(name.to_string());
+        if !self.used_templates.contains(name) {
+            self.used_templates.insert(name.to_string());
+        }
         true
     }
 
