@@ -96,6 +96,8 @@ pub struct Builder<'m> {
     pub(super) rebuild: bool,
     /// The second replay: the template group is complete and registration does nothing.
     pub(super) frozen: bool,
+    /// Every template's full name, in registration order (what `Obj::Template` indexes).
+    pub(super) template_names: Vec<String>,
 }
 
 impl Scope for Builder<'_> {
@@ -179,6 +181,7 @@ impl<'m> Builder<'m> {
             used_templates: Default::default(),
             rebuild: false,
             frozen: false,
+            template_names: Vec::new(),
         }
     }
 

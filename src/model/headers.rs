@@ -30,7 +30,10 @@ impl Builder<'_> {
             // `node SEL { }` reopens every selected node; it never creates.
             let list = self.run_selector(sel, Obj::Node(parent));
             for (k, e) in list.into_iter().enumerate() {
-                let Obj::Node(n) = e.obj else { continue };
+                let Obj::Node(n) = e.obj else {
+                    self.reopen_template(e.obj, (&d.templates, &d.body), d.name.span, Some(false));
+                    continue;
+                };
                 self.with_elem(&e, k, |b| {
                     b.apply_templates(&d.templates, Target::Node(n));
                     b.items(&d.body, Target::Node(n));
@@ -117,7 +120,10 @@ impl Builder<'_> {
             let target = match e.obj {
                 Obj::Node(n) => Target::Node(n),
                 Obj::Edge(x) => Target::Edge(x),
-                _ => continue,
+                o => {
+                    self.reopen_template(o, (&d.templates, &d.body), d.name.span, None);
+                    continue;
+                }
             };
             self.with_elem(&e, k, |b| {
                 match target {
@@ -215,7 +221,10 @@ impl Builder<'_> {
                     let target = match e.obj {
                         Obj::Edge(x) => Target::Edge(x),
                         Obj::Node(n) => Target::Node(n),
-                        _ => continue,
+                        o => {
+                            self.reopen_template(o, (&d.templates, &d.body), span, Some(true));
+                            continue;
+                        }
                     };
                     self.with_elem(&e, k, |b| {
                         if let Target::Edge(x) = target {

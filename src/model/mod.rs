@@ -4,7 +4,7 @@
 //! their override order, includes, node and edge wiring, parameter overrides (`-p`), and name
 //! resolution. Errors are E2xx:
 //! E201 unknown define/group, E202 bad `$(...)`, E203 unbalanced braces, E204 runaway or bad
-//! generator, E205 several values where one is expected, E206 a value that expands to empty text, E207 a pseudo-selector tensile leaves out, E208 an
+//! generator, E205 several values where one is expected, E206 a value that expands to empty text, E207 (retired: every pseudo-selector is supported), E208 an
 //! unsupported edge attribute, E209 a constraint on an action or a flag change (never dropped),
 //! E210 unknown node in a selector,
 //! E211 edge without ends, E212 flags on an unknown variable, E213 unknown flag, E214 bad
@@ -81,10 +81,11 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
     if b.rebuild && b.errors.is_empty() {
         // A template was edited after it was applied (Codyn 5: the edit reaches every copy
         // the instance did not modify): replay the file once more with the complete group.
-        let templates = std::mem::take(&mut b.templates);
+        let (templates, names) = (std::mem::take(&mut b.templates), std::mem::take(&mut b.template_names));
         drop(b);
         b = build::Builder::new(map, opts.defines.clone());
-        (b.library, b.limits, b.templates, b.frozen) = (opts.library.clone(), opts.limits, templates, true);
+        (b.library, b.limits, b.frozen) = (opts.library.clone(), opts.limits, true);
+        (b.templates, b.template_names) = (templates, names);
         b.file(&file, &path);
     }
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));

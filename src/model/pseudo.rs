@@ -4,9 +4,10 @@
 //! Owns: `children parent self root first last reverse unique sort name count type nodes edges
 //! variables actions functions imports objects templates input(s) output(s) input-name
 //! output-name if not has-flag has-template recurse xor reduce subset siblings from-set
-//! append-context debug ifstr notstr`. `templates-root` and `applied-templates` are E207
-//! (tensile's templates are replayed statements, not objects a selector can reach). An unknown
-//! pseudo-selector cannot be written (it is a name), so it never gets here.
+//! append-context debug ifstr notstr templates-root applied-templates`. Templates are reached
+//! as `Obj::Template` (their nested templates are their children; their variables are
+//! statements, not objects). An unknown pseudo-selector cannot be written (it is a name), so it
+//! never gets here.
 
 use super::build::Builder;
 use super::select::Elem;
@@ -71,7 +72,7 @@ impl Builder<'_> {
                 out
             }
             "type" => {
-                let names: Vec<&str> = list.iter().map(|e| type_name(e.obj)).collect();
+                let names: Vec<&str> = list.iter().map(|e| self.type_name(e.obj)).collect();
                 let mut order: Vec<&str> = Vec::new();
                 let mut out = Vec::new();
                 for (e, t) in list.iter().zip(&names) {
@@ -84,16 +85,27 @@ impl Builder<'_> {
                 }
                 out
             }
-            "nodes" => keep(list, |o| matches!(o, Obj::Node(n) if n != 0 && !self.tree.nodes[n].import)),
+            "nodes" => keep(list, |o| match o {
+                Obj::Node(n) => n != 0 && !self.tree.nodes[n].import,
+                Obj::Template(i) => !self.template_is_edge(i),
+                _ => false,
+            }),
             "imports" => keep(list, |o| matches!(o, Obj::Node(n) if self.tree.nodes[n].import)),
-            "edges" => keep(list, |o| matches!(o, Obj::Edge(_))),
+            "edges" => {
+                keep(list, |o| matches!(o, Obj::Edge(_)) || matches!(o, Obj::Template(i) if self.template_is_edge(i)))
+            }
             "variables" => keep(list, |o| matches!(o, Obj::Var(..))),
             "actions" => keep(list, |o| matches!(o, Obj::Action(..))),
             "functions" => keep(list, |o| matches!(o, Obj::Func(..))),
-            "objects" => keep(list, |o| matches!(o, Obj::Node(_) | Obj::Edge(_) | Obj::Func(..) | Obj::Event(..))),
-            // Nothing a selector reaches lives inside the template group (templates are
-            // replayed into instances); `ifstr`/`notstr` are broken in Codyn (always empty).
-            "templates" | "ifstr" | "notstr" => Vec::new(),
+            "objects" => keep(list, |o| {
+                matches!(o, Obj::Node(_) | Obj::Edge(_) | Obj::Func(..) | Obj::Event(..) | Obj::Template(_))
+                    || o == Obj::TemplateGroup
+            }),
+            "templates" => keep(list, |o| matches!(o, Obj::Template(_))),
+            "templates-root" => vec![Elem::bare(Obj::TemplateGroup)],
+            "applied-templates" => self.applied_templates(list),
+            // Broken in Codyn: parsed with selector arguments, evaluated as strings (empty).
+            "ifstr" | "notstr" => Vec::new(),
             "input" | "output" => list
                 .iter()
                 .filter_map(|e| match e.obj {
@@ -259,12 +271,35 @@ impl Builder<'_> {
             _ => {
                 self.errors.push(
                     Diagnostic::error("E207", format!("the pseudo-selector `{name}` is not supported"), span)
-                        .label("not supported")
-                        .hint("tensile's templates are statements replayed into each instance, not objects a selector can reach"),
+                        .label("not supported"),
                 );
                 Vec::new()
             }
         }
+    }
+
+    /// `applied-templates`: each object's templates in application order (inherited ones
+    /// included). Codyn's quirk: a non-object (a variable, an action) discards the results
+    /// so far.
+    fn applied_templates(&self, list: Vec<Elem>) -> Vec<Elem> {
+        let mut out = Vec::new();
+        for e in list {
+            let names = match e.obj {
+                Obj::Node(n) => &self.tree.nodes[n].templates,
+                Obj::Edge(x) => &self.tree.edges[x].templates,
+                Obj::Var(..) | Obj::Action(..) | Obj::Iface(..) => {
+                    out.clear();
+                    continue;
+                }
+                _ => continue,
+            };
+            for t in names {
+                if let Some(i) = self.template_names.iter().position(|n| n == t) {
+                    out.push(Elem { obj: Obj::Template(i), ..e.clone() });
+                }
+            }
+        }
+        out
     }
 
     /// Runs an argument selector on the whole list at once (`xor`, codyn-selectors.md 1.4),
@@ -349,6 +384,16 @@ impl Builder<'_> {
 
 fn keep(list: Vec<Elem>, f: impl Fn(Obj) -> bool) -> Vec<Elem> {
     list.into_iter().filter(|e| f(e.obj)).collect()
+}
+
+impl Builder<'_> {
+    fn type_name(&self, o: Obj) -> &'static str {
+        match o {
+            Obj::Template(i) if self.template_is_edge(i) => "edge",
+            Obj::Template(_) | Obj::TemplateGroup => "node",
+            o => type_name(o),
+        }
+    }
 }
 
 fn type_name(o: Obj) -> &'static str {

@@ -168,6 +168,8 @@ impl Builder<'_> {
                 v.extend((0..edge.actions.len()).map(|k| Obj::Action(Target::Edge(e), k)));
                 v
             }
+            Obj::TemplateGroup => self.template_children(""),
+            Obj::Template(i) => self.template_children(&self.template_names[i]),
             _ => Vec::new(),
         }
     }
@@ -189,6 +191,11 @@ impl Builder<'_> {
             Obj::Func(n, k) => self.tree.nodes[n].functions[k].name.clone(),
             Obj::Event(n, k) => format!("event_{k}_{}", self.tree.nodes[n].name),
             Obj::Iface(n, k) => self.tree.nodes[n].interfaces[k].alias.clone(),
+            Obj::TemplateGroup => "templates".to_string(),
+            Obj::Template(i) => {
+                let full = &self.template_names[i];
+                full.rsplit_once('.').map_or(full.as_str(), |(_, last)| last).to_string()
+            }
         }
     }
 
@@ -202,6 +209,14 @@ impl Builder<'_> {
                 Target::Edge(e) => Obj::Edge(e),
             }),
             Obj::Func(n, _) | Obj::Event(n, _) | Obj::Iface(n, _) => Some(Obj::Node(n)),
+            // The template group hangs off the network (`root` of a template is the network).
+            Obj::TemplateGroup => Some(Obj::Node(0)),
+            Obj::Template(i) => Some(match self.template_names[i].rsplit_once('.') {
+                Some((p, _)) => {
+                    self.template_names.iter().position(|n| n == p).map_or(Obj::TemplateGroup, Obj::Template)
+                }
+                None => Obj::TemplateGroup,
+            }),
         }
     }
 

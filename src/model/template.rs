@@ -6,8 +6,9 @@
 //! body: later definitions replace earlier ones, flags are kept) and template cycle detection.
 
 use super::build::{Builder, TemplateDef};
-use super::tree::Target;
+use super::tree::{Obj, Target};
 use crate::diagnostic::{did_you_mean, Diagnostic};
+use crate::source::Span;
 use crate::syntax::ast::*;
 
 /// Deepest template inheritance accepted.
@@ -22,7 +23,7 @@ impl Builder<'_> {
                     let Some(names) = self.expand(&d.name) else { continue };
                     for e in names {
                         let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
-                        self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item);
+                        self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item.span);
                         let nested: Vec<Item> =
                             d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
                         self.register_templates(&nested, &full);
@@ -41,7 +42,7 @@ impl Builder<'_> {
                     let Some(names) = self.expand(&name) else { continue };
                     for e in names {
                         let full = if prefix.is_empty() { e.text } else { format!("{prefix}.{}", e.text) };
-                        self.register(full, TemplateDef::Edge(d.clone()), item);
+                        self.register(full, TemplateDef::Edge(d.clone()), item.span);
                     }
                 }
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
@@ -73,13 +74,14 @@ impl Builder<'_> {
     /// Registers a template; a second `node "t"` (or `edge "t"`) reopens it, as a header
     /// reopens an existing object in Codyn (2): its templates and body are added after the
     /// first ones. A node and an edge of the same name are E230 (Codyn: "Cannot extend type").
-    fn register(&mut self, name: String, def: TemplateDef, item: &Item) {
+    fn register(&mut self, name: String, def: TemplateDef, span: crate::source::Span) {
         if self.frozen {
             return;
         }
         self.rebuild |= self.used_templates.contains(&name);
         let Some((old, first)) = self.templates.get_mut(&name) else {
-            self.templates.insert(name, (def, item.span));
+            self.template_names.push(name.clone());
+            self.templates.insert(name, (def, span));
             return;
         };
         match (old, def) {
@@ -102,7 +104,7 @@ impl Builder<'_> {
                     Diagnostic::error(
                         "E230",
                         format!("template `{name}` is {is} template and cannot be reopened as {new}"),
-                        item.span,
+                        span,
                     )
                     .label("reopened as another kind")
                     .with_label(first, "first defined here")
@@ -110,6 +112,62 @@ impl Builder<'_> {
                 );
             }
         }
+    }
+
+    /// A header's body for a template that a selector reached (`templates-root`,
+    /// `applied-templates`): added to the template as a second `templates { node "t" { } }`
+    /// would add it (so instances made before see it too); on the template group, its nodes
+    /// and edges become templates. `edges` says which kinds the header keeps (`node`: nodes,
+    /// `edge`: edges, `object`: both).
+    pub(super) fn reopen_template(&mut self, o: Obj, head: (&[TemplateRef], &[Item]), span: Span, edges: Option<bool>) {
+        let (templates, body) = (head.0.to_vec(), head.1.to_vec());
+        let name = match o {
+            // The group is a node: what is not a template there (a variable) changes nothing.
+            Obj::TemplateGroup if edges != Some(true) => {
+                let kept: Vec<Item> = body.into_iter().filter(|i| !is_node_content(&i.kind)).collect();
+                return self.register_templates(&kept, "");
+            }
+            Obj::Template(i) => self.template_names[i].clone(),
+            _ => return,
+        };
+        match self.templates.get(&name) {
+            Some((TemplateDef::Node(..), _)) if edges != Some(true) => {}
+            Some((TemplateDef::Edge(d), _)) if edges != Some(false) => {
+                let head = d.head.clone();
+                let def = TemplateDef::Edge(EdgeDecl { attrs: Vec::new(), head, state: None, templates, body });
+                return self.register(name, def, span);
+            }
+            _ => return,
+        }
+        // A nested template is also a child node of its template's body: the edit goes in
+        // as `node "child" { ... }` inside every enclosing template, so instances of the
+        // outer one get it too.
+        let node = |name: &str, templates, body| Item {
+            kind: ItemKind::Node(NodeDecl { name: literal(name, span), sel: None, templates, body }),
+            span,
+            doc: Vec::new(),
+        };
+        let (mut full, mut item) = (name.clone(), node(last_part(&name), templates, body));
+        while let Some((outer, _)) = full.rsplit_once('.') {
+            if !matches!(self.templates.get(outer), Some((TemplateDef::Node(..), _))) {
+                break;
+            }
+            item = node(last_part(outer), Vec::new(), vec![item]);
+            full = outer.to_string();
+        }
+        let prefix = full.rsplit_once('.').map_or("", |(p, _)| p).to_string();
+        self.register_templates(&[item], &prefix);
+    }
+
+    /// Whether template `i` is an edge template.
+    pub(super) fn template_is_edge(&self, i: usize) -> bool {
+        matches!(self.templates.get(&self.template_names[i]), Some((TemplateDef::Edge(_), _)))
+    }
+
+    /// The templates directly inside `prefix` (the group: ""), in registration order.
+    pub(super) fn template_children(&self, prefix: &str) -> Vec<Obj> {
+        let inside = |n: &str| n.rsplit_once('.').map_or("", |(p, _)| p) == prefix;
+        self.template_names.iter().enumerate().filter(|(_, n)| inside(n)).map(|(i, _)| Obj::Template(i)).collect()
     }
 
     fn template_name(&mut self, parts: &[Text]) -> Option<String> {
@@ -306,4 +364,39 @@ impl Builder<'_> {
             self.template_stack.pop();
         }
     }
+}
+
+/// Statements that only a node body holds (they are E234 at the top of `templates {}`).
+fn is_node_content(k: &ItemKind) -> bool {
+    !matches!(
+        k,
+        ItemKind::Node(_)
+            | ItemKind::Edge(_)
+            | ItemKind::Templates(_)
+            | ItemKind::Import { .. }
+            | ItemKind::Include { .. }
+            | ItemKind::Defines(_)
+            | ItemKind::Layout(_)
+            | ItemKind::LayoutAt(_)
+            | ItemKind::Apply { .. }
+            | ItemKind::Ignored
+            | ItemKind::Doc
+    )
+}
+
+/// The last part of a dotted template name.
+fn last_part(name: &str) -> &str {
+    name.rsplit_once('.').map_or(name, |(_, last)| last)
+}
+
+/// A quoted name that expands to exactly `name`.
+fn literal(name: &str, span: Span) -> Text {
+    let mut raw = String::with_capacity(name.len());
+    for c in name.chars() {
+        if matches!(c, '"' | '@' | '$' | '\\' | '|' | '{' | '}') {
+            raw.push('\\');
+        }
+        raw.push(c);
+    }
+    Text { raw, quoted: true, span }
 }

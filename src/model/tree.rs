@@ -108,6 +108,10 @@ pub enum Obj {
     Event(usize, usize),
     /// Interface entry k of a node.
     Iface(usize, usize),
+    /// The template group (`templates-root`).
+    TemplateGroup,
+    /// Template k, in registration order (`Builder::template_names`).
+    Template(usize),
 }
 
 /// A node while building.
