@@ -89,3 +89,50 @@ fn malformed_time_ranges_are_located_errors() {
     let o = test_text("range_ok", "## 0:0.1:0.2\n\n## 0\n## 0.1\n## 0.2\nx' = 1\nx = 0\n");
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+#[test]
+fn malformed_expected_rows_fail_instead_of_being_dropped() {
+    // A row with a second value on a scalar, a typo in one row, a matrix row one short.
+    let cases = [
+        (
+            "extra",
+            "## 0:0.1:0.1\n\n## 0 5\n## 0.1 7\nx' = 1\nx = 0\n",
+            "the expected row `## 0 5` has 2 values, `x` has 1",
+        ),
+        (
+            "typo",
+            "## 0:0.1:0.2\n\n## 0\n## 0.l\n## 0.2\nx' = 1\nx = 0\n",
+            "the expected row `## 0.l` is not a row of numbers",
+        ),
+        ("short", "## 1 2 3\nm = \"[1, 2; 3, 4]\"\n", "the expected row `## 1 2 3` has 3 values, `m` has 4"),
+    ];
+    for (name, src, want) in cases {
+        let o = test_text(name, src);
+        assert_eq!(o.status.code(), Some(1), "{name}: {}", stderr(&o));
+        assert!(stderr(&o).contains(want), "{name}: {}", stderr(&o));
+    }
+    // The same matrix with its four values passes (column-major: 1 3 2 4).
+    let o = test_text("full", "## 1 3 2 4\nm = \"[1, 2; 3, 4]\"\n");
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn a_file_without_expectations_that_does_not_load_fails() {
+    // Named on the command line: loaded in full (an include cycle is E241).
+    let dir = scratch("annotations_unannotated");
+    let f = dir.join("self.cdn");
+    std::fs::write(&f, "include \"self.cdn\"\nx = 1\n").unwrap();
+    let o = tensile(&["test", f.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("E241"), "{}", stderr(&o));
+    // In a folder: loaded too; a fragment whose only errors are unknown defines is skipped.
+    let sub = dir.join("folder");
+    std::fs::create_dir_all(&sub).unwrap();
+    std::fs::write(sub.join("frag.cdn"), "x = \"@n + 1\"\n").unwrap();
+    let o = tensile(&["test", sub.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    std::fs::write(sub.join("bad.cdn"), "x = \"1 +\"\n").unwrap();
+    let o = tensile(&["test", sub.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("1 failed, 1 without expectations"), "{}", stderr(&o));
+}

@@ -108,25 +108,46 @@ pub fn test_range(map: &SourceMap, f: &Path, net: &Network) -> Result<Option<Ran
     Ok(annotation_range(net))
 }
 
-/// Variables whose doc lines are all rows of numbers, with the expected value of each row.
-/// A matrix's rows list its elements column-major; each element variable takes its own.
-pub fn expectations(net: &Network) -> Vec<(VarId, Vec<f64>)> {
-    let mut out = Vec::new();
+/// Variables whose doc lines are rows of numbers, with the expected value of each row, and
+/// the malformed blocks. A matrix's rows list its elements column-major; each element variable
+/// takes its own. A block with a row of numbers is an expectation: a row that is not numbers,
+/// or that has another count of values than the variable has elements, is reported (once per
+/// matrix) rather than read as help text or cut short.
+pub fn expectations(net: &Network) -> (Vec<(VarId, Vec<f64>)>, Vec<String>) {
+    let (mut out, mut bad) = (Vec::new(), Vec::new());
     for (i, v) in net.variables.iter().enumerate() {
-        if v.doc.is_empty() {
+        let parsed: Vec<Option<Vec<f64>>> =
+            v.doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>()).collect();
+        if !parsed.iter().any(|r| r.as_ref().is_some_and(|r| !r.is_empty())) {
             continue;
         }
-        let k = v.element.map(|e| (e.col * e.rows + e.row) as usize).unwrap_or(0);
-        let rows: Option<Vec<f64>> = v
-            .doc
-            .iter()
-            .map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>().and_then(|r| r.get(k).copied()))
-            .collect();
-        if let Some(rows) = rows.filter(|r| !r.is_empty()) {
+        let (k, n) = v.element.map_or((0, 1), |e| ((e.col * e.rows + e.row) as usize, (e.rows * e.cols) as usize));
+        let mut rows = Vec::with_capacity(parsed.len());
+        for (line, r) in v.doc.iter().zip(&parsed) {
+            match r {
+                Some(r) if r.len() == n => rows.push(r[k]),
+                _ => {
+                    if k == 0 {
+                        bad.push(bad_row(&v.path, v.element.is_some(), line.trim(), r.as_ref().map(Vec::len), n));
+                    }
+                    rows.clear();
+                    break;
+                }
+            }
+        }
+        if !rows.is_empty() {
             out.push((VarId(i as u32), rows));
         }
     }
-    out
+    (out, bad)
+}
+
+fn bad_row(path: &str, matrix: bool, line: &str, got: Option<usize>, n: usize) -> String {
+    let path = if matrix { path.rsplit_once('[').map_or(path, |(p, _)| p) } else { path };
+    match got {
+        None => format!("`{path}`: the expected row `## {line}` is not a row of numbers"),
+        Some(g) => format!("`{path}`: the expected row `## {line}` has {g} values, `{path}` has {n}"),
+    }
 }
 
 fn parse_num(s: &str) -> Option<f64> {

@@ -85,6 +85,23 @@ fn is_controller(net: &Network) -> bool {
 }
 
 /// Loads and compiles a network with the shipped library on its include path.
+/// A file without expectations: broken when it does not load, except that a file found in
+/// a folder whose only errors are unknown defines (E201) is a fragment that loads when
+/// included (`cdn/lib/ik.cdn` needs its includer's `n_inner`); else skipped.
+fn unannotated(f: &Path, a: &Options, named: bool) -> Verdict {
+    let mut map = SourceMap::new();
+    match load_and_compile(&mut map, f, a.limits) {
+        Ok(_) => Verdict::Skip,
+        Err(ds)
+            if !named
+                && ds.iter().filter(|d| d.severity == crate::diagnostic::Severity::Error).all(|d| d.code == "E201") =>
+        {
+            Verdict::Skip
+        }
+        Err(ds) => Verdict::Broken(Failed::new(map, ds)),
+    }
+}
+
 fn load_and_compile(
     map: &mut SourceMap,
     f: &Path,
@@ -159,7 +176,7 @@ fn read_golden(path: &Path) -> Result<Table, GoldenError> {
 /// goldens only for files named; inside folders it updates the goldens that exist).
 pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError> {
     if !(a.bless && named) && !carries_expectations(f) {
-        return Ok(Verdict::Skip);
+        return Ok(unannotated(f, a, named));
     }
     let bless_summary = a.bless && (named || super::golden_summary::summary_path(f).exists());
     let a = &Options { bless: a.bless && (named || golden_path(f).exists()), model: a.model.clone(), ..*a };
@@ -183,7 +200,8 @@ pub fn check(f: &Path, a: &Options, named: bool) -> Result<Verdict, GoldenError>
         }
         return Ok(if fails.is_empty() { Verdict::Pass(notes.join(", ")) } else { Verdict::Fail(fails) });
     }
-    let expected = super::annotations::expectations(&net);
+    let (expected, malformed) = super::annotations::expectations(&net);
+    fails.extend(malformed.into_iter().map(|m| format!("{}: {m}", f.display())));
     if !expected.is_empty() {
         super::annotations::check(&mut map, f, (&net, &program), annotated, &expected, a, &mut fails);
         let when = if annotated.is_some() { "" } else { " at t=0" };
