@@ -329,6 +329,10 @@ impl Builder<'_> {
         let vars = self.tree.vars_mut(t);
         match find_var(vars, name) {
             Some(var) if default && !(app.is_some() && var.applied.is_some() && var.applied != app) => {}
+            // A template never replaces a value the object's own body gave before the
+            // template was applied (Codyn 5: a copy replaces only one that came unmodified
+            // from an earlier template): `node "q" { k = 7 }` then `node "q" : "t" { }`.
+            Some(var) if app.is_some() && var.applied.is_none() && var.value.is_some() => {}
             Some(var) => {
                 var.span = v.span;
                 var.value = Some(v);
