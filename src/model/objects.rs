@@ -253,7 +253,18 @@ impl Builder<'_> {
         node.has_initial = true;
     }
 
+    /// An event; a condition that generates gives one event per expansion, each with its
+    /// expansion as the context of its body (Codyn 7).
     pub(super) fn event(&mut self, ev: &EventDecl, n: usize, span: Span) {
+        let Some(whens) = self.expand(&ev.when) else { return };
+        for (k, w) in whens.into_iter().enumerate() {
+            let base = w.verbatim.then_some(ev.when.span.start as usize);
+            let when = ValueText { base, text: w.text.clone(), span: ev.when.span };
+            self.with_context(w, k, |b| b.event_one(ev, n, span, when));
+        }
+    }
+
+    fn event_one(&mut self, ev: &EventDecl, n: usize, span: Span, when: ValueText) {
         let from = match &ev.from {
             Some(f) => {
                 Some(self.expand(f).map(|v| v.into_iter().map(|e| e.text).collect::<Vec<_>>()).unwrap_or_default())
@@ -265,7 +276,6 @@ impl Builder<'_> {
             EventTo::Terminate => Some(None),
             EventTo::State(t) => Some(self.expand(t).and_then(|mut v| v.pop()).map(|e| e.text)),
         };
-        let Some(when) = self.value_text(&ev.when) else { return };
         let within = ev.within.as_ref().and_then(|w| self.value_text(w));
         let mut sets = Vec::new();
         for (sel, value) in &ev.sets {

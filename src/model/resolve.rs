@@ -351,6 +351,10 @@ impl<'t> Resolver<'t> {
                 if let Some(s) = local.or_else(|| self.var_in(edge.from, &path[0])) {
                     return Some(s);
                 }
+            } else if let Some(s) = self.down(edge.from, path) {
+                // A dotted name is looked up from the input node first (`h1.x` is the input
+                // node's child h1), as a bare one is (reference 1.2).
+                return Some(s);
             }
         }
         for n in self.scope_chain(scope) {
