@@ -130,17 +130,27 @@ fn templates_override_order() {
 
 #[test]
 fn edges_chain_with_groups_and_bidirectional_multivalues() {
-    let n = net(r#"defines { n = 3 }
-        templates { edge "coupling" { bias = ["1", "-1"]  p' += "sin(input.p - output.p - bias)" } }
-        node "h{1:@n}" { p = 0 }
-        <bidirectional> edge from "h{1:@n}" to "h$(@1 + 1)" : "coupling" { }"#);
+    let src = |body: &str, inst: &str| {
+        format!(
+            r#"defines {{ n = 3 }}
+            templates {{ edge "coupling" {{ {body} p' += "sin(input.p - output.p - bias)" }} }}
+            node "h{{1:@n}}" {{ p = 0 }}
+            <bidirectional> edge from "h{{1:@n}}" to "h$(@1 + 1)" : "coupling" {{ {inst} }}"#
+        )
+    };
+    let biases = |n: &Network| -> Vec<String> {
+        n.variables.iter().filter(|v| v.name == "bias").map(|v| v.expr.display(&|_| String::new())).collect()
+    };
+    // In the instance's body the multi-value alternates over the edges made (forward, reverse).
+    let n = net(&src("bias = 0", r#"bias = ["1", "-1"]"#));
     // 2 links, both directions: 4 edges, 4 derivative actions.
     assert_eq!(n.actions.len(), 4);
-    let biases: Vec<String> =
-        n.variables.iter().filter(|v| v.name == "bias").map(|v| v.expr.display(&|_| String::new())).collect();
-    assert_eq!(biases, ["1", "-1", "1", "-1"]);
+    assert_eq!(biases(&n), ["1", "-1", "1", "-1"]);
     assert_eq!(actions_on(&n, "h2.p").len(), 2);
     assert_eq!(actions_on(&n, "h1.p").len(), 1);
+    // In the template it is expanded once, where the template is declared (Codyn 5): the first.
+    let n = net(&src(r#"bias = ["1", "-1"]"#, ""));
+    assert_eq!(biases(&n), ["1", "1", "1", "1"]);
 }
 
 #[test]

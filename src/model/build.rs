@@ -38,6 +38,19 @@ pub enum TemplateDef {
     Edge(EdgeDecl),
 }
 
+/// Where a part of a template was declared: Codyn expands a template's body once, in the
+/// template group, so its `@` references, defines and multi-value index are those of the
+/// declaration, not of each instance (codyn-selectors.md 5).
+#[derive(Debug)]
+pub struct TemplateCtx {
+    /// The expansion groups, the template's own name expansion last (`@1` in its body).
+    pub groups: Vec<Expansion>,
+    /// Every define visible at the declaration, oldest first.
+    pub defines: std::rc::Rc<Vec<(String, String)>>,
+    /// The template's position among the names its declaration generated.
+    pub index: usize,
+}
+
 /// The replay state.
 pub struct Builder<'m> {
     pub(super) map: &'m mut SourceMap,
@@ -98,6 +111,10 @@ pub struct Builder<'m> {
     pub(super) frozen: bool,
     /// Every template's full name, in registration order (what `Obj::Template` indexes).
     pub(super) template_names: Vec<String>,
+    /// Per template, where each declared part of its body starts and its context.
+    pub(super) template_ctx: BTreeMap<String, Vec<(usize, std::rc::Rc<TemplateCtx>)>>,
+    /// The defines of the template declaration being replayed (under the body's frames).
+    pub(super) template_defines: Option<std::rc::Rc<Vec<(String, String)>>>,
 }
 
 impl Scope for Builder<'_> {
@@ -109,12 +126,14 @@ impl Scope for Builder<'_> {
         if let Some((_, v)) = self.locked.iter().find(|(n, _)| n == name) {
             return Some(v.clone());
         }
-        self.frames.iter().rev().find_map(|f| f.iter().rev().find(|(n, _)| n == name).map(|(_, v)| v.clone()))
+        let found = |f: &Vec<(String, String)>| f.iter().rev().find(|(n, _)| n == name).map(|(_, v)| v.clone());
+        self.frames.iter().rev().find_map(found).or_else(|| self.template_defines.as_deref().and_then(found))
     }
 
     fn define_names(&self) -> Vec<String> {
         let mut v: Vec<String> = self.locked.iter().map(|(n, _)| n.clone()).collect();
         v.extend(self.frames.iter().flatten().map(|(n, _)| n.clone()));
+        v.extend(self.template_defines.iter().flat_map(|d| d.iter()).map(|(n, _)| n.clone()));
         v
     }
 
@@ -182,6 +201,8 @@ impl<'m> Builder<'m> {
             rebuild: false,
             frozen: false,
             template_names: Vec::new(),
+            template_ctx: BTreeMap::new(),
+            template_defines: None,
         }
     }
 

@@ -82,10 +82,11 @@ pub fn load(map: &mut SourceMap, id: FileId, opts: &LoadOptions) -> Result<Netwo
         // A template was edited after it was applied (Codyn 5: the edit reaches every copy
         // the instance did not modify): replay the file once more with the complete group.
         let (templates, names) = (std::mem::take(&mut b.templates), std::mem::take(&mut b.template_names));
+        let ctx = std::mem::take(&mut b.template_ctx);
         drop(b);
         b = build::Builder::new(map, opts.defines.clone());
         (b.library, b.limits, b.frozen) = (opts.library.clone(), opts.limits, true);
-        (b.templates, b.template_names) = (templates, names);
+        (b.templates, b.template_names, b.template_ctx) = (templates, names, ctx);
         b.file(&file, &path);
     }
     let (mut tree, method, doc) = (std::mem::take(&mut b.tree), b.method, std::mem::take(&mut b.net_doc));

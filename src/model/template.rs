@@ -5,11 +5,13 @@
 //! its body), the override order of an instance (templates left to right, then the instance
 //! body: later definitions replace earlier ones, flags are kept) and template cycle detection.
 
-use super::build::{Builder, TemplateDef};
+use super::build::{Builder, TemplateCtx, TemplateDef};
+use super::expand::Expansion;
 use super::tree::{Obj, Target};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::source::Span;
 use crate::syntax::ast::*;
+use std::rc::Rc;
 
 /// Deepest template inheritance accepted.
 pub const MAX_TEMPLATE_DEPTH: usize = 64;
@@ -21,9 +23,11 @@ impl Builder<'_> {
             match &item.kind {
                 ItemKind::Node(d) => {
                     let Some(names) = self.expand(&d.name) else { continue };
-                    for e in names {
+                    let defines = self.visible_defines();
+                    for (k, e) in names.into_iter().enumerate() {
                         let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
-                        self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item.span);
+                        let ctx = self.declaration(&defines, e.clone(), k);
+                        self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item.span, ctx);
                         let nested: Vec<Item> =
                             d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
                         self.register_templates(&nested, &full);
@@ -40,9 +44,11 @@ impl Builder<'_> {
                         }
                     };
                     let Some(names) = self.expand(&name) else { continue };
-                    for e in names {
-                        let full = if prefix.is_empty() { e.text } else { format!("{prefix}.{}", e.text) };
-                        self.register(full, TemplateDef::Edge(d.clone()), item.span);
+                    let defines = self.visible_defines();
+                    for (k, e) in names.into_iter().enumerate() {
+                        let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
+                        let ctx = self.declaration(&defines, e, k);
+                        self.register(full, TemplateDef::Edge(d.clone()), item.span, ctx);
                     }
                 }
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
@@ -74,23 +80,27 @@ impl Builder<'_> {
     /// Registers a template; a second `node "t"` (or `edge "t"`) reopens it, as a header
     /// reopens an existing object in Codyn (2): its templates and body are added after the
     /// first ones. A node and an edge of the same name are E230 (Codyn: "Cannot extend type").
-    fn register(&mut self, name: String, def: TemplateDef, span: crate::source::Span) {
+    fn register(&mut self, name: String, def: TemplateDef, span: Span, ctx: Rc<TemplateCtx>) {
         if self.frozen {
             return;
         }
         self.rebuild |= self.used_templates.contains(&name);
         let Some((old, first)) = self.templates.get_mut(&name) else {
             self.template_names.push(name.clone());
+            self.template_ctx.insert(name.clone(), vec![(0, ctx)]);
             self.templates.insert(name, (def, span));
             return;
         };
+        let parts = self.template_ctx.entry(name.clone()).or_default();
         match (old, def) {
             (TemplateDef::Node(a, doc), TemplateDef::Node(b, more)) => {
+                parts.push((a.body.len(), ctx));
                 a.templates.extend(b.templates);
                 a.body.extend(b.body);
                 doc.extend(more);
             }
             (TemplateDef::Edge(a), TemplateDef::Edge(b)) => {
+                parts.push((a.body.len(), ctx));
                 a.templates.extend(b.templates);
                 a.body.extend(b.body);
             }
@@ -135,7 +145,15 @@ impl Builder<'_> {
             Some((TemplateDef::Edge(d), _)) if edges != Some(false) => {
                 let head = d.head.clone();
                 let def = TemplateDef::Edge(EdgeDecl { attrs: Vec::new(), head, state: None, templates, body });
-                return self.register(name, def, span);
+                let defines = self.visible_defines();
+                let me = Expansion {
+                    text: last_part(&name).to_string(),
+                    groups: vec![last_part(&name).to_string()],
+                    verbatim: true,
+                    index: vec![0],
+                };
+                let ctx = self.declaration(&defines, me, 0);
+                return self.register(name, def, span, ctx);
             }
             _ => return,
         }
@@ -157,6 +175,41 @@ impl Builder<'_> {
         }
         let prefix = full.rsplit_once('.').map_or("", |(p, _)| p).to_string();
         self.register_templates(&[item], &prefix);
+    }
+
+    /// Every define visible now, oldest first (a template declaration's defines).
+    fn visible_defines(&self) -> Rc<Vec<(String, String)>> {
+        let mut v: Vec<(String, String)> = self.template_defines.iter().flat_map(|d| d.iter().cloned()).collect();
+        v.extend(self.frames.iter().flatten().cloned());
+        Rc::new(v)
+    }
+
+    /// The context of a template declared now under the name expansion `me` (k-th of its
+    /// declaration's names).
+    fn declaration(&self, defines: &Rc<Vec<(String, String)>>, me: Expansion, k: usize) -> Rc<TemplateCtx> {
+        let mut groups = self.groups.clone();
+        groups.push(me);
+        Rc::new(TemplateCtx { groups, defines: Rc::clone(defines), index: k })
+    }
+
+    /// Replays template `name`'s body into `t`, each declared part in its declaration's
+    /// context (Codyn expands a template once, where it is declared).
+    fn template_items(&mut self, name: &str, body: &[Item], t: Target) {
+        let parts = self.template_ctx.get(name).cloned().unwrap_or_default();
+        if parts.is_empty() {
+            return self.items(body, t);
+        }
+        for (i, (start, ctx)) in parts.iter().enumerate() {
+            let end = parts.get(i + 1).map_or(body.len(), |p| p.0).min(body.len());
+            let (groups, frames) =
+                (std::mem::replace(&mut self.groups, ctx.groups.clone()), std::mem::take(&mut self.frames));
+            let defines = self.template_defines.replace(Rc::clone(&ctx.defines));
+            self.frames.push(Vec::new());
+            self.multi.push(ctx.index);
+            self.items(&body[(*start).min(end)..end], t);
+            self.multi.pop();
+            (self.groups, self.frames, self.template_defines) = (groups, frames, defines);
+        }
     }
 
     /// Whether template `i` is an edge template.
@@ -307,7 +360,7 @@ impl Builder<'_> {
                 }
             }
             self.apply_node_list(&decl.templates, t, false);
-            self.items(&decl.body, t);
+            self.template_items(&name, &decl.body, t);
             if scoped {
                 self.template_scope.pop();
                 self.application = None;
@@ -360,7 +413,7 @@ impl Builder<'_> {
                 e.templates.push(name.clone());
             }
             self.apply_edge_list(&decl.templates, edge, false);
-            self.items(&decl.body, Target::Edge(edge));
+            self.template_items(&name, &decl.body, Target::Edge(edge));
             self.template_stack.pop();
         }
     }
