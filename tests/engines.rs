@@ -26,6 +26,8 @@ fn golden_range(golden: &Path) -> Range {
     let text = std::fs::read_to_string(golden).unwrap();
     let times: Vec<f64> = text.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
     let (from, step, to) = (times[0], times[1] - times[0], times[times.len() - 1]);
+    // A run an event ended, or whose `within` steps left the grid, ends off the grid.
+    let to = from + ((to - from) / step - 1e-6).ceil() * step;
     Range::parse(&format!("{from}:{step}:{to}"), 0.001).unwrap()
 }
 
@@ -56,7 +58,7 @@ fn every_example_gives_the_same_bits_on_both_engines() {
         let range = if golden.exists() { golden_range(&golden) } else { Range::parse("0:0.001:1", 0.001).unwrap() };
         let cols = tensile::session::select::columns(&net, &["*".to_string()]).unwrap();
         let run = |engine| {
-            let how = RunWith { method: net.method, seed: 1, engine };
+            let how = RunWith { method: net.method, seed: 1, engine, within: Default::default() };
             match simulate(&net, program.clone(), how, range, &cols) {
                 Ok(t) => (bits(&t), None),
                 Err((d, t)) => (bits(&t), Some(d.message)),

@@ -51,7 +51,7 @@ fn main() {
                 drop(simulate(
                     &net,
                     program.clone(),
-                    RunWith { method, seed: 1, engine: Default::default() },
+                    RunWith { method, seed: 1, engine: Default::default(), within: Default::default() },
                     range,
                     &cols,
                 ))

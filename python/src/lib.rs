@@ -152,7 +152,7 @@ impl Network {
         let cols = tensile::session::select::columns(&self.net, &monitor)
             .map_err(|m| PyValueError::new_err(format!("monitor: {m}")))?;
         let method = method_for(&self.net, integrator.as_deref());
-        let how = RunWith { method, seed, engine: Default::default() };
+        let how = RunWith { method, seed, engine: Default::default(), within: Default::default() };
         let result = py.detach(|| simulate(&self.net, self.program.clone(), how, range, &cols));
         match result {
             Ok(trace) => {

@@ -5,7 +5,7 @@ use super::check::load_and_compile;
 use super::{EngineOpt, ModelOpts, Reported, Reporter, UsageError};
 use crate::model::network::Method;
 use crate::session::select::columns;
-use crate::session::simulate::{header, method_for, simulate_rows, Ended, Range, RunWith};
+use crate::session::simulate::{header, method_for, simulate_rows, Ended, Range, RunWith, Within};
 use crate::session::spec::DEFAULT_SEED;
 use crate::source::SourceMap;
 use crate::trace::check_replaceable;
@@ -34,6 +34,11 @@ pub struct RunArgs {
     /// Override the integrator: rk4 or euler (default: the file's, else RK4).
     #[arg(long, value_parser = ["rk4", "euler"])]
     pub integrator: Option<String>,
+    /// How a `within` event refines its crossing: `shorten` redoes the step so that it ends
+    /// there, adding a row off the grid (Codyn's reading); `grid` locates it inside the step
+    /// and keeps the rows on the grid (what coupled runs do).
+    #[arg(long, value_parser = ["shorten", "grid"], default_value = "shorten")]
+    pub within: String,
     /// Defines and parameters.
     #[command(flatten)]
     pub model: ModelOpts,
@@ -52,7 +57,8 @@ pub fn run(a: &RunArgs, r: &Reporter) -> anyhow::Result<i32> {
     };
     let cols = columns(&net, &a.monitor).map_err(|m| UsageError::new(format!("-m: {m}")))?;
     let method = method_for(&net, a.integrator.as_deref());
-    let how = RunWith { method, seed: a.seed, engine: a.engine.engine(r) };
+    let within = if a.within == "grid" { Within::Grid } else { Within::Shorten };
+    let how = RunWith { method, seed: a.seed, engine: a.engine.engine(r), within };
     let mut out = RowOut::open(&a.output, &header(&net, &cols))?;
     let stop = super::signal::interrupt_flag();
     let mut first: Option<Vec<f64>> = None;

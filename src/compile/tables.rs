@@ -80,6 +80,7 @@ pub fn layout(net: &Network, var_slot: &[Slot], next: &mut Slot) -> Tables {
             from: e.from.clone(),
             to: e.to.clone(),
             within: e.within,
+            strict: strict(&e.condition),
             cond: take(next, 1),
             dist: take(next, 1),
             logic: {
@@ -164,6 +165,15 @@ pub fn fire_blocks(em: &mut Emitter, net: &Network, t: &mut Tables) {
 
 fn bin(op: BinOp, a: Expr, b: Expr) -> Expr {
     Expr::Binary(op, a, b)
+}
+
+/// Whether a condition has a strict comparison (`<`, `>`), at its top or under `&&`/`||`.
+fn strict(e: &Expr) -> bool {
+    match e.term() {
+        Term::Binary(BinOp::Lt | BinOp::Gt, ..) => true,
+        Term::Binary(BinOp::And | BinOp::Or, a, b) => strict(a) || strict(b),
+        _ => false,
+    }
 }
 
 /// The signed distance of a condition: positive when it holds, crossing 0 where it changes.

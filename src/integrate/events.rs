@@ -5,12 +5,14 @@
 //! crossing location for `within` events, and firing (every `set` value computed before any
 //! is assigned, then the state switch or termination).
 //!
-//! Timing follows Codyn (codyn-selectors.md 7) except for `within`: conditions are checked on
-//! the new states with `t` at the step's start under Euler and at its end under RK4 (the
-//! runner settles the values at that time first); a batch's condition values, before its
-//! `set`s, are the reference of the next step; an event whose node left its state during the
-//! batch is skipped. Codyn, for `within`, redoes the step with a shorter time step, emitting
-//! an irregular output time. Here a `within ε` event locates its crossing inside the step by
+//! Timing follows Codyn (codyn-selectors.md 7): conditions are checked on the new states with
+//! `t` at the step's start under Euler and at its end under RK4 (the runner settles the
+//! values at that time first); a batch's condition values, before its `set`s, are the
+//! reference of the next step; an event whose node left its state during the batch is
+//! skipped. For `within`, Codyn redoes the step with a shorter time step, emitting an
+//! irregular output time: the runner does that with `set_shorten_steps` ([`Runner::shortened`]
+//! gives the fraction; plain runs use it). Otherwise (coupled runs, whose steps are the
+//! plant's) a `within ε` event locates its crossing inside the step by
 //! regula falsi on the signed distance of its condition (linear estimate first, alternating
 //! with bisection, at most 40 trials from the step's saved start state) until
 //! `|distance| <= ε`, fires there, and integrates the rest of the step, so the output grid
@@ -110,6 +112,26 @@ impl Runner {
         best
     }
 
+    /// The fraction of the step `h` to redo it with, when a firing `within ε` event's signed
+    /// distance overshoots ε (Codyn 7: `f = m_prev / (m_prev - m_now)`, + 1e-10 for a strict
+    /// comparison). With several, the
+    /// smallest (Codyn takes the last one collected, in an order set by memory addresses).
+    pub(super) fn shortened(&mut self, h: f64) -> Option<f64> {
+        if h <= super::MIN_STEP || !self.detect() {
+            return None;
+        }
+        let mut best: Option<f64> = None;
+        for (i, e) in self.program.events.iter().enumerate() {
+            let Some(eps) = e.within.filter(|_| self.ev_fire[i]) else { continue };
+            let (g0, g1) = (self.ev_ref[i].1, self.slots[e.dist as usize]);
+            if g1 > eps && g0 < g1 && g0.is_finite() && g1.is_finite() {
+                let f = (g0 / (g0 - g1) + if e.strict { 1e-10 } else { 0.0 }).clamp(0.0, 1.0);
+                best = Some(best.map_or(f, |b| b.min(f)));
+            }
+        }
+        best.filter(|&f| f < 1.0 - 1e-9)
+    }
+
     /// Processes the events of the step from `tn` (state saved in `y_save`) to `self.t`.
     pub(super) fn process_events(&mut self, tn: f64, h: f64) {
         let t_end = self.t;
@@ -120,7 +142,7 @@ impl Runner {
             }
             let span = t_end - ta;
             match self.earliest() {
-                Some((e, f)) if split < MAX_SPLITS && f < 1.0 && span * f > 1e-12 * h => {
+                Some((e, f)) if !self.shorten && split < MAX_SPLITS && f < 1.0 && span * f > 1e-12 * h => {
                     let tc = self.locate(e, ta, span, f, h);
                     self.detect();
                     self.ev_fire[e] = true;
@@ -205,7 +227,7 @@ impl Runner {
         self.y_save.copy_from_slice(&self.slots[s..s + l.n_states as usize]);
     }
 
-    fn restore_states(&mut self) {
+    pub(super) fn restore_states(&mut self) {
         let l = &self.program.layout;
         let s = l.states as usize;
         self.slots[s..s + l.n_states as usize].copy_from_slice(&self.y_save);

@@ -42,6 +42,11 @@ use rand_chacha::ChaCha8Rng;
 use rand_core::{RngCore, SeedableRng};
 use std::sync::Arc;
 
+/// Codyn's `minimum-timestep`: a step is not shortened below it.
+const MIN_STEP: f64 = 1e-9;
+/// Shortenings of one step at most (each takes the linear estimate of the crossing).
+const MAX_SHORTENINGS: usize = 64;
+
 #[derive(Clone, Copy)]
 enum Block {
     Init,
@@ -82,6 +87,11 @@ pub struct Runner {
     ev_fire: Vec<bool>,
     /// The states at the start of the interval being integrated (events only).
     y_save: Vec<f64>,
+    /// Codyn's `within`: a step whose event crossing lies inside it is redone shorter
+    /// (see [`Runner::set_shorten_steps`]).
+    shorten: bool,
+    /// A shortened step was taken since `begin` (times are off the grid).
+    off_grid: bool,
     rings: Vec<history::Ring>,
 }
 
@@ -162,6 +172,8 @@ impl Runner {
             leaf_ref: program.events.iter().map(|e| vec![false; e.logic.len()]).collect(),
             ev_fire: vec![false; ne],
             y_save: vec![0.0; l.n_states as usize],
+            shorten: false,
+            off_grid: false,
             rings: vec![history::Ring::default(); program.delays.len()],
             program,
         }
@@ -205,6 +217,7 @@ impl Runner {
             r.reset(self.slots[d.value as usize], t0, self.slots[d.record as usize]);
         }
         (self.t, self.h, self.base_t, self.base_n, self.steps) = (t0, 0.0, t0, 0, 0);
+        self.off_grid = false;
         self.cache = Some((t0.to_bits(), 0f64.to_bits()));
         self.begun = true;
         self.check_finite()
@@ -230,6 +243,25 @@ impl Runner {
             self.rings.iter_mut().zip(&p.delays).for_each(|(r, d)| r.size_for(d, h));
         }
         let tn = self.t;
+        let (mut dt, mut regular) = (h, true);
+        for _ in 0..=MAX_SHORTENINGS {
+            match self.attempt(tn, dt, regular) {
+                Some(f) => (dt, regular) = ((f * dt).max(MIN_STEP), false),
+                None => break,
+            }
+        }
+        if !regular {
+            // Codyn's `within`: the step ended at the crossing; later steps of `h` start here.
+            (self.base_t, self.base_n, self.off_grid) = (self.t, self.steps, true);
+        }
+        self.record_delays();
+        self.check_finite()
+    }
+
+    /// One attempt at the step from `tn` of size `h` (`regular`: on the grid of `h`). With
+    /// [`Runner::set_shorten_steps`], when a `within` event's crossing lies inside the step,
+    /// undoes it and returns the fraction of `h` to retry with; else keeps it (events fired).
+    fn attempt(&mut self, tn: f64, h: f64, regular: bool) -> Option<f64> {
         self.set_delays(tn + h, h);
         let has_events = !self.program.events.is_empty();
         if has_events {
@@ -237,7 +269,7 @@ impl Runner {
         }
         self.advance(tn, h, rk::Part { capture: true, apply: true });
         self.steps += 1;
-        self.t = self.base_t + (self.steps - self.base_n) as f64 * h;
+        self.t = if regular { self.base_t + (self.steps - self.base_n) as f64 * h } else { tn + h };
         self.draw();
         self.sample_inputs();
         self.settle(self.t, h);
@@ -248,13 +280,31 @@ impl Runner {
             if euler {
                 self.settle(tn, h);
             }
+            if let Some(f) = self.shorten.then(|| self.shortened(h)).flatten() {
+                self.restore_states();
+                (self.steps, self.t) = (self.steps - 1, tn);
+                return Some(f);
+            }
             self.process_events(tn, h);
             if euler {
                 self.settle(self.t, h);
             }
         }
-        self.record_delays();
-        self.check_finite()
+        None
+    }
+
+    /// Codyn's `within` (codyn-selectors.md 7, 3.4): a step whose firing `within` event
+    /// overshoots its tolerance is redone with a shorter step, ending at the estimated
+    /// crossing, so the run's times leave the grid of `h` there (the next steps are `h` long
+    /// again, the last one cut to the range's end). Off by default: the crossing is then
+    /// located inside the step and the times stay on the grid (what a coupled run needs).
+    pub fn set_shorten_steps(&mut self, on: bool) {
+        self.shorten = on;
+    }
+
+    /// Whether a step was shortened since `begin` (see [`Runner::set_shorten_steps`]).
+    pub fn off_grid(&self) -> bool {
+        self.off_grid
     }
 
     /// Current time.

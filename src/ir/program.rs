@@ -456,6 +456,9 @@ pub struct EventCode {
     pub to: EventTarget,
     /// Crossing tolerance.
     pub within: Option<f64>,
+    /// Whether the condition has a strict comparison (`<`, `>`): Codyn adds 1e-10 to the
+    /// fraction a `within` step is shortened to, so the shorter step ends past the crossing.
+    pub strict: bool,
     /// Slot of the condition's truth (1 or 0), computed by `probe`.
     pub cond: Slot,
     /// Slot of the condition's signed distance (positive when true), computed by `probe`.

@@ -236,6 +236,7 @@ impl Builder<'_> {
             }
             EdgeHead::On(name, m) => {
                 for (id, ki, idx) in self.edge_ids(name.as_ref()) {
+                    let first = self.tree.edges.len();
                     let (nodes, _) = self.pick(m, ki, scope, true);
                     for (k, e) in nodes.into_iter().enumerate() {
                         let Obj::Node(n) = e.obj else { continue };
@@ -243,10 +244,12 @@ impl Builder<'_> {
                             b.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span))
                         });
                     }
+                    self.name_edges(first);
                 }
             }
             EdgeHead::All(name, m) => {
                 for (id, ki, idx) in self.edge_ids(name.as_ref()) {
+                    let first = self.tree.edges.len();
                     let (nodes, _) = self.pick_nodes(m, ki, scope);
                     if !self.edge_budget(nodes.len().saturating_mul(nodes.len()), span) {
                         break;
@@ -272,10 +275,12 @@ impl Builder<'_> {
                             k += 1 + usize::from(bidirectional);
                         }
                     }
+                    self.name_edges(first);
                 }
             }
             EdgeHead::FromTo { name, from, to } => {
                 for (id, ki, idx) in self.edge_ids(name.as_ref()) {
+                    let first = self.tree.edges.len();
                     let (froms, plain_from) = self.pick_nodes(from, ki, scope);
                     let saved = std::mem::replace(&mut self.from_set, froms.clone());
                     let mut made = 0usize;
@@ -283,43 +288,88 @@ impl Builder<'_> {
                     for (fi, f) in froms.iter().enumerate() {
                         let Obj::Node(fnode) = f.obj else { continue };
                         let mut within = true;
-                        self.in_id(idx.clone(), ki, |b| b.with_elem(f, fi, |b| {
-                            let (tos, plain_to) = b.pick_nodes(to, fi, scope);
-                            within = fi > 0 || b.edge_budget(froms.len().saturating_mul(tos.len()), span);
-                            if !within {
-                                return;
-                            }
-                            for t in tos.iter() {
-                                let Obj::Node(tnode) = t.obj else { continue };
-                                let same = b.tree.nodes[fnode].parent == b.tree.nodes[tnode].parent;
-                                if (!(plain_from && plain_to) && !same) || (no_self && fnode == tnode) {
-                                    continue;
+                        self.in_id(idx.clone(), ki, |b| {
+                            b.with_elem(f, fi, |b| {
+                                let (tos, plain_to) = b.pick_nodes(to, fi, scope);
+                                within = fi > 0 || b.edge_budget(froms.len().saturating_mul(tos.len()), span);
+                                if !within {
+                                    return;
                                 }
-                                // Multi-values cycle over the edges made, reverse edges
-                                // included (Codyn 2: forward, reverse, next forward, ...).
-                                b.with_elem(t, *made, |b| {
-                                    b.make_edge(d, name.as_ref(), id.as_deref(), scope, (fnode, tnode), span);
-                                    if bidirectional {
-                                        *b.multi.last_mut().expect("context pushed") = *made + 1;
-                                        b.make_edge(d, name.as_ref(), id.as_deref(), scope, (tnode, fnode), span);
+                                for t in tos.iter() {
+                                    let Obj::Node(tnode) = t.obj else { continue };
+                                    let same = b.tree.nodes[fnode].parent == b.tree.nodes[tnode].parent;
+                                    if (!(plain_from && plain_to) && !same) || (no_self && fnode == tnode) {
+                                        continue;
                                     }
-                                });
-                                *made += 1 + usize::from(bidirectional);
-                            }
-                        }));
+                                    // Multi-values cycle over the edges made, reverse edges
+                                    // included (Codyn 2: forward, reverse, next forward, ...).
+                                    b.with_elem(t, *made, |b| {
+                                        b.make_edge(d, name.as_ref(), id.as_deref(), scope, (fnode, tnode), span);
+                                        if bidirectional {
+                                            *b.multi.last_mut().expect("context pushed") = *made + 1;
+                                            b.make_edge(d, name.as_ref(), id.as_deref(), scope, (tnode, fnode), span);
+                                        }
+                                    });
+                                    *made += 1 + usize::from(bidirectional);
+                                }
+                            })
+                        });
                         if !within {
                             break;
                         }
                     }
                     self.from_set = saved;
+                    self.name_edges(first);
                 }
             }
             EdgeHead::Named(Some(name)) if self.reopen_edges(d, name, scope) => {}
-            EdgeHead::Named(_) => self.errors.push(
+            // Codyn makes an unattached edge: no node reads or is acted on by it, so nothing
+            // it holds reaches the simulation (W211).
+            EdgeHead::Named(Some(_)) => {
+                let mut d = Diagnostic::error("W211", "this edge has no ends: it acts on nothing", span)
+                    .label("no `from ... to ...` and no edge of this id to reopen")
+                    .hint("an unattached edge changes nothing (as in Codyn); write `edge from \"a\" to \"b\" { ... }`, `edge on \"a\" { ... }` or `edge self { ... }` to act on nodes");
+                d.severity = crate::diagnostic::Severity::Warning;
+                crate::model::expand::Scope::warn(self, d);
+            }
+            EdgeHead::Named(None) => self.errors.push(
                 Diagnostic::error("E211", "this edge has no ends", span)
                     .label("missing `from ... to ...`")
-                    .hint("write `edge from \"a\" to \"b\" { ... }`, `edge on \"a\" { ... }` or `edge self { ... }`; a named edge without ends is only allowed inside `templates {}`"),
+                    .hint("write `edge from \"a\" to \"b\" { ... }`, `edge on \"a\" { ... }` or `edge self { ... }`"),
             ),
+        }
+    }
+
+    /// Gives the edges one statement made (from `first` on) Codyn's ids (codyn-selectors.md
+    /// 2): the id (default `edge`) when it names one edge, `id_1`, `id_2`, ... when it names
+    /// several (reverse edges included, in the order made); a name already taken in the
+    /// scope gets `_1`, `_2`, ... appended.
+    fn name_edges(&mut self, first: usize) {
+        let mut count: std::collections::HashMap<(usize, String), usize> = Default::default();
+        for e in &self.tree.edges[first..] {
+            *count.entry((e.scope, e.name.clone())).or_default() += 1;
+        }
+        let mut seen: std::collections::HashMap<(usize, String), usize> = Default::default();
+        for i in first..self.tree.edges.len() {
+            let (scope, base) = (self.tree.edges[i].scope, self.tree.edges[i].name.clone());
+            let key = (scope, base.clone());
+            let want = if count[&key] > 1 {
+                let k = seen.entry(key).or_default();
+                *k += 1;
+                format!("{base}_{k}")
+            } else {
+                base
+            };
+            let mut unique = want.clone();
+            let mut k = 1;
+            let node_named =
+                |t: &super::tree::Tree, n: &str| t.nodes[scope].children.iter().any(|&c| t.nodes[c].name == n);
+            while self.tree.edge_names.contains(&(scope, unique.clone())) || node_named(&self.tree, &unique) {
+                unique = format!("{want}_{k}");
+                k += 1;
+            }
+            self.tree.edge_names.insert((scope, unique.clone()));
+            self.tree.edges[i].name = unique;
         }
     }
 
@@ -370,17 +420,10 @@ impl Builder<'_> {
             Some(i) => Some(i.to_string()),
             None => name.and_then(|n| self.expand(n)).and_then(|mut v| (!v.is_empty()).then(|| v.remove(0).text)),
         };
-        let base = named.unwrap_or_else(|| format!("{}_to_{}", self.tree.nodes[from].name, self.tree.nodes[to].name));
-        let mut unique = base.clone();
-        let mut k = 2;
-        while self.tree.edge_names.contains(&(scope, unique.clone())) {
-            unique = format!("{base}_{k}");
-            k += 1;
-        }
-        self.tree.edge_names.insert((scope, unique.clone()));
+        // Named for good by `name_edges` when the statement is done (Codyn's ids).
         let id = self.tree.edges.len();
         self.tree.edges.push(super::tree::TEdge {
-            name: unique,
+            name: named.unwrap_or_else(|| "edge".to_string()),
             scope,
             from,
             to,

@@ -175,7 +175,13 @@ pub fn check(
     // No range: the values right after compile, at t = 0 (no step is taken).
     let run = range.unwrap_or(Range { from: 0.0, step: 1.0, steps: 0 });
     let cols: Vec<VarId> = expected.iter().map(|(v, _)| *v).collect();
-    let trace = match simulate(net, program.clone(), RunWith { method, seed: a.seed, engine: a.engine }, run, &cols) {
+    let trace = match simulate(
+        net,
+        program.clone(),
+        RunWith { method, seed: a.seed, engine: a.engine, within: Default::default() },
+        run,
+        &cols,
+    ) {
         Ok(t) => t,
         Err((d, _)) => {
             fails.push(format!("runtime error: {}", crate::diagnostic::render(map, &[d], false).trim_end()));

@@ -254,11 +254,14 @@ fn golden_csv(
     let existing = if path.exists() { Some(read_golden(&path)?) } else { None };
     let (range, sels) = match &existing {
         Some((header, rows)) if rows.len() >= 2 => {
-            let step = rows[1][0] - rows[0][0];
+            let (from, step) = (rows[0][0], rows[1][0] - rows[0][0]);
+            // A run that an event ended, or whose `within` steps left the grid, ends off
+            // the grid: the range is the whole steps that reach its last time.
             let to = rows[rows.len() - 1][0];
+            let n = ((to - from) / step - 1e-6).ceil().max(1.0);
+            let to = from + n * step;
             (
-                Range::parse(&format!("{}:{step}:{to}", rows[0][0]), step)
-                    .map_err(|m| GoldenError(format!("E717: {m}")))?,
+                Range::parse(&format!("{from}:{step}:{to}"), step).map_err(|m| GoldenError(format!("E717: {m}")))?,
                 header[1..].to_vec(),
             )
         }
@@ -272,7 +275,7 @@ fn golden_csv(
     let trace = match simulate(
         net,
         program.clone(),
-        RunWith { method: net.method, seed: a.seed, engine: a.engine },
+        RunWith { method: net.method, seed: a.seed, engine: a.engine, within: Default::default() },
         range,
         &cols,
     ) {

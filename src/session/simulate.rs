@@ -50,6 +50,19 @@ impl Range {
     }
 }
 
+/// How a `within ε` event refines its crossing in a plain run.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Within {
+    /// Codyn's reading: the step is redone shorter so that it ends at the crossing, which
+    /// adds a row off the grid; the next steps are the range's step again, the last one cut
+    /// to the range's end.
+    #[default]
+    Shorten,
+    /// The crossing is located inside the step and the rows stay on the grid (what a coupled
+    /// run does, whose steps are the plant's).
+    Grid,
+}
+
 /// How a network runs: integrator, seed of its draws, engine.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RunWith {
@@ -59,6 +72,8 @@ pub struct RunWith {
     pub seed: u64,
     /// The engine.
     pub engine: Engine,
+    /// How `within` events refine their crossing.
+    pub within: Within,
 }
 
 /// How a run over a range ended.
@@ -82,8 +97,9 @@ pub fn simulate_rows(
     stop: Option<&std::sync::atomic::AtomicBool>,
     mut sink: impl FnMut(&[f64]),
 ) -> Result<Ended, Diagnostic> {
-    let RunWith { method, seed, engine } = how;
+    let RunWith { method, seed, engine, within } = how;
     let mut runner = Runner::with_engine(Arc::new(program), method, seed, engine);
+    runner.set_shorten_steps(within == Within::Shorten);
     let mut row = vec![0.0; cols.len() + 1];
     let mut record = |r: &Runner| {
         row[0] = r.time();
@@ -94,11 +110,27 @@ pub fn simulate_rows(
     };
     runner.begin(range.from)?;
     record(&runner);
-    for _ in 0..range.steps {
+    let end = range.from + range.steps as f64 * range.step;
+    let mut k = 0;
+    loop {
+        // On the grid, a whole number of steps; after a shortened step (Codyn's `within`),
+        // steps of the range's step from there, the last cut to the end, as Codyn's run does.
+        let h = if runner.off_grid() {
+            let left = end - runner.time();
+            if left <= 1e-9 * range.step {
+                break;
+            }
+            left.min(range.step)
+        } else if k < range.steps {
+            range.step
+        } else {
+            break;
+        };
+        k += 1;
         if stop.is_some_and(|s| s.load(std::sync::atomic::Ordering::Relaxed)) {
             return Ok(Ended::Interrupted(runner.time()));
         }
-        runner.step(range.step)?;
+        runner.step(h)?;
         record(&runner);
         // An event `to terminate` ends the run after recording the step it fired in.
         if runner.terminated() {
