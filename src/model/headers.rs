@@ -240,8 +240,12 @@ impl Builder<'_> {
                     let (nodes, _) = self.pick(m, ki, scope, true);
                     for (k, e) in nodes.into_iter().enumerate() {
                         let Obj::Node(n) = e.obj else { continue };
+                        // A self-loop is a from = to edge: the node is both the from-match
+                        // (`@@`) and the to-match (`@`), as in a `from ... to ...` body.
                         self.in_id(idx.clone(), ki, |b| {
-                            b.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span))
+                            b.with_elem(&e, k, |b| {
+                                b.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span))
+                            })
                         });
                     }
                     self.name_edges(first);
