@@ -244,7 +244,9 @@ impl Builder<'_> {
                         // (`@@`) and the to-match (`@`), as in a `from ... to ...` body.
                         self.in_id(idx.clone(), ki, |b| {
                             b.with_elem(&e, k, |b| {
-                                b.with_elem(&e, k, |b| b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span))
+                                b.with_elem(&e, k, |b| {
+                                    b.make_edge(d, name.as_ref(), id.as_deref(), scope, (n, n), span)
+                                })
                             })
                         });
                     }
@@ -364,14 +366,16 @@ impl Builder<'_> {
             } else {
                 base
             };
+            // The suffix tried next for `want` is remembered, so n edges of one id take
+            // linear time.
             let mut unique = want.clone();
-            let mut k = 1;
-            let node_named =
-                |t: &super::tree::Tree, n: &str| t.nodes[scope].children.iter().any(|&c| t.nodes[c].name == n);
-            while self.tree.edge_names.contains(&(scope, unique.clone())) || node_named(&self.tree, &unique) {
+            let next = self.tree.edge_suffix.entry((scope, want.clone())).or_insert(1);
+            let mut k = *next;
+            while self.tree.edge_names.contains(&(scope, unique.clone())) || self.tree.child(scope, &unique).is_some() {
                 unique = format!("{want}_{k}");
                 k += 1;
             }
+            self.tree.edge_suffix.insert((scope, want), k);
             self.tree.edge_names.insert((scope, unique.clone()));
             self.tree.edges[i].name = unique;
         }

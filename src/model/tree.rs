@@ -242,6 +242,8 @@ pub struct Tree {
     pub index: std::collections::BTreeMap<(usize, String), usize>,
     /// (scope, edge name) of every edge, so a new edge's unique name is found at once.
     pub edge_names: std::collections::HashSet<(usize, String)>,
+    /// Per scope and edge id, the `_k` suffix to try next for a taken id.
+    pub edge_suffix: HashMap<(usize, String), usize>,
 }
 
 /// Where statements land: a node body or an edge body.
@@ -257,7 +259,13 @@ impl Tree {
     /// A tree holding only the network node.
     pub fn new() -> Self {
         let root = TNode::new(String::new(), None, Span::DUMMY);
-        Tree { nodes: vec![root], edges: vec![], index: Default::default(), edge_names: Default::default() }
+        Tree {
+            nodes: vec![root],
+            edges: vec![],
+            index: Default::default(),
+            edge_names: Default::default(),
+            edge_suffix: Default::default(),
+        }
     }
 
     /// Full dotted path of a node.
