@@ -3,7 +3,11 @@
 //! Owns: the template namespace (`templates { node "osc" {...} edge "coupling" {...} }`, nested
 //! template nodes reachable as `a.b`), inheritance (a template applies its own templates before
 //! its body), the override order of an instance (templates left to right, then the instance
-//! body: later definitions replace earlier ones, flags are kept) and template cycle detection.
+//! body: later definitions replace earlier ones, flags are kept), template cycle detection,
+//! each declared part's context ([`TemplateCtx`]: Codyn expands a template once, where it is
+//! declared, so its body is replayed with that context, not the instance's), templates as
+//! selectable objects (`Obj::Template`: children, names, reopening through a selector) and
+//! the note that a template was edited after it was applied (`Builder::rebuild`).
 
 use super::build::{Builder, TemplateCtx, TemplateDef};
 use super::expand::Expansion;
