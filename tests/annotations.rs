@@ -117,6 +117,18 @@ fn malformed_expected_rows_fail_instead_of_being_dropped() {
 }
 
 #[test]
+fn a_row_count_off_by_a_within_step_says_so() {
+    // Euler, x = 0.25 - t: the step to 0.3 is shortened to the crossing at 0.25, so
+    // 0:0.1:0.3 gives five rows (0, 0.1, 0.2, 0.25, 0.3), not four.
+    let src = "## 0:0.1:0.3\n\nx' = -1\nx = 0.25\n## 0\n## 0\n## 0\n## 1\nc = 0\n\
+               event when \"x < 0\" within 0.001 { set c = 1 }\n";
+    let o = test_text("within_rows", src);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let want = "`c` has 4 expected rows, the range 0:0.1:0.3 gives 5 (a `within` event shortened a step";
+    assert!(stderr(&o).contains(want), "{}", stderr(&o));
+}
+
+#[test]
 fn a_file_without_expectations_that_does_not_load_fails() {
     // Named on the command line: loaded in full (an include cycle is E241).
     let dir = scratch("annotations_unannotated");

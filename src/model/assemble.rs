@@ -343,12 +343,14 @@ impl Resolver<'_> {
         let within = match &ev.within {
             Some(w) => {
                 let v = self.lower_text(w, scope)?;
-                match self.constant_of(&v.e[0]).filter(|x| *x > 0.0) {
+                // 0 is Codyn's strictest tolerance: the step is shortened down to the
+                // minimum step before the event fires.
+                match self.constant_of(&v.e[0]).filter(|x| *x >= 0.0) {
                     Some(x) => Some(x),
                     None => {
                         self.errors.push(
-                            Diagnostic::error("E227", "`within` needs a positive constant", w.span)
-                                .label("not a positive constant"),
+                            Diagnostic::error("E227", "`within` needs a constant that is not negative", w.span)
+                                .label("not a constant >= 0"),
                         );
                         return None;
                     }

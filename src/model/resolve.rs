@@ -68,6 +68,8 @@ pub(super) struct Resolver<'t> {
     pub slots: Vec<Slot<'t>>,
     pub node_vars: Vec<Vec<(String, usize)>>,
     pub edge_vars: Vec<Vec<(String, usize)>>,
+    /// Each edge by its scope and id.
+    pub edge_ids: HashMap<(usize, &'t str), usize>,
     /// Provisional element references: `Expr::Var(VarId(i))` means element `refs[i].1` of
     /// slot `refs[i].0` until [`Resolver::remap`] gives final ids.
     pub refs: Vec<(usize, usize)>,
@@ -117,6 +119,7 @@ pub fn network(
         slots: Vec::new(),
         node_vars: vec![Vec::new(); tree.nodes.len()],
         edge_vars: vec![Vec::new(); tree.edges.len()],
+        edge_ids: tree.edges.iter().enumerate().map(|(i, e)| ((e.scope, e.name.as_str()), i)).collect(),
         refs: Vec::new(),
         rand_count: 0,
         errors: Default::default(),
@@ -369,12 +372,20 @@ impl<'t> Resolver<'t> {
         }
     }
 
-    /// `a.b.x` from node `n`: child a, its child b, variable x.
+    /// `a.b.x` from node `n`: child a, its child b, variable x; the last step may be an
+    /// edge of that node, by its id (`edge_1.w`: an edge is a child object, reference 1.2).
     fn down(&self, n: usize, path: &[String]) -> Option<usize> {
         let (last, nodes) = path.split_last()?;
         let mut cur = n;
-        for p in nodes {
-            cur = self.tree.child(cur, p)?;
+        for (i, p) in nodes.iter().enumerate() {
+            match self.tree.child(cur, p) {
+                Some(c) => cur = c,
+                None if i + 1 == nodes.len() => {
+                    let e = *self.edge_ids.get(&(cur, p.as_str()))?;
+                    return self.edge_vars[e].iter().find(|(v, _)| v == last).map(|(_, id)| *id);
+                }
+                None => return None,
+            }
         }
         self.var_in(cur, last)
     }

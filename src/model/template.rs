@@ -32,6 +32,7 @@ impl Builder<'_> {
                         let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
                         let ctx = self.declaration(&defines, e.clone(), k);
                         self.register(full.clone(), TemplateDef::Node(d.clone(), item.doc.clone()), item.span, ctx);
+                        self.check_bases(&full, &d.templates, false);
                         let nested: Vec<Item> =
                             d.body.iter().filter(|i| matches!(i.kind, ItemKind::Node(_))).cloned().collect();
                         self.register_templates(&nested, &full);
@@ -52,7 +53,8 @@ impl Builder<'_> {
                     for (k, e) in names.into_iter().enumerate() {
                         let full = if prefix.is_empty() { e.text.clone() } else { format!("{prefix}.{}", e.text) };
                         let ctx = self.declaration(&defines, e, k);
-                        self.register(full, TemplateDef::Edge(d.clone()), item.span, ctx);
+                        self.register(full.clone(), TemplateDef::Edge(d.clone()), item.span, ctx);
+                        self.check_bases(&full, &d.templates, true);
                     }
                 }
                 ItemKind::Templates(inner) => self.register_templates(inner, prefix),
@@ -179,6 +181,19 @@ impl Builder<'_> {
         }
         let prefix = full.rsplit_once('.').map_or("", |(p, _)| p).to_string();
         self.register_templates(&[item], &prefix);
+    }
+
+    /// A template's own templates must exist where it is declared (Codyn applies them there):
+    /// one declared later is E231, as in Codyn ("Could not find template").
+    fn check_bases(&mut self, name: &str, list: &[TemplateRef], want_edge: bool) {
+        if self.frozen || list.is_empty() {
+            return;
+        }
+        self.template_stack.push(name.to_string());
+        for parts in list.iter().flat_map(|r| r.0.iter()) {
+            self.lookup(parts, want_edge);
+        }
+        self.template_stack.pop();
     }
 
     /// Every define visible now, oldest first (a template declaration's defines).

@@ -194,13 +194,19 @@ pub fn check(
         if exp.len() != 1 && exp.len() != rows.len() {
             fails.push(match range {
                 Some(r) => format!(
-                    "{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}",
+                    "{}: `{name}` has {} expected rows, the range {}:{}:{} gives {}{}",
                     f.display(),
                     exp.len(),
                     r.from,
                     r.step,
-                    r.from + r.step * r.steps as f64,
-                    rows.len()
+                    // As written: the end without the float noise of from + n step.
+                    ((r.from + r.step * r.steps as f64) * 1e12).round() / 1e12,
+                    rows.len(),
+                    if rows.len() as u64 > r.steps + 1 {
+                        " (a `within` event shortened a step: each shortened step adds a row off the grid)"
+                    } else {
+                        ""
+                    }
                 ),
                 None => format!(
                     "{}: `{name}` has {} expected rows but the file has no `## from:step:to` time range \
