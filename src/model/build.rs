@@ -49,6 +49,8 @@ pub struct TemplateCtx {
     pub defines: std::rc::Rc<Vec<(String, String)>>,
     /// The template's position among the names its declaration generated.
     pub index: usize,
+    /// A number of its own (the key of `Builder::counted`).
+    pub id: usize,
 }
 
 /// The replay state.
@@ -115,6 +117,15 @@ pub struct Builder<'m> {
     pub(super) template_ctx: BTreeMap<String, Vec<(usize, std::rc::Rc<TemplateCtx>)>>,
     /// The defines of the template declaration being replayed (under the body's frames).
     pub(super) template_defines: Option<std::rc::Rc<Vec<(String, String)>>>,
+    /// The template part being replayed (`TemplateCtx::id`) and how often each text was
+    /// expanded in this replay so far.
+    pub(super) template_part: Option<(usize, std::collections::HashMap<Span, usize>)>,
+    /// Expansions of texts with a counter (`@c[+]`) in a template part, in the order the
+    /// first replay made them: Codyn counts once, where the template is declared, so later
+    /// instances take the same values.
+    pub(super) counted: std::collections::HashMap<(usize, Span), Vec<Vec<Expansion>>>,
+    /// Template declaration contexts made so far.
+    pub(super) template_parts: usize,
 }
 
 impl Scope for Builder<'_> {
@@ -203,6 +214,9 @@ impl<'m> Builder<'m> {
             template_names: Vec::new(),
             template_ctx: BTreeMap::new(),
             template_defines: None,
+            template_part: None,
+            counted: Default::default(),
+            template_parts: 0,
         }
     }
 
@@ -216,18 +230,41 @@ impl<'m> Builder<'m> {
     }
 
     pub(super) fn expand(&mut self, t: &Text) -> Option<Vec<Expansion>> {
-        match expand::expand(t, self) {
-            Ok(v) => Some(v),
-            Err(d) => {
-                self.errors.push(d);
-                None
-            }
-        }
+        self.counted_once(t, |b| expand::expand(t, b))
     }
 
     pub(super) fn value_text(&mut self, t: &Text) -> Option<ValueText> {
-        match expand::expand_one(t, self) {
-            Ok(e) => Some(ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span }),
+        let e = self.counted_once(t, |b| expand::expand_one(t, b).map(|e| vec![e]))?.pop()?;
+        Some(ValueText { base: e.verbatim.then_some(t.span.start as usize), text: e.text, span: t.span })
+    }
+
+    /// Expands `t` with `f`; in a template part, a text with a counter (`@c[+]`, `@c[-]`)
+    /// gives, at its k-th expansion in a replay, what the first replay gave (Codyn expands
+    /// a template once, so its counters count once).
+    fn counted_once(
+        &mut self,
+        t: &Text,
+        f: impl FnOnce(&mut Self) -> Result<Vec<Expansion>, Diagnostic>,
+    ) -> Option<Vec<Expansion>> {
+        let counter = t.raw.contains("[+") || t.raw.contains("[-");
+        let key = match &mut self.template_part {
+            Some((part, seen)) if counter => {
+                let k = seen.entry(t.span).or_default();
+                *k += 1;
+                Some(((*part, t.span), *k - 1))
+            }
+            _ => None,
+        };
+        if let Some(v) = key.as_ref().and_then(|(key, k)| self.counted.get(key)?.get(*k)) {
+            return Some(v.clone());
+        }
+        match f(self) {
+            Ok(v) => {
+                if let Some((key, _)) = key {
+                    self.counted.entry(key).or_default().push(v.clone());
+                }
+                Some(v)
+            }
             Err(d) => {
                 self.errors.push(d);
                 None
@@ -292,6 +329,7 @@ impl<'m> Builder<'m> {
             (ItemKind::Import { path, name }, _) => self.import(path, name, t),
             (ItemKind::Polynomial { name, pieces }, _) => self.polynomial(name, pieces, t, item.span),
             (ItemKind::Input { name, kind, settings }, _) => self.file_input(name, kind, settings, t, item.span),
+            (ItemKind::Delete(sels), _) => self.delete(sels, t),
             (ItemKind::Set { selector, value, flags }, _) => {
                 self.set_stmt(selector, value.as_ref(), flags, t, item.span)
             }

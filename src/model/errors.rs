@@ -64,6 +64,11 @@ impl Errors {
         if self.seen_again(&key, at) {
             return;
         }
+        if self.entries.len() >= MAX_ERRORS && !super::limits::NAMES.iter().any(|n| n.1 == code) {
+            // Past the cap it would be dropped: do not work out its hint.
+            self.dropped += 1;
+            return;
+        }
         let d = make(key.2.clone());
         self.add(key, d, at);
     }

@@ -19,6 +19,7 @@
 mod assemble;
 pub(crate) mod build;
 mod calls;
+mod delete;
 mod diff;
 mod errors;
 pub(crate) mod expand;

@@ -18,6 +18,9 @@ use crate::model::network::*;
 use crate::source::Span;
 use std::collections::HashMap;
 
+/// Unknown-name errors that get a "did you mean" hint (the rest are listed without).
+const HINTED_ERRORS: usize = 20;
+
 /// The value of a named constant (reference 2.2).
 pub fn constant(name: &str) -> Option<f64> {
     Some(match name {
@@ -412,13 +415,17 @@ impl<'t> Resolver<'t> {
         names
     }
 
-    /// An "unknown name" error with hints.
+    /// An "unknown name" error with hints (a "did you mean" for the first errors only: each
+    /// looks at every visible name).
     pub fn unknown_name(&mut self, written: &str, span: Span, scope: Scope) {
         let mut errors = std::mem::take(&mut self.errors);
+        let hinted = errors.len() < HINTED_ERRORS;
         errors.push_new("E220", format!("unknown name `{written}`"), span, |message| {
-            let visible = self.visible(scope);
             let mut d = Diagnostic::error("E220", message, span).label("not defined in this scope");
-            d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
+            if hinted {
+                let visible = self.visible(scope);
+                d.hint = did_you_mean(written, visible.iter().map(|s| s.as_str()));
+            }
             if d.hint.is_none() && crate::ir::Func::lookup(written).is_some() {
                 d.hint = Some(format!("`{written}` is a function: call it as `{written}(...)`"));
             }

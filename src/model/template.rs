@@ -205,10 +205,11 @@ impl Builder<'_> {
 
     /// The context of a template declared now under the name expansion `me` (k-th of its
     /// declaration's names).
-    fn declaration(&self, defines: &Rc<Vec<(String, String)>>, me: Expansion, k: usize) -> Rc<TemplateCtx> {
+    fn declaration(&mut self, defines: &Rc<Vec<(String, String)>>, me: Expansion, k: usize) -> Rc<TemplateCtx> {
         let mut groups = self.groups.clone();
         groups.push(me);
-        Rc::new(TemplateCtx { groups, defines: Rc::clone(defines), index: k })
+        self.template_parts += 1;
+        Rc::new(TemplateCtx { groups, defines: Rc::clone(defines), index: k, id: self.template_parts })
     }
 
     /// Replays template `name`'s body into `t`, each declared part in its declaration's
@@ -223,11 +224,12 @@ impl Builder<'_> {
             let (groups, frames) =
                 (std::mem::replace(&mut self.groups, ctx.groups.clone()), std::mem::take(&mut self.frames));
             let defines = self.template_defines.replace(Rc::clone(&ctx.defines));
+            let part = self.template_part.replace((ctx.id, Default::default()));
             self.frames.push(Vec::new());
             self.multi.push(ctx.index);
             self.items(&body[(*start).min(end)..end], t);
             self.multi.pop();
-            (self.groups, self.frames, self.template_defines) = (groups, frames, defines);
+            (self.groups, self.frames, self.template_defines, self.template_part) = (groups, frames, defines, part);
         }
     }
 

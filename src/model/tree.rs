@@ -244,10 +244,13 @@ pub struct Tree {
     pub edge_names: std::collections::HashSet<(usize, String)>,
     /// Per scope and edge id, the `_k` suffix to try next for a taken id.
     pub edge_suffix: HashMap<(usize, String), usize>,
+    /// Per body and target name, where its actions are in the body's list (so a
+    /// replacement is found without a scan).
+    pub action_index: HashMap<(Target, String), Vec<usize>>,
 }
 
 /// Where statements land: a node body or an edge body.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub enum Target {
     /// A node (its variables and self-edge).
     Node(usize),
@@ -265,6 +268,7 @@ impl Tree {
             index: Default::default(),
             edge_names: Default::default(),
             edge_suffix: Default::default(),
+            action_index: Default::default(),
         }
     }
 
@@ -285,6 +289,17 @@ impl Tree {
     /// The child of `parent` called `name`.
     pub fn child(&self, parent: usize, name: &str) -> Option<usize> {
         self.index.get(&(parent, name.to_string())).copied()
+    }
+
+    /// Unlinks child `c` (called `name`) from `parent` (`delete`): no lookup, selector or
+    /// walk from the network reaches it afterwards.
+    pub fn unlink_child(&mut self, parent: usize, c: usize, name: &str) {
+        let p = &mut self.nodes[parent];
+        p.children.retain(|&x| x != c);
+        p.objs.retain(|o| *o != Obj::Node(c));
+        if self.index.get(&(parent, name.to_string())) == Some(&c) {
+            self.index.remove(&(parent, name.to_string()));
+        }
     }
 
     /// The child called `name`, created when missing.
@@ -327,30 +342,50 @@ impl Tree {
 
     /// Adds an action, replacing a replaceable one with the same target and kind.
     pub fn put_action(&mut self, t: Target, a: TAction) {
-        let list = self.actions_mut(t);
+        let same = |o: &TAction| {
+            o.replaceable && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states
+        };
         if a.replaceable {
-            if let Some(old) = list.iter_mut().find(|o| {
-                o.replaceable && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states
-            }) {
-                *old = a;
+            if let Some(i) = self.action_at(t, &a.target, same) {
+                self.actions_mut(t)[i] = a;
                 return;
             }
         }
+        let key = (t, a.target.clone());
+        let list = self.actions_mut(t);
         list.push(a);
+        let i = list.len() - 1;
+        self.action_index.entry(key).or_default().push(i);
     }
 
     /// Replaces an earlier copy of the same statement (same place, target, index and states);
     /// false when there is none.
     pub fn replace_copy(&mut self, t: Target, a: &TAction) -> bool {
-        let list = self.actions_mut(t);
-        match list.iter_mut().find(|o| {
+        let same = |o: &TAction| {
             o.span == a.span && o.target == a.target && o.kind == a.kind && o.index == a.index && o.states == a.states
-        }) {
-            Some(old) => {
-                *old = a.clone();
+        };
+        match self.action_at(t, &a.target, same) {
+            Some(i) => {
+                self.actions_mut(t)[i] = a.clone();
                 true
             }
             None => false,
+        }
+    }
+
+    /// The first action of body `t` on `target` that `f` accepts.
+    fn action_at(&mut self, t: Target, target: &str, f: impl Fn(&TAction) -> bool) -> Option<usize> {
+        let at = self.action_index.get(&(t, target.to_string()))?.clone();
+        let list = self.actions_mut(t);
+        at.into_iter().find(|&i| list.get(i).is_some_and(&f))
+    }
+
+    /// Rebuilds the action index of body `t` (after actions were removed from its list).
+    pub fn reindex_actions(&mut self, t: Target) {
+        self.action_index.retain(|(b, _), _| *b != t);
+        let names: Vec<String> = self.actions_mut(t).iter().map(|a| a.target.clone()).collect();
+        for (i, n) in names.into_iter().enumerate() {
+            self.action_index.entry((t, n)).or_default().push(i);
         }
     }
 
@@ -397,6 +432,18 @@ impl Vars {
     /// Whether a variable is called `name`.
     pub fn has(&self, name: &str) -> bool {
         self.index.contains_key(name)
+    }
+
+    /// Removes variable `k` (`delete`); out of range does nothing.
+    pub fn remove(&mut self, k: usize) {
+        if k >= self.list.len() {
+            return;
+        }
+        self.list.remove(k);
+        self.index.clear();
+        for (i, v) in self.list.iter().enumerate() {
+            self.index.entry(v.name.clone()).or_insert(i);
+        }
     }
 }
 

@@ -8,7 +8,7 @@
 //! their `dx` chain, and interface aliases.
 
 use super::build::{valid_name, Builder};
-use super::expand::{self, Expansion};
+use super::expand::Expansion;
 use super::tree::{find_var, TAction, TVar, Target, ValueText};
 use crate::diagnostic::{did_you_mean, Diagnostic};
 use crate::model::network::{ActionKind, Flags};
@@ -90,13 +90,7 @@ impl Builder<'_> {
         k: usize,
         count: usize,
     ) -> Option<Vec<(Expansion, Option<ValueText>)>> {
-        let values = match expand::expand(t, self) {
-            Ok(v) => v,
-            Err(d) => {
-                self.errors.push(d);
-                return None;
-            }
-        };
+        let values = self.expand(t)?;
         if t.raw.contains(['@', '$']) && values.iter().any(|v| v.text.trim().is_empty()) {
             self.errors.push(
                 Diagnostic::error("E206", format!("the value `{}` expands to empty text", t.raw), t.span)

@@ -386,6 +386,8 @@ pub enum ItemKind {
         /// Its settings.
         settings: Vec<(Text, Value)>,
     },
+    /// `delete SEL` or `delete { SEL ... }`: removes what each selects.
+    Delete(Vec<MultiSel>),
     /// `set SELECTOR [= value] [| flags]`.
     Set {
         /// The selector over variables (a dotted name with generators and globs, a regex or

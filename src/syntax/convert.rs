@@ -156,6 +156,9 @@ fn item(cx: &mut Cx, p: Pair<Rule>) -> Option<Item> {
         }
         Rule::input_decl => input_decl(cx, p),
         Rule::set_stmt => set_stmt(cx, p),
+        Rule::delete_stmt => ItemKind::Delete(
+            p.into_inner().filter(|q| q.as_rule() == Rule::multi_sel).map(|q| super::select::multi(cx, q)).collect(),
+        ),
         Rule::event_decl => ItemKind::Event(event_decl(cx, p)),
         Rule::object_decl => ItemKind::Object(node_decl(cx, p)),
         Rule::layout_stmt => ItemKind::Layout(layout(cx, p)),
@@ -573,7 +576,7 @@ pub(super) fn text(cx: &mut Cx, p: Pair<Rule>) -> Text {
 /// Why a statement of the full language is left out (docs/language.md, "Not supported").
 fn unsupported_why(kw: &str) -> &'static str {
     match kw {
-        "unapply" | "delete" => "removing templates or objects after they were built would need the live template links Codyn keeps; tensile replays templates once, so build the network without what you would remove",
+        "unapply" => "removing a template after it was applied would need to know what each copy took from it; build the network without it, or override what it gave in the body",
         "parse" => "`parse \"file\" { defines }` is not supported; write the defines in a `defines { }` block, then `include` the file",
         "link-library" => "native libraries are not loaded: a build must not run foreign code",
         _ => "output and io objects (files, network streams) are not supported: use `tensile run --out` and `-m` for traces",
