@@ -529,7 +529,10 @@ fn table_errors() {
     assert_eq!(compile_err(&b)[0].code, "E310");
     b.net.delays[0].delay = 0.1;
     let m = machine(&mut b, &["a"], 0);
-    event(&mut b, m, None, EventTarget::Stay, gt(v(T), c(1.0)), Some(0.0), vec![]);
+    // A negative or non-finite tolerance is E312 (0 is Codyn's strictest and allowed).
+    event(&mut b, m, None, EventTarget::Stay, gt(v(T), c(1.0)), Some(-1e-3), vec![]);
+    assert_eq!(compile_err(&b)[0].code, "E312");
+    b.net.events[0].within = Some(f64::NAN);
     assert_eq!(compile_err(&b)[0].code, "E312");
     b.net.events[0].within = None;
     b.net.events[0].machine = 3;

@@ -20,7 +20,7 @@
 //! - `E310` a `delayed[...]` whose delay is not a positive finite number.
 //! - `E311` a file input whose table is empty, whose times are not strictly increasing, or
 //!   whose columns do not have one value per time.
-//! - `E312` an event whose `within` tolerance is not a positive finite number.
+//! - `E312` an event whose `within` tolerance is not a finite number >= 0.
 //! - `E320` the program has more instructions than the `instructions` budget
 //!   (`--limit instructions=N`; the budgets are `model::limits`).
 
@@ -115,8 +115,12 @@ pub fn bad_input(what: &str, span: Span) -> Diagnostic {
 
 /// E312.
 pub fn bad_within(eps: f64, span: Span) -> Diagnostic {
-    Diagnostic::error("E312", format!("the `within` tolerance of an event must be a positive number, not {eps}"), span)
-        .label("this event")
+    Diagnostic::error(
+        "E312",
+        format!("the `within` tolerance of an event must be a finite number >= 0, not {eps}"),
+        span,
+    )
+    .label("this event")
 }
 
 /// E320: the instruction budget is reached while compiling the node at `span`.

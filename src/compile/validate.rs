@@ -106,7 +106,7 @@ fn check_events(net: &Network, errs: &mut Vec<Diagnostic>) {
             }
         }
         if let Some(eps) = e.within {
-            if !(eps > 0.0 && eps.is_finite()) {
+            if !(eps >= 0.0 && eps.is_finite()) {
                 errs.push(error::bad_within(eps, e.span));
             }
         }

@@ -44,8 +44,9 @@ use std::sync::Arc;
 
 /// Codyn's `minimum-timestep`: a step is not shortened below it.
 const MIN_STEP: f64 = 1e-9;
-/// Shortenings of one step at most (each takes the linear estimate of the crossing).
-const MAX_SHORTENINGS: usize = 64;
+/// Shortenings of one step at most (each takes the linear estimate of the crossing; Codyn
+/// has no bound, and a stale reference can take it a few hundred).
+const MAX_SHORTENINGS: usize = 10_000;
 
 #[derive(Clone, Copy)]
 enum Block {
@@ -244,8 +245,9 @@ impl Runner {
         }
         let tn = self.t;
         let (mut dt, mut regular) = (h, true);
-        for _ in 0..=MAX_SHORTENINGS {
-            match self.attempt(tn, dt, regular) {
+        // The last allowed attempt is kept whatever it overshoots, so a step always ends.
+        for k in 0..=MAX_SHORTENINGS {
+            match self.attempt(tn, dt, regular, k < MAX_SHORTENINGS) {
                 Some(f) => (dt, regular) = ((f * dt).max(MIN_STEP), false),
                 None => break,
             }
@@ -261,7 +263,7 @@ impl Runner {
     /// One attempt at the step from `tn` of size `h` (`regular`: on the grid of `h`). With
     /// [`Runner::set_shorten_steps`], when a `within` event's crossing lies inside the step,
     /// undoes it and returns the fraction of `h` to retry with; else keeps it (events fired).
-    fn attempt(&mut self, tn: f64, h: f64, regular: bool) -> Option<f64> {
+    fn attempt(&mut self, tn: f64, h: f64, regular: bool, may_shorten: bool) -> Option<f64> {
         self.set_delays(tn + h, h);
         let has_events = !self.program.events.is_empty();
         if has_events {
@@ -280,7 +282,7 @@ impl Runner {
             if euler {
                 self.settle(tn, h);
             }
-            if let Some(f) = self.shorten.then(|| self.shortened(h)).flatten() {
+            if let Some(f) = (self.shorten && may_shorten).then(|| self.shortened(h)).flatten() {
                 self.restore_states();
                 (self.steps, self.t) = (self.steps - 1, tn);
                 return Some(f);

@@ -440,8 +440,10 @@ impl Resolver<'_> {
                 if let Some(c) = &mut constraint {
                     self.remap(c, base);
                 }
+                // The doc lines go to the first element only (a 1000 x 1000 matrix would
+                // otherwise copy them a million times).
                 let (name, mut flags, span, doc) = match slot.var {
-                    Some(v) => (v.name.clone(), v.flags, v.span, v.doc.clone()),
+                    Some(v) => (v.name.clone(), v.flags, v.span, if k == 0 { v.doc.clone() } else { Vec::new() }),
                     None => (slot.path.clone(), Flags::default(), crate::source::Span::DUMMY, vec![]),
                 };
                 flags.integrated |= has_deriv && !flags.discrete;

@@ -281,14 +281,17 @@ impl<'m> Builder<'m> {
         r
     }
 
-    /// Replays statements into a node body or an edge body.
+    /// Replays statements into a node body or an edge body. Counters (`@c[+]`) moved in the
+    /// body are its own: a nested object works on its own copy (codyn-selectors.md 4.1).
     pub fn items(&mut self, items: &[Item], t: Target) {
         self.frames.push(Vec::new());
+        let counters = self.counters.borrow().clone();
         self.errors.enter(t);
         for item in items {
             self.item(item, t);
         }
         self.errors.leave();
+        *self.counters.borrow_mut() = counters;
         self.frames.pop();
     }
 

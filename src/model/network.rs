@@ -69,7 +69,8 @@ pub struct Variable {
     pub flags: Flags,
     /// Where its (last) definition is.
     pub span: Span,
-    /// Its `##` documentation lines (also the expected rows of a Codyn test annotation).
+    /// Its `##` documentation lines (also the expected rows of a Codyn test annotation; a
+    /// matrix's are on its first element only).
     pub doc: Vec<String>,
     /// For an element of a matrix variable: which one (`name` is the matrix's name then).
     pub element: Option<Element>,

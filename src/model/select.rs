@@ -189,7 +189,7 @@ impl Builder<'_> {
                 Target::Edge(e) => self.tree.edges[e].actions[k].target.clone(),
             },
             Obj::Func(n, k) => self.tree.nodes[n].functions[k].name.clone(),
-            Obj::Event(n, k) => format!("event_{k}_{}", self.tree.nodes[n].name),
+            Obj::Event(n, k) => event_id(&self.tree.nodes[n].events, k),
             Obj::Iface(n, k) => self.tree.nodes[n].interfaces[k].alias.clone(),
             Obj::TemplateGroup => "templates".to_string(),
             Obj::Template(i) => {
@@ -246,5 +246,25 @@ impl Builder<'_> {
             1 => names[0].clone(),
             _ => format!("{{{}}}", names.join(",")),
         }
+    }
+}
+
+/// Codyn's id of event `k` of a node (codyn-selectors.md 7): `from_<states>_to_<state>`
+/// (`any` for any state or no switch, `terminal` for `terminate`), with `_1`, `_2`, ... for
+/// the events of the same id before it.
+fn event_id(events: &[super::tree::TEvent], k: usize) -> String {
+    let base = |e: &super::tree::TEvent| {
+        let from = e.from.as_ref().map_or("any".to_string(), |s| s.join("_"));
+        let to = match &e.to {
+            None => "any".to_string(),
+            Some(None) => "terminal".to_string(),
+            Some(Some(s)) => s.clone(),
+        };
+        format!("from_{from}_to_{to}")
+    };
+    let me = base(&events[k]);
+    match events[..k].iter().filter(|e| base(e) == me).count() {
+        0 => me,
+        n => format!("{me}_{n}"),
     }
 }

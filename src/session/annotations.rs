@@ -116,14 +116,19 @@ pub fn test_range(map: &SourceMap, f: &Path, net: &Network) -> Result<Option<Ran
 pub fn expectations(net: &Network) -> (Vec<(VarId, Vec<f64>)>, Vec<String>) {
     let (mut out, mut bad) = (Vec::new(), Vec::new());
     for (i, v) in net.variables.iter().enumerate() {
+        let (k, n) = v.element.map_or((0, 1), |e| ((e.col * e.rows + e.row) as usize, (e.rows * e.cols) as usize));
+        // A matrix's doc lines are on its first element (the k-th element is k places on).
+        let doc = match i.checked_sub(k) {
+            Some(first) if k > 0 => &net.variables[first].doc,
+            _ => &v.doc,
+        };
         let parsed: Vec<Option<Vec<f64>>> =
-            v.doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>()).collect();
+            doc.iter().map(|l| l.split_whitespace().map(parse_num).collect::<Option<Vec<f64>>>()).collect();
         if !parsed.iter().any(|r| r.as_ref().is_some_and(|r| !r.is_empty())) {
             continue;
         }
-        let (k, n) = v.element.map_or((0, 1), |e| ((e.col * e.rows + e.row) as usize, (e.rows * e.cols) as usize));
         let mut rows = Vec::with_capacity(parsed.len());
-        for (line, r) in v.doc.iter().zip(&parsed) {
+        for (line, r) in doc.iter().zip(&parsed) {
             match r {
                 Some(r) if r.len() == n => rows.push(r[k]),
                 _ => {
