@@ -103,8 +103,7 @@ impl Runner {
             if !self.ev_fire[i] || e.within.is_none() {
                 continue;
             }
-            let (g0, g1) = (self.ev_ref[i].1, self.slots[e.dist as usize]);
-            let f = if g0 < g1 && g0.is_finite() && g1.is_finite() { (g0 / (g0 - g1)).clamp(0.0, 1.0) } else { 1.0 };
+            let f = crossing(self.ev_ref[i].1, self.slots[e.dist as usize]).map_or(1.0, |f| f.clamp(0.0, 1.0));
             if best.is_none_or(|(_, b)| f < b) {
                 best = Some((i, f));
             }
@@ -114,8 +113,8 @@ impl Runner {
 
     /// The fraction of the step `h` to redo it with, when a firing `within ε` event's signed
     /// distance overshoots ε (Codyn 7: `f = m_prev / (m_prev - m_now)`, + 1e-10 for a strict
-    /// comparison). With several, the
-    /// smallest (Codyn takes the last one collected, in an order set by memory addresses).
+    /// comparison). With several, the smallest (Codyn takes the last one collected, in an
+    /// order set by memory addresses).
     pub(super) fn shortened(&mut self, h: f64) -> Option<f64> {
         if h <= super::MIN_STEP || !self.detect() {
             return None;
@@ -123,9 +122,9 @@ impl Runner {
         let mut best: Option<f64> = None;
         for (i, e) in self.program.events.iter().enumerate() {
             let Some(eps) = e.within.filter(|_| self.ev_fire[i]) else { continue };
-            let (g0, g1) = (self.ev_ref[i].1, self.slots[e.dist as usize]);
-            if g1 > eps && g0 < g1 && g0.is_finite() && g1.is_finite() {
-                let f = (g0 / (g0 - g1) + if e.strict { 1e-10 } else { 0.0 }).clamp(0.0, 1.0);
+            let g1 = self.slots[e.dist as usize];
+            if let Some(f) = crossing(self.ev_ref[i].1, g1).filter(|_| g1 > eps) {
+                let f = (f + if e.strict { 1e-10 } else { 0.0 }).clamp(0.0, 1.0);
                 best = Some(best.map_or(f, |b| b.min(f)));
             }
         }
@@ -233,4 +232,11 @@ impl Runner {
         self.slots[s..s + l.n_states as usize].copy_from_slice(&self.y_save);
         self.cache = None;
     }
+}
+
+/// The linear estimate of where a signed distance crosses 0 inside the step, as a fraction of
+/// it, from its value `g0` at the start (before) to `g1` at the end (after); None when it
+/// did not rise or is not finite.
+fn crossing(g0: f64, g1: f64) -> Option<f64> {
+    (g0 < g1 && g0.is_finite() && g1.is_finite()).then(|| g0 / (g0 - g1))
 }

@@ -64,7 +64,7 @@ impl Errors {
         if self.seen_again(&key, at) {
             return;
         }
-        if self.entries.len() >= MAX_ERRORS && !super::limits::NAMES.iter().any(|n| n.1 == code) {
+        if self.full(code) {
             // Past the cap it would be dropped: do not work out its hint.
             self.dropped += 1;
             return;
@@ -87,9 +87,14 @@ impl Errors {
         true
     }
 
+    /// Whether a new error of `code` would be dropped: the cap is reached and it is not a
+    /// budget error (a budget error is always kept: it says why the load stopped short).
+    fn full(&self, code: &str) -> bool {
+        self.entries.len() >= MAX_ERRORS && !super::limits::NAMES.iter().any(|n| n.1 == code)
+    }
+
     fn add(&mut self, key: (&'static str, crate::source::Span, String), d: Diagnostic, at: Option<Target>) {
-        // A budget error is always kept: it says why the load stopped short.
-        if self.entries.len() >= MAX_ERRORS && !super::limits::NAMES.iter().any(|n| n.1 == d.code) {
+        if self.full(d.code) {
             self.dropped += 1;
             return;
         }

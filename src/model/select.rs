@@ -192,10 +192,7 @@ impl Builder<'_> {
             Obj::Event(n, k) => event_id(&self.tree.nodes[n].events, k),
             Obj::Iface(n, k) => self.tree.nodes[n].interfaces[k].alias.clone(),
             Obj::TemplateGroup => "templates".to_string(),
-            Obj::Template(i) => {
-                let full = &self.template_names[i];
-                full.rsplit_once('.').map_or(full.as_str(), |(_, last)| last).to_string()
-            }
+            Obj::Template(i) => super::template::last_part(&self.template_names[i]).to_string(),
         }
     }
 

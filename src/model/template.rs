@@ -459,7 +459,7 @@ fn is_node_content(k: &ItemKind) -> bool {
 }
 
 /// The last part of a dotted template name.
-fn last_part(name: &str) -> &str {
+pub(super) fn last_part(name: &str) -> &str {
     name.rsplit_once('.').map_or(name, |(_, last)| last)
 }
 

@@ -84,7 +84,6 @@ fn is_controller(net: &Network) -> bool {
     net.variables.iter().any(|v| v.path.starts_with("robot.") && (v.flags.input || v.flags.output))
 }
 
-/// Loads and compiles a network with the shipped library on its include path.
 /// A file without expectations: broken when it does not load, except that a file found in
 /// a folder whose only errors are unknown defines (E201) is a fragment that loads when
 /// included (`cdn/lib/ik.cdn` needs its includer's `n_inner`); else skipped.
@@ -102,6 +101,7 @@ fn unannotated(f: &Path, a: &Options, named: bool) -> Verdict {
     }
 }
 
+/// Loads and compiles a network with the shipped library on its include path.
 fn load_and_compile(
     map: &mut SourceMap,
     f: &Path,
